@@ -1,0 +1,42 @@
+//! Cost of one coupled time step against one back-substitution of the factored
+//! effective matrix, on the default reference scenario (paper case 3), measured in the
+//! same benchmark. Run: `cargo bench --bench step`.
+
+use std::sync::atomic::AtomicBool;
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use trackdyn::analysis::{CoupledModel, RunConfig, Simulation};
+use trackdyn::scenario;
+use trackdyn::track::TrackModel;
+
+fn bench(c: &mut Criterion) {
+    let (sc, base) = scenario::load(None, &[]).expect("default scenario");
+    let profile = trackdyn::run::build_profile(&sc, &base).expect("profile");
+    let track = TrackModel::build(&sc.track_spec()).expect("track");
+    let consist = trackdyn::run::consist(&sc);
+    let model = CoupledModel { track: &track, consist: &consist, hertz: sc.hertz(), profile: &profile, speed_m_s: sc.speed_m_s(), lead_start_m: sc.run.start_position_m };
+    let cfg = RunConfig {
+        dt: sc.run.time_step_s,
+        steps: usize::MAX,
+        contact_tolerance: sc.run.contact_tolerance,
+        contact_max_iterations: sc.run.contact_max_iterations,
+        static_tolerance: sc.run.static_tolerance,
+    };
+    let st = model.static_state(cfg.static_tolerance).expect("static");
+    let mut sim = Simulation::new(&model, cfg, &st).expect("sim");
+    eprintln!("DOF {}, half-bandwidth {}", sim.ndof(), sim.half_bandwidth());
+    let _ = AtomicBool::new(false);
+    let mut g = c.benchmark_group("paper-case3");
+    g.bench_function("back_substitution", |b| b.iter(|| sim.bench_back_substitution()));
+    g.bench_function("rhs_product_m_c", |b| b.iter(|| sim.bench_rhs_product()));
+    // Steps advance the train; a few thousand steps stay well within the track.
+    g.bench_function("coupled_step", |b| b.iter(|| sim.step().expect("step")));
+    g.finish();
+}
+
+criterion_group! {
+    name = benches;
+    config = Criterion::default().sample_size(30).warm_up_time(std::time::Duration::from_millis(500)).measurement_time(std::time::Duration::from_secs(2));
+    targets = bench
+}
+criterion_main!(benches);

@@ -1,0 +1,711 @@
+//! The coupled train–track analysis: static state, then Newmark steps with the
+//! wheel–rail forces iterated to convergence in every step.
+//!
+//! # How a step is solved
+//! The track is linear, so its new displacement is `u = u0 + sum_k P_k w_k`, where
+//! `u0 = K_eff^-1 r` is the response to the known part of the right-hand side and
+//! `w_k = K_eff^-1 N_k` the response to a unit force at wheel k's contact point
+//! (`N_k`: the Hermite shape functions of the rail element under the wheel). `w_k` is a
+//! combination of the four columns of `K_eff^-1` for that element's rail DOFs; they are
+//! solved once when the wheel enters the element and kept in the workspace (a wheel
+//! stays 30–150 steps in one element). Each vehicle is solved the same way with its
+//! own (dense, 10x10) effective matrix. The wheel–rail forces then satisfy a small
+//! nonlinear system, `P = h(d0 - A P)` with `h` the Hertz law and `A` the combined
+//! vehicle, track and element-interior flexibility, which Newton's method solves to the
+//! requested tolerance. One back-substitution a step, no allocation in the loop.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use faer::linalg::solvers::Solve;
+use faer::sparse::{SparseColMat, Triplet};
+use nalgebra::DMatrix;
+
+use super::band::BandCholesky;
+use super::linalg::FactorError;
+use super::newmark::Newmark;
+use crate::contact::Hertz;
+use crate::irregularity::Profile;
+use crate::track::{beam, TrackModel};
+use crate::vehicle::Consist;
+
+/// Everything the analysis needs, already assembled.
+pub struct CoupledModel<'a> {
+    pub track: &'a TrackModel,
+    pub consist: &'a Consist,
+    pub hertz: Hertz,
+    pub profile: &'a Profile,
+    pub speed_m_s: f64,
+    /// Reference point (car body centre) of the leading vehicle at t = 0.
+    pub lead_start_m: f64,
+}
+
+#[derive(Clone, Copy, Debug)]
+pub struct RunConfig {
+    pub dt: f64,
+    pub steps: usize,
+    /// Relative tolerance on the contact forces (max |dP| / static wheel load).
+    pub contact_tolerance: f64,
+    pub contact_max_iterations: usize,
+    pub static_tolerance: f64,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum AnalysisError {
+    #[error(transparent)]
+    Factor(#[from] FactorError),
+    #[error("static state did not converge in {iterations} Newton iterations (last force change {change:.3e} of the wheel load); the train may not rest on the track")]
+    StaticNotConverged { iterations: usize, change: f64 },
+    #[error("contact forces did not converge at step {step} (t = {time_s:.6} s) under wheel {wheel} after {iterations} iterations (last relative change {change:.3e}); reduce run.time_step_s")]
+    ContactNotConverged { step: usize, time_s: f64, wheel: usize, iterations: usize, change: f64 },
+    #[error("non-finite value at step {step} (t = {time_s:.6} s) in {what}; the integration diverged")]
+    NonFinite { step: usize, time_s: f64, what: String },
+    #[error("wheel {wheel} left the track at step {step} (x = {x_m:.3} m, track is 0..{length_m} m)")]
+    OffTrack { step: usize, wheel: usize, x_m: f64, length_m: f64 },
+    #[error("interrupted at step {step} (t = {time_s:.6} s)")]
+    Interrupted { step: usize, time_s: f64 },
+}
+
+/// The static state at t = 0.
+#[derive(Clone, Debug)]
+pub struct StaticState {
+    pub u: Vec<f64>,
+    /// Vehicle DOFs, vehicle after vehicle.
+    pub q: Vec<f64>,
+    pub wheel_load_n: Vec<f64>,
+    /// Rail displacement at each contact point (m, down positive).
+    pub rail_displacement_m: Vec<f64>,
+    pub iterations: usize,
+}
+
+/// What an observer sees after each step.
+pub struct StepView<'a> {
+    pub step: usize,
+    pub time_s: f64,
+    pub u: &'a [f64],
+    pub v: &'a [f64],
+    pub a: &'a [f64],
+    pub q: &'a [f64],
+    pub qd: &'a [f64],
+    pub qdd: &'a [f64],
+    pub wheel_x_m: &'a [f64],
+    pub contact_force_n: &'a [f64],
+    /// Rail displacement at each contact point, element interior included.
+    pub rail_contact_m: &'a [f64],
+    pub irregularity_m: &'a [f64],
+    pub contact_iterations: usize,
+}
+
+pub trait Observer {
+    fn observe(&mut self, s: &StepView<'_>);
+}
+
+struct WheelInfo {
+    vehicle: usize,
+    dof: usize, // global vehicle DOF index
+    offset_m: f64,
+}
+
+fn wheels_of(consist: &Consist) -> Vec<WheelInfo> {
+    let nv = consist.vehicle.ndof();
+    consist
+        .wheel_offsets()
+        .into_iter()
+        .map(|(v, w, off)| WheelInfo { vehicle: v, dof: v * nv + consist.vehicle.wheels[w].dof, offset_m: off })
+        .collect()
+}
+
+/// Mean static wheel load (N), the scale of the contact tolerance.
+pub fn mean_wheel_load(consist: &Consist) -> f64 {
+    consist.total_weight_n() / (consist.count * consist.vehicle.wheels.len()) as f64
+}
+
+impl<'a> CoupledModel<'a> {
+    fn wheel_x(&self, w: &WheelInfo, t: f64) -> f64 {
+        self.lead_start_m + w.offset_m + self.speed_m_s * t
+    }
+
+    /// Nonlinear static equilibrium of train and track under gravity and the
+    /// irregularity under the wheels, by Newton's method on all DOFs.
+    pub fn static_state(&self, tol: f64) -> Result<StaticState, AnalysisError> {
+        let tr = self.track;
+        let n = tr.ndof();
+        let veh = &self.consist.vehicle;
+        let nvd = veh.ndof();
+        let nv = self.consist.count;
+        let ntot = n + nv * nvd;
+        let wheels = wheels_of(self.consist);
+        let pref = mean_wheel_load(self.consist);
+        let dref = self.hertz.compression(pref);
+        let kref = self.hertz.linear_stiffness(pref);
+        let ei = tr.spec.rail.ei;
+        let mut fixed = vec![false; n];
+        for &d in &tr.constrained {
+            fixed[d] = true;
+        }
+        // Contact geometry (fixed at t = 0).
+        let geo: Vec<([usize; 4], [f64; 4], f64, f64)> = wheels
+            .iter()
+            .map(|w| {
+                let x = self.wheel_x(w, 0.0);
+                let (e, xi) = tr.locate(x);
+                let mut nn = beam::shape(xi, tr.h);
+                let dofs = tr.rail_dofs(e);
+                for a in 0..4 {
+                    if fixed[dofs[a]] {
+                        nn[a] = 0.0;
+                    }
+                }
+                (dofs, nn, beam::fixed_fixed_flexibility(ei, tr.h, xi * tr.h), self.profile.eval(x))
+            })
+            .collect();
+        // Base stiffness triplets (upper).
+        let mut base: Vec<Triplet<usize, usize, f64>> = Vec::new();
+        let m = &tr.matrices;
+        for i in 0..n {
+            for p in m.row_ptr[i]..m.row_ptr[i + 1] {
+                let j = m.col[p] as usize;
+                if i <= j {
+                    base.push(Triplet::new(i, j, m.k[p]));
+                }
+            }
+        }
+        for v in 0..nv {
+            for i in 0..nvd {
+                for j in i..nvd {
+                    let kij = veh.stiffness[(i, j)];
+                    if kij != 0.0 || i == j {
+                        base.push(Triplet::new(n + v * nvd + i, n + v * nvd + j, kij));
+                    }
+                }
+            }
+        }
+        let mut x = vec![0.0; ntot];
+        let mut p: Vec<f64> = vec![0.0; wheels.len()];
+        let mut iterations = 0;
+        let mut last_change = f64::INFINITY;
+        for it in 0..60 {
+            iterations = it + 1;
+            // Contact force and tangent for the current state. First pass: linearised
+            // about the reference load (gives a good start from x = 0).
+            let mut kt = vec![0.0; wheels.len()];
+            let mut pc = vec![0.0; wheels.len()];
+            for (j, w) in wheels.iter().enumerate() {
+                let (dofs, nn, floc, z0) = &geo[j];
+                let zr: f64 = (0..4).map(|a| nn[a] * x[dofs[a]]).sum();
+                let big = x[n + w.dof] - zr - z0;
+                if it == 0 {
+                    pc[j] = pref + kref * (big - dref - floc * pref);
+                    kt[j] = kref / (1.0 + kref * floc);
+                } else {
+                    // P = h(big - floc P): scalar Newton, monotone.
+                    let mut pj = p[j].max(0.0);
+                    for _ in 0..100 {
+                        let d = big - floc * pj;
+                        let f = pj - self.hertz.force(d);
+                        let df = 1.0 + self.hertz.tangent(d) * floc;
+                        let dp = f / df;
+                        pj = (pj - dp).max(0.0);
+                        if dp.abs() <= 1e-14 * pref {
+                            break;
+                        }
+                    }
+                    pc[j] = pj;
+                    let ht = self.hertz.tangent(big - floc * pj);
+                    // Keep the tangent positive so the vehicle is never a free body.
+                    kt[j] = (ht / (1.0 + ht * floc)).max(1e-6 * kref);
+                }
+            }
+            if it > 0 {
+                last_change = pc.iter().zip(&p).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max) / pref;
+            }
+            p.copy_from_slice(&pc);
+            // Residual r = F - K x - contact terms; Newton: K_T dx = r.
+            let mut r = vec![0.0; ntot];
+            let mut kx = vec![0.0; n];
+            m.mul(crate::analysis::linalg::Which::K, &x[..n], &mut kx);
+            for i in 0..n {
+                r[i] = if fixed[i] { 0.0 } else { -kx[i] };
+            }
+            for v in 0..nv {
+                for i in 0..nvd {
+                    let mut s = veh.gravity[i];
+                    for jj in 0..nvd {
+                        s -= veh.stiffness[(i, jj)] * x[n + v * nvd + jj];
+                    }
+                    r[n + v * nvd + i] = s;
+                }
+            }
+            for (j, w) in wheels.iter().enumerate() {
+                let (dofs, nn, _, _) = &geo[j];
+                r[n + w.dof] -= pc[j];
+                for a in 0..4 {
+                    r[dofs[a]] += nn[a] * pc[j];
+                }
+            }
+            if it > 1 && last_change < tol {
+                break;
+            }
+            let mut trip = base.clone();
+            for (j, w) in wheels.iter().enumerate() {
+                let (dofs, nn, _, _) = &geo[j];
+                // kt (e_w - N)(e_w - N)^T, upper part.
+                let mut idx: Vec<(usize, f64)> = vec![(n + w.dof, 1.0)];
+                for a in 0..4 {
+                    idx.push((dofs[a], -nn[a]));
+                }
+                for &(i1, c1) in &idx {
+                    for &(i2, c2) in &idx {
+                        if i1 <= i2 {
+                            trip.push(Triplet::new(i1, i2, kt[j] * c1 * c2));
+                        }
+                    }
+                }
+            }
+            let kmat = SparseColMat::<usize, f64>::try_new_from_triplets(ntot, ntot, &trip)
+                .map_err(|e| FactorError { what: "static", detail: format!("{e:?}") })?;
+            let llt = kmat
+                .sp_cholesky(faer::Side::Upper)
+                .map_err(|e| FactorError { what: "static tangent", detail: format!("{e:?}") })?;
+            let rhs = faer::Col::<f64>::from_fn(ntot, |i| r[i]);
+            let dx = llt.solve(&rhs);
+            for i in 0..ntot {
+                x[i] += dx[i];
+            }
+            if !x.iter().all(|v| v.is_finite()) {
+                return Err(AnalysisError::NonFinite { step: 0, time_s: 0.0, what: "static state".into() });
+            }
+        }
+        if !(last_change < tol) {
+            return Err(AnalysisError::StaticNotConverged { iterations, change: last_change });
+        }
+        let u = x[..n].to_vec();
+        let rail: Vec<f64> = geo
+            .iter()
+            .zip(&p)
+            .map(|((dofs, nn, floc, _), pj)| (0..4).map(|a| nn[a] * u[dofs[a]]).sum::<f64>() + floc * pj)
+            .collect();
+        Ok(StaticState { u, q: x[n..].to_vec(), wheel_load_n: p, rail_displacement_m: rail, iterations })
+    }
+}
+
+/// All memory the time loop needs, sized before the loop.
+struct Workspace {
+    // track
+    u: Vec<f64>,
+    v: Vec<f64>,
+    a: Vec<f64>,
+    x1: Vec<f64>,
+    x2: Vec<f64>,
+    r: Vec<f64>,
+    fixed: Vec<bool>,
+    cols: Vec<f64>,     // nw * 4 * n: columns of K_eff^-1 per wheel
+    col_elem: Vec<usize>,
+    /// Per wheel and column: index range outside which the column is below 1e-18 of its peak.
+    col_range: Vec<[(usize, usize); 4]>,
+    // vehicles
+    q: Vec<f64>,
+    qd: Vec<f64>,
+    qdd: Vec<f64>,
+    q0: Vec<f64>,
+    qold: Vec<f64>,
+    // contact
+    wx: Vec<f64>,
+    welem: Vec<usize>,
+    nshape: Vec<[f64; 4]>,
+    floc: Vec<f64>,
+    z0: Vec<f64>,
+    p: Vec<f64>,
+    d0: Vec<f64>,
+    amat: Vec<f64>,
+    jmat: Vec<f64>,
+    g: Vec<f64>,
+    rail_c: Vec<f64>,
+}
+
+/// A running simulation.
+pub struct Simulation<'a> {
+    model: &'a CoupledModel<'a>,
+    cfg: RunConfig,
+    nm: Newmark,
+    factor: BandCholesky,
+    veh_inv: DMatrix<f64>,
+    wheels: Vec<WheelInfo>,
+    ws: Workspace,
+    step: usize,
+    pref: f64,
+    /// Contact iterations, summed and max.
+    pub iterations_total: u64,
+    pub iterations_max: usize,
+    /// Back-substitutions spent on influence columns (for the performance report).
+    pub column_solves: u64,
+}
+
+impl<'a> Simulation<'a> {
+    pub fn new(model: &'a CoupledModel<'a>, cfg: RunConfig, st: &StaticState) -> Result<Self, AnalysisError> {
+        let tr = model.track;
+        let n = tr.ndof();
+        let nm = Newmark::average_acceleration(cfg.dt);
+        let factor = BandCholesky::new(&tr.matrices, 1.0, nm.a0, nm.a1, "track effective")?;
+        let veh = &model.consist.vehicle;
+        let kv = &veh.stiffness + &veh.mass * nm.a0 + &veh.damping * nm.a1;
+        let veh_inv = kv
+            .clone()
+            .cholesky()
+            .ok_or(FactorError { what: "vehicle effective", detail: "not positive definite".into() })?
+            .inverse();
+        let wheels = wheels_of(model.consist);
+        let nw = wheels.len();
+        let nvt = veh.ndof() * model.consist.count;
+        let mut fixed = vec![false; n];
+        for &d in &tr.constrained {
+            fixed[d] = true;
+        }
+        let ws = Workspace {
+            u: st.u.clone(),
+            v: vec![0.0; n],
+            a: vec![0.0; n],
+            x1: vec![0.0; n],
+            x2: vec![0.0; n],
+            r: vec![0.0; n],
+            fixed,
+            cols: vec![0.0; nw * 4 * n],
+            col_elem: vec![usize::MAX; nw],
+            col_range: vec![[(0, 0); 4]; nw],
+            q: st.q.clone(),
+            qd: vec![0.0; nvt],
+            qdd: vec![0.0; nvt],
+            q0: vec![0.0; nvt],
+            qold: vec![0.0; nvt],
+            wx: vec![0.0; nw],
+            welem: vec![0; nw],
+            nshape: vec![[0.0; 4]; nw],
+            floc: vec![0.0; nw],
+            z0: vec![0.0; nw],
+            p: st.wheel_load_n.clone(),
+            d0: vec![0.0; nw],
+            amat: vec![0.0; nw * nw],
+            jmat: vec![0.0; nw * nw],
+            g: vec![0.0; nw],
+            rail_c: st.rail_displacement_m.clone(),
+        };
+        let pref = mean_wheel_load(model.consist);
+        Ok(Simulation { model, cfg, nm, factor, veh_inv, wheels, ws, step: 0, pref, iterations_total: 0, iterations_max: 0, column_solves: 0 })
+    }
+
+    pub fn ndof(&self) -> usize {
+        self.model.track.ndof()
+    }
+
+    /// One back-substitution of the factored effective matrix on the workspace's
+    /// right-hand-side buffer (for the benchmark that compares a step with it).
+    pub fn bench_back_substitution(&mut self) {
+        self.factor.solve_in_place(&mut self.ws.r);
+    }
+
+    /// The Newmark right-hand side product M x1 + C x2 alone (benchmark).
+    pub fn bench_rhs_product(&mut self) {
+        let ws = &mut self.ws;
+        self.nm.predictors(&ws.u, &ws.v, &ws.a, &mut ws.x1, &mut ws.x2);
+        self.model.track.apply_mass_damping(&ws.x1, &ws.x2, &mut ws.r);
+    }
+
+    pub fn half_bandwidth(&self) -> usize {
+        self.factor.half_bandwidth()
+    }
+
+    pub fn time_s(&self) -> f64 {
+        self.step as f64 * self.cfg.dt
+    }
+
+    /// Make sure wheel `j`'s cached columns belong to element `e`.
+    fn ensure_columns(&mut self, j: usize, e: usize) {
+        let n = self.ndof();
+        if self.ws.col_elem[j] == e {
+            return;
+        }
+        let dofs = self.model.track.rail_dofs(e);
+        let base = j * 4 * n;
+        let shift = self.ws.col_elem[j] != usize::MAX && self.ws.col_elem[j] + 1 == e;
+        let first_new = if shift {
+            // Right node of the old element is the left node of the new one.
+            self.ws.cols.copy_within(base + 2 * n..base + 4 * n, base);
+            self.ws.col_range[j][0] = self.ws.col_range[j][2];
+            self.ws.col_range[j][1] = self.ws.col_range[j][3];
+            2
+        } else {
+            0
+        };
+        for a in first_new..4 {
+            let col = &mut self.ws.cols[base + a * n..base + (a + 1) * n];
+            col.fill(0.0);
+            if self.ws.fixed[dofs[a]] {
+                self.ws.col_range[j][a] = (0, 0);
+                continue;
+            }
+            col[dofs[a]] = 1.0;
+            self.factor.solve_in_place(col);
+            self.column_solves += 1;
+            // The column decays exponentially away from the wheel; entries below 1e-18
+            // of its peak are below double-precision rounding of any sum they enter.
+            let peak = col.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            let cut = peak * 1e-18;
+            let lo = col.iter().position(|v| v.abs() > cut).unwrap_or(0);
+            let hi = col.iter().rposition(|v| v.abs() > cut).map(|i| i + 1).unwrap_or(0);
+            self.ws.col_range[j][a] = (lo, hi);
+        }
+        self.ws.col_elem[j] = e;
+    }
+
+    /// Advance one step.
+    pub fn step(&mut self) -> Result<usize, AnalysisError> {
+        let model = self.model;
+        let tr = model.track;
+        let n = self.ndof();
+        let nm = self.nm;
+        let nw = self.wheels.len();
+        let t = (self.step + 1) as f64 * self.cfg.dt;
+        let step = self.step + 1;
+        // 1. Contact geometry at t_{n+1}.
+        for j in 0..nw {
+            let x = model.lead_start_m + self.wheels[j].offset_m + model.speed_m_s * t;
+            if x < 0.0 || x > tr.spec.length_m {
+                return Err(AnalysisError::OffTrack { step, wheel: j + 1, x_m: x, length_m: tr.spec.length_m });
+            }
+            let (e, xi) = tr.locate(x);
+            self.ensure_columns(j, e);
+            let ws = &mut self.ws;
+            ws.wx[j] = x;
+            ws.welem[j] = e;
+            let mut nn = beam::shape(xi, tr.h);
+            let dofs = tr.rail_dofs(e);
+            for a in 0..4 {
+                if ws.fixed[dofs[a]] {
+                    nn[a] = 0.0;
+                }
+            }
+            ws.nshape[j] = nn;
+            ws.floc[j] = beam::fixed_fixed_flexibility(tr.spec.rail.ei, tr.h, xi * tr.h);
+            ws.z0[j] = model.profile.eval(x);
+        }
+        let ws = &mut self.ws;
+        // 2. Track: u0 = K_eff^-1 (M x1 + C x2).
+        nm.predictors(&ws.u, &ws.v, &ws.a, &mut ws.x1, &mut ws.x2);
+        for &c in &tr.constrained {
+            ws.x1[c] = 0.0;
+            ws.x2[c] = 0.0;
+        }
+        tr.apply_mass_damping(&ws.x1, &ws.x2, &mut ws.r);
+        self.factor.solve_in_place(&mut ws.r);
+        // 3. Vehicles: q0 = Kv_eff^-1 (F_g + M x1 + C x2).
+        let veh = &model.consist.vehicle;
+        let nvd = veh.ndof();
+        for vi in 0..model.consist.count {
+            let o = vi * nvd;
+            let mut rv = [0.0f64; 32];
+            for i in 0..nvd {
+                let mut s = veh.gravity[i];
+                for k in 0..nvd {
+                    let x1 = nm.a0 * ws.q[o + k] + nm.a2 * ws.qd[o + k] + nm.a3 * ws.qdd[o + k];
+                    let x2 = nm.a1 * ws.q[o + k] + nm.a4 * ws.qd[o + k] + nm.a5 * ws.qdd[o + k];
+                    s += veh.mass[(i, k)] * x1 + veh.damping[(i, k)] * x2;
+                }
+                rv[i] = s;
+            }
+            for i in 0..nvd {
+                let mut s = 0.0;
+                for k in 0..nvd {
+                    s += self.veh_inv[(i, k)] * rv[k];
+                }
+                ws.q0[o + i] = s;
+            }
+        }
+        // 4. Contact: d0 and the flexibility matrix A.
+        for j in 0..nw {
+            let dj = tr.rail_dofs(ws.welem[j]);
+            let nj = ws.nshape[j];
+            let zr0: f64 = (0..4).map(|a| nj[a] * ws.r[dj[a]]).sum();
+            ws.d0[j] = ws.q0[self.wheels[j].dof] - zr0 - ws.z0[j];
+            for k in 0..nw {
+                let nk = ws.nshape[k];
+                let base = k * 4 * n;
+                let mut f = 0.0;
+                for b in 0..4 {
+                    if nk[b] == 0.0 {
+                        continue;
+                    }
+                    let col = &ws.cols[base + b * n..base + (b + 1) * n];
+                    let mut s = 0.0;
+                    for a in 0..4 {
+                        s += nj[a] * col[dj[a]];
+                    }
+                    f += nk[b] * s;
+                }
+                let mut h = 0.0;
+                if self.wheels[j].vehicle == self.wheels[k].vehicle {
+                    let o = self.wheels[j].vehicle * nvd;
+                    h = self.veh_inv[(self.wheels[j].dof - o, self.wheels[k].dof - o)];
+                }
+                ws.amat[j * nw + k] = f + h + if j == k { ws.floc[j] } else { 0.0 };
+            }
+        }
+        // Newton on g(P) = P - h(d0 - A P).
+        let hz = model.hertz;
+        let mut iters = 0;
+        let mut change = f64::INFINITY;
+        let mut worst = 0;
+        while iters < self.cfg.contact_max_iterations {
+            iters += 1;
+            for j in 0..nw {
+                let mut d = ws.d0[j];
+                for k in 0..nw {
+                    d -= ws.amat[j * nw + k] * ws.p[k];
+                }
+                ws.g[j] = -(ws.p[j] - hz.force(d));
+                let ht = hz.tangent(d);
+                for k in 0..nw {
+                    ws.jmat[j * nw + k] = ht * ws.amat[j * nw + k] + if j == k { 1.0 } else { 0.0 };
+                }
+            }
+            solve_dense(&mut ws.jmat, &mut ws.g, nw);
+            change = 0.0;
+            for j in 0..nw {
+                let np = (ws.p[j] + ws.g[j]).max(0.0);
+                let c = (np - ws.p[j]).abs();
+                if c > change {
+                    change = c;
+                    worst = j;
+                }
+                ws.p[j] = np;
+            }
+            change /= self.pref;
+            if !change.is_finite() {
+                return Err(AnalysisError::NonFinite { step, time_s: t, what: format!("contact force of wheel {}", worst + 1) });
+            }
+            if change <= self.cfg.contact_tolerance {
+                break;
+            }
+        }
+        if change > self.cfg.contact_tolerance {
+            return Err(AnalysisError::ContactNotConverged { step, time_s: t, wheel: worst + 1, iterations: iters, change });
+        }
+        self.iterations_total += iters as u64;
+        self.iterations_max = self.iterations_max.max(iters);
+        // 5. Superpose: u_new = u0 + sum P_k w_k (into r), q = q0 - Kv^-1 P.
+        for k in 0..nw {
+            let base = k * 4 * n;
+            let nk = ws.nshape[k];
+            let pk = ws.p[k];
+            let rg = ws.col_range[k];
+            let lo = rg.iter().map(|r| r.0).min().unwrap_or(0);
+            let hi = rg.iter().map(|r| r.1).max().unwrap_or(0);
+            if hi <= lo {
+                continue;
+            }
+            let c0 = &ws.cols[base + lo..base + hi];
+            let c1 = &ws.cols[base + n + lo..base + n + hi];
+            let c2 = &ws.cols[base + 2 * n + lo..base + 2 * n + hi];
+            let c3 = &ws.cols[base + 3 * n + lo..base + 3 * n + hi];
+            let (s0, s1, s2, s3) = (pk * nk[0], pk * nk[1], pk * nk[2], pk * nk[3]);
+            for (i, ri) in ws.r[lo..hi].iter_mut().enumerate() {
+                *ri += s0 * c0[i] + s1 * c1[i] + s2 * c2[i] + s3 * c3[i];
+            }
+        }
+        for j in 0..nw {
+            let dj = tr.rail_dofs(ws.welem[j]);
+            let nj = ws.nshape[j];
+            ws.rail_c[j] = (0..4).map(|a| nj[a] * ws.r[dj[a]]).sum::<f64>() + ws.floc[j] * ws.p[j];
+        }
+        ws.qold.copy_from_slice(&ws.q);
+        ws.q.copy_from_slice(&ws.q0);
+        for (j, w) in self.wheels.iter().enumerate() {
+            let o = w.vehicle * nvd;
+            let col = w.dof - o;
+            for i in 0..nvd {
+                ws.q[o + i] -= self.veh_inv[(i, col)] * ws.p[j];
+            }
+        }
+        // 6. Newmark update (u_old in u, u_new in r), then swap.
+        let ok_t = nm.update(&ws.r, &ws.u, &mut ws.v, &mut ws.a);
+        std::mem::swap(&mut ws.u, &mut ws.r);
+        let ok_v = nm.update(&ws.q, &ws.qold, &mut ws.qd, &mut ws.qdd);
+        if !ok_t {
+            let i = ws.a.iter().position(|x| !x.is_finite()).unwrap_or(0);
+            return Err(AnalysisError::NonFinite { step, time_s: t, what: format!("track DOF {} (node {})", i, i / crate::track::DOF_PER_NODE) });
+        }
+        if !ok_v {
+            let i = ws.qdd.iter().position(|x| !x.is_finite()).unwrap_or(0);
+            return Err(AnalysisError::NonFinite { step, time_s: t, what: format!("vehicle DOF {}", i) });
+        }
+        self.step = step;
+        Ok(iters)
+    }
+
+    pub fn view(&self, iters: usize) -> StepView<'_> {
+        let ws = &self.ws;
+        StepView {
+            step: self.step,
+            time_s: self.time_s(),
+            u: &ws.u,
+            v: &ws.v,
+            a: &ws.a,
+            q: &ws.q,
+            qd: &ws.qd,
+            qdd: &ws.qdd,
+            wheel_x_m: &ws.wx,
+            contact_force_n: &ws.p,
+            rail_contact_m: &ws.rail_c,
+            irregularity_m: &ws.z0,
+            contact_iterations: iters,
+        }
+    }
+
+    /// Run all steps, reporting each to the observer. `stop` is polled every step.
+    pub fn run(&mut self, obs: &mut dyn Observer, stop: &AtomicBool, progress: &mut dyn FnMut(usize)) -> Result<(), AnalysisError> {
+        while self.step < self.cfg.steps {
+            if stop.load(Ordering::Relaxed) {
+                return Err(AnalysisError::Interrupted { step: self.step, time_s: self.time_s() });
+            }
+            let it = self.step()?;
+            obs.observe(&self.view(it));
+            if self.step % 256 == 0 {
+                progress(self.step);
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Gaussian elimination with partial pivoting, in place (small dense systems).
+fn solve_dense(a: &mut [f64], b: &mut [f64], n: usize) {
+    for c in 0..n {
+        let mut piv = c;
+        for r in c + 1..n {
+            if a[r * n + c].abs() > a[piv * n + c].abs() {
+                piv = r;
+            }
+        }
+        if piv != c {
+            for k in 0..n {
+                a.swap(c * n + k, piv * n + k);
+            }
+            b.swap(c, piv);
+        }
+        let d = a[c * n + c];
+        for r in c + 1..n {
+            let f = a[r * n + c] / d;
+            if f != 0.0 {
+                for k in c..n {
+                    a[r * n + k] -= f * a[c * n + k];
+                }
+                b[r] -= f * b[c];
+            }
+        }
+    }
+    for c in (0..n).rev() {
+        let mut s = b[c];
+        for k in c + 1..n {
+            s -= a[c * n + k] * b[k];
+        }
+        b[c] = s / a[c * n + c];
+    }
+}

@@ -1,0 +1,6 @@
+//! Analysis: the static state, Newmark time integration, contact iteration.
+pub mod band;
+pub mod coupled;
+pub mod linalg;
+pub mod newmark;
+pub use coupled::{AnalysisError, CoupledModel, Observer, RunConfig, Simulation, StaticState, StepView};

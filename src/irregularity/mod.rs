@@ -1,0 +1,7 @@
+//! Track irregularity: spectra (German, Sato, tables), random samples, profiles.
+pub mod profile;
+pub mod spectra;
+pub mod synthesis;
+pub use profile::Profile;
+pub use spectra::{Band, Spectrum};
+pub use synthesis::{generate, welch_psd, Method, Sample, SampleSpec};

@@ -1,0 +1,147 @@
+//! Random profile samples from a sum of band-limited spectra.
+//!
+//! Both methods place the components on a uniform wavenumber grid
+//! Omega_k = k dOmega with dOmega = 2 pi / (N dx) and N >= 2 L / dx, so the sample
+//! repeats only after N dx >= 2 L: never within the sampled length L. The sum over the
+//! grid is evaluated exactly by one inverse real FFT of length N (the trigonometric
+//! series and its FFT evaluation are the same sum):
+//! - `Series`: deterministic amplitudes sqrt(2 S dOmega), phases uniform on [0, 2 pi);
+//! - `Ifft`: complex Gaussian coefficients with E|c|^2 = 2 S dOmega (Rayleigh amplitudes),
+//!   the spectral representation of a Gaussian process.
+//! Random numbers come from ChaCha8 seeded with the scenario's seed, drawn bin by bin
+//! in increasing wavenumber: the same seed gives the same profile on every machine.
+
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::StandardNormal;
+use realfft::RealFftPlanner;
+
+use super::spectra::Band;
+use crate::units::Wavenumber;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Method {
+    Series,
+    Ifft,
+}
+
+#[derive(Clone, Debug)]
+pub struct SampleSpec {
+    pub length_m: f64,
+    pub dx_m: f64,
+    pub seed: u64,
+    pub method: Method,
+    pub taper_m: f64,
+}
+
+/// A sampled profile and its per-band parts.
+#[derive(Clone, Debug)]
+pub struct Sample {
+    pub dx_m: f64,
+    pub z_m: Vec<f64>,
+    /// The same sample split by band (same random draws), for plots like Fig. 8.
+    pub parts: Vec<Vec<f64>>,
+}
+
+pub fn generate(bands: &[Band], spec: &SampleSpec) -> Sample {
+    let n_pts = (spec.length_m / spec.dx_m).round() as usize + 1;
+    let mut nfft = 2 * n_pts;
+    if nfft % 2 == 1 {
+        nfft += 1;
+    }
+    let domega = 2.0 * std::f64::consts::PI / (nfft as f64 * spec.dx_m);
+    let nbins = nfft / 2 + 1;
+    let mut rng = ChaCha8Rng::seed_from_u64(spec.seed);
+    let mut planner = RealFftPlanner::<f64>::new();
+    let c2r = planner.plan_fft_inverse(nfft);
+    // One spectrum array per band (the draws are shared bin by bin, so the parts sum to
+    // the total exactly).
+    let mut specs: Vec<Vec<realfft::num_complex::Complex<f64>>> = (0..bands.len()).map(|_| c2r.make_input_vec()).collect();
+    for k in 1..nbins - 1 {
+        let w = Wavenumber(k as f64 * domega);
+        let (re, im): (f64, f64) = match spec.method {
+            Method::Series => {
+                let phi: f64 = rng.random::<f64>() * 2.0 * std::f64::consts::PI;
+                (2f64.sqrt() * phi.cos(), 2f64.sqrt() * phi.sin())
+            }
+            Method::Ifft => (rng.sample(StandardNormal), rng.sample(StandardNormal)),
+        };
+        for (b, band) in bands.iter().enumerate() {
+            if band.contains(w) {
+                let a = (band.spectrum.psd(w) * domega).sqrt();
+                // x[n] = 2 Re sum X_k e^{i 2 pi k n / N} for the c2r transform: X = c/2.
+                specs[b][k] = realfft::num_complex::Complex::new(0.5 * a * re, 0.5 * a * im);
+            }
+        }
+    }
+    let mut parts = Vec::with_capacity(bands.len());
+    let mut out = c2r.make_output_vec();
+    for s in specs.iter_mut() {
+        c2r.process(s, &mut out).expect("fft sizes are consistent");
+        let mut z: Vec<f64> = out[..n_pts].to_vec();
+        let mean = z.iter().sum::<f64>() / n_pts as f64;
+        for v in z.iter_mut() {
+            *v -= mean;
+        }
+        taper(&mut z, spec.dx_m, spec.taper_m);
+        parts.push(z);
+    }
+    let mut z = vec![0.0; n_pts];
+    for p in &parts {
+        for (a, b) in z.iter_mut().zip(p) {
+            *a += b;
+        }
+    }
+    Sample { dx_m: spec.dx_m, z_m: z, parts }
+}
+
+/// Cosine taper over `taper_m` at each end.
+pub fn taper(z: &mut [f64], dx: f64, taper_m: f64) {
+    if taper_m <= 0.0 {
+        return;
+    }
+    let nt = ((taper_m / dx).round() as usize).min(z.len() / 2);
+    for i in 0..nt {
+        let w = 0.5 * (1.0 - (std::f64::consts::PI * i as f64 / nt as f64).cos());
+        z[i] *= w;
+        let j = z.len() - 1 - i;
+        z[j] *= w;
+    }
+}
+
+/// Welch estimate of the one-sided PSD in m^2/(rad/m): Hann windows of `seg` samples,
+/// 50 % overlap. Returns (wavenumbers, psd).
+pub fn welch_psd(z: &[f64], dx: f64, seg: usize) -> (Vec<Wavenumber>, Vec<f64>) {
+    let mut planner = RealFftPlanner::<f64>::new();
+    let r2c = planner.plan_fft_forward(seg);
+    let win: Vec<f64> = (0..seg).map(|i| 0.5 * (1.0 - (2.0 * std::f64::consts::PI * i as f64 / seg as f64).cos())).collect();
+    let u: f64 = win.iter().map(|w| w * w).sum();
+    let mut acc = vec![0.0; seg / 2 + 1];
+    let mut inp = r2c.make_input_vec();
+    let mut out = r2c.make_output_vec();
+    let mut count = 0;
+    let mut start = 0;
+    while start + seg <= z.len() {
+        let mean = z[start..start + seg].iter().sum::<f64>() / seg as f64;
+        for i in 0..seg {
+            inp[i] = (z[start + i] - mean) * win[i];
+        }
+        r2c.process(&mut inp, &mut out).expect("fft sizes are consistent");
+        for (a, c) in acc.iter_mut().zip(&out) {
+            *a += c.norm_sqr();
+        }
+        count += 1;
+        start += seg / 2;
+    }
+    let df_cyc = 1.0 / (seg as f64 * dx);
+    let mut w = Vec::with_capacity(acc.len());
+    let mut s = Vec::with_capacity(acc.len());
+    for (k, a) in acc.iter().enumerate() {
+        // One-sided PSD per cycles/m: 2 |X|^2 dx / U; per rad/m divide by 2 pi.
+        let scale = if k == 0 || k == seg / 2 { 1.0 } else { 2.0 };
+        let g = scale * a / count.max(1) as f64 * dx / u;
+        w.push(Wavenumber(2.0 * std::f64::consts::PI * k as f64 * df_cyc));
+        s.push(g / (2.0 * std::f64::consts::PI));
+    }
+    (w, s)
+}

@@ -1,0 +1,15 @@
+//! trackdyn: vertical train – slab track – tunnel coupled dynamics.
+//!
+//! Layers: [`scenario`] (plain data, validated) -> [`track`] and [`vehicle`] (models and
+//! matrices) -> [`analysis`] (static state, time integration, contact) -> [`record`]
+//! (maxima, time series, summaries).
+pub mod analysis;
+pub mod contact;
+pub mod irregularity;
+pub mod track;
+pub mod units;
+pub mod record;
+pub mod run;
+pub mod scenario;
+pub mod output;
+pub mod vehicle;

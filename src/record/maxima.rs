@@ -1,0 +1,290 @@
+//! Maxima of the paper's Table 5 quantities over the evaluation window.
+
+use serde::Serialize;
+
+use crate::analysis::{Observer, StepView};
+use crate::track::{beam, fastener, mat, TrackModel, RAIL, SLAB, TUNNEL};
+use crate::vehicle::{Consist, DofRole};
+
+/// Table 5 maxima, in the units of the key names. Displacements positive downward,
+/// positive moments sag, fastener tension is the uplift force as a positive magnitude.
+#[derive(Clone, Debug, Default, Serialize, serde::Deserialize, PartialEq)]
+pub struct Maxima {
+    pub wheelset_acceleration_m_s2: f64,
+    pub bogie_acceleration_m_s2: f64,
+    pub car_body_acceleration_m_s2: f64,
+    pub wheel_rail_force_kn: f64,
+    pub rail_displacement_mm: f64,
+    pub rail_acceleration_m_s2: f64,
+    pub slab_acceleration_m_s2: f64,
+    pub tunnel_acceleration_m_s2: f64,
+    pub tunnel_vibration_level_db: f64,
+    pub rail_positive_moment_kn_m: f64,
+    pub rail_negative_moment_kn_m: f64,
+    pub fastener_compression_kn: f64,
+    pub fastener_tension_kn: f64,
+    pub slab_positive_moment_kn_m_per_m: f64,
+    pub slab_negative_moment_kn_m_per_m: f64,
+    pub mat_compressive_stress_mpa: f64,
+    pub mat_compression_mm: f64,
+}
+
+/// Reference acceleration of the vibration level, 1e-6 m/s^2.
+pub const A0_M_S2: f64 = 1e-6;
+
+pub fn vibration_level_db(a_max: f64) -> f64 {
+    20.0 * (a_max / A0_M_S2).log10()
+}
+
+/// Per-node envelopes along the track (SI), for the along-track plots.
+#[derive(Clone, Debug)]
+pub struct Envelope {
+    pub rail_displacement: Vec<f64>,
+    pub rail_acceleration: Vec<f64>,
+    pub slab_moment_max: Vec<f64>,
+    pub slab_moment_min: Vec<f64>,
+    pub fastener_compression: Vec<f64>,
+    pub fastener_tension: Vec<f64>,
+    pub mat_stress: Vec<f64>,
+    pub tunnel_acceleration: Vec<f64>,
+}
+
+/// Contact-loss statistics.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct ContactLoss {
+    pub events: usize,
+    pub duration_s: f64,
+    /// 1-based wheel with the longest total loss (0: none).
+    pub worst_wheel: usize,
+}
+
+pub struct MaximaRecorder<'a> {
+    track: &'a TrackModel,
+    consist: &'a Consist,
+    nodes: std::ops::Range<usize>,
+    window: (f64, f64),
+    dt: f64,
+    // SI running maxima
+    m: [f64; 16],
+    pub envelope: Envelope,
+    moments: Vec<f64>,
+    in_contact: Vec<bool>,
+    loss_time: Vec<f64>,
+    pub loss: ContactLoss,
+}
+
+// indices into m
+const WS: usize = 0;
+const BG: usize = 1;
+const CB: usize = 2;
+const FW: usize = 3;
+const RD: usize = 4;
+const RA: usize = 5;
+const SA: usize = 6;
+const TA: usize = 7;
+const RMP: usize = 8;
+const RMN: usize = 9;
+const FC: usize = 10;
+const FT: usize = 11;
+const SMP: usize = 12;
+const SMN: usize = 13;
+const MS: usize = 14;
+const MC: usize = 15;
+
+impl<'a> MaximaRecorder<'a> {
+    pub fn new(track: &'a TrackModel, consist: &'a Consist, window: (f64, f64), dt: f64) -> Self {
+        let nodes = track.nodes_in(window.0, window.1);
+        let nn = track.n_nodes;
+        let nw = consist.count * consist.vehicle.wheels.len();
+        MaximaRecorder {
+            track,
+            consist,
+            nodes,
+            window,
+            dt,
+            m: [0.0; 16],
+            envelope: Envelope {
+                rail_displacement: vec![0.0; nn],
+                rail_acceleration: vec![0.0; nn],
+                slab_moment_max: vec![0.0; nn],
+                slab_moment_min: vec![0.0; nn],
+                fastener_compression: vec![0.0; nn],
+                fastener_tension: vec![0.0; nn],
+                mat_stress: vec![0.0; nn],
+                tunnel_acceleration: vec![0.0; nn],
+            },
+            moments: vec![0.0; nn],
+            in_contact: vec![true; nw],
+            loss_time: vec![0.0; nw],
+            loss: ContactLoss::default(),
+        }
+    }
+
+    fn inside(&self, x: f64) -> bool {
+        x >= self.window.0 && x <= self.window.1
+    }
+
+    pub fn maxima(&self) -> Maxima {
+        let m = &self.m;
+        Maxima {
+            wheelset_acceleration_m_s2: m[WS],
+            bogie_acceleration_m_s2: m[BG],
+            car_body_acceleration_m_s2: m[CB],
+            wheel_rail_force_kn: m[FW] / 1e3,
+            rail_displacement_mm: m[RD] * 1e3,
+            rail_acceleration_m_s2: m[RA],
+            slab_acceleration_m_s2: m[SA],
+            tunnel_acceleration_m_s2: m[TA],
+            tunnel_vibration_level_db: if m[TA] > 0.0 { vibration_level_db(m[TA]) } else { f64::NEG_INFINITY },
+            rail_positive_moment_kn_m: m[RMP] / 1e3,
+            rail_negative_moment_kn_m: m[RMN] / 1e3,
+            fastener_compression_kn: m[FC] / 1e3,
+            fastener_tension_kn: m[FT] / 1e3,
+            slab_positive_moment_kn_m_per_m: m[SMP] / 1e3 / self.track.spec.slab_width_m,
+            slab_negative_moment_kn_m_per_m: m[SMN] / 1e3 / self.track.spec.slab_width_m,
+            mat_compressive_stress_mpa: m[MS] / 1e6,
+            mat_compression_mm: m[MC] * 1e3,
+        }
+    }
+}
+
+#[inline]
+fn up(m: &mut f64, v: f64) {
+    if v > *m {
+        *m = v;
+    }
+}
+
+impl Observer for MaximaRecorder<'_> {
+    fn observe(&mut self, s: &StepView<'_>) {
+        let tr = self.track;
+        let (u, v, a) = (s.u, s.v, s.a);
+        let d = crate::track::DOF_PER_NODE;
+        let h = tr.h;
+        // Vehicles: while the car-body centre is inside the window; wheels while the
+        // wheel is inside.
+        let veh = &self.consist.vehicle;
+        let nvd = veh.ndof();
+        let nwv = veh.wheels.len();
+        for vi in 0..self.consist.count {
+            let o = vi * nvd;
+            // Car centre = mean of its wheel positions (symmetric car).
+            let xc: f64 = (0..nwv).map(|w| s.wheel_x_m[vi * nwv + w]).sum::<f64>() / nwv as f64;
+            if self.inside(xc) {
+                for (i, role) in veh.roles.iter().enumerate() {
+                    let acc = s.qdd[o + i].abs();
+                    match role {
+                        DofRole::CarBodyBounce => up(&mut self.m[CB], acc),
+                        DofRole::BogieBounce => up(&mut self.m[BG], acc),
+                        DofRole::Wheelset => up(&mut self.m[WS], acc),
+                        _ => {}
+                    }
+                }
+            }
+        }
+        for j in 0..s.wheel_x_m.len() {
+            let p = s.contact_force_n[j];
+            if self.inside(s.wheel_x_m[j]) {
+                up(&mut self.m[FW], p);
+                up(&mut self.m[RD], s.rail_contact_m[j]);
+            }
+            let c = p > 0.0;
+            if !c {
+                self.loss_time[j] += self.dt;
+                if self.in_contact[j] {
+                    self.loss.events += 1;
+                }
+            }
+            self.in_contact[j] = c;
+        }
+        // Rail moments at nodes: Hermite average, plus the exact interior correction of
+        // the elements that carry a wheel.
+        let nodes = self.nodes.clone();
+        let lo = nodes.start.saturating_sub(1);
+        let hi = (nodes.end + 1).min(tr.n_nodes);
+        for i in lo..hi {
+            self.moments[i] = tr.nodal_moment(u, i, RAIL);
+        }
+        let ne = tr.n_nodes - 1;
+        for j in 0..s.wheel_x_m.len() {
+            let (e, xi) = tr.locate(s.wheel_x_m[j]);
+            let p = s.contact_force_n[j];
+            let aj = xi * h;
+            for (node, xloc) in [(e, 0.0), (e + 1, h)] {
+                if node >= lo && node < hi {
+                    let cnt = if node == 0 || node == ne { 1.0 } else { 2.0 };
+                    self.moments[node] += beam::fixed_fixed_moment(h, aj, p, xloc) / cnt;
+                }
+            }
+            // Moment under the wheel.
+            if self.inside(s.wheel_x_m[j]) {
+                let mut mw = beam::moment_hermite(tr.spec.rail.ei, h, xi, &tr.beam_values(u, e, RAIL));
+                for k in 0..s.wheel_x_m.len() {
+                    let (ek, xik) = tr.locate(s.wheel_x_m[k]);
+                    if ek == e {
+                        mw += beam::fixed_fixed_moment(h, xik * h, s.contact_force_n[k], aj);
+                    }
+                }
+                up(&mut self.m[RMP], mw);
+                up(&mut self.m[RMN], -mw);
+            }
+        }
+        let kf = tr.spec.fastener.stiffness_n_per_m;
+        let cf = tr.spec.fastener.damping_n_s_per_m;
+        let env = &mut self.envelope;
+        for i in nodes.clone() {
+            let b = i * d;
+            let mr = self.moments[i];
+            up(&mut self.m[RMP], mr);
+            up(&mut self.m[RMN], -mr);
+            let wr = u[b + RAIL];
+            up(&mut self.m[RD], wr);
+            up(&mut env.rail_displacement[i], wr);
+            let ar = a[b + RAIL].abs();
+            up(&mut self.m[RA], ar);
+            up(&mut env.rail_acceleration[i], ar);
+            up(&mut self.m[SA], a[b + SLAB].abs());
+            let at = a[b + TUNNEL].abs();
+            up(&mut self.m[TA], at);
+            up(&mut env.tunnel_acceleration[i], at);
+            let ms = tr.nodal_moment(u, i, SLAB);
+            up(&mut self.m[SMP], ms);
+            up(&mut self.m[SMN], -ms);
+            up(&mut env.slab_moment_max[i], ms);
+            up(&mut env.slab_moment_min[i], -ms);
+            let comp = u[b + SLAB] - u[b + TUNNEL];
+            let rate = v[b + SLAB] - v[b + TUNNEL];
+            let st = mat::stress(tr.node_zone(i), comp, rate);
+            up(&mut self.m[MS], st);
+            up(&mut env.mat_stress[i], st);
+            up(&mut self.m[MC], comp);
+        }
+        if tr.spec.fastener.model == crate::track::FastenerModel::Discrete {
+            for &i in &tr.fastener_nodes {
+                if i < nodes.start || i >= nodes.end {
+                    continue;
+                }
+                let b = i * d;
+                let f = fastener::force(kf, cf, u[b + RAIL], u[b + SLAB], v[b + RAIL], v[b + SLAB]);
+                up(&mut self.m[FC], f);
+                up(&mut self.m[FT], -f);
+                up(&mut env.fastener_compression[i], f);
+                up(&mut env.fastener_tension[i], -f);
+            }
+        }
+    }
+}
+
+impl MaximaRecorder<'_> {
+    pub fn finish_loss(&mut self) {
+        let (mut worst, mut wt) = (0, 0.0);
+        for (j, &t) in self.loss_time.iter().enumerate() {
+            if t > wt {
+                wt = t;
+                worst = j + 1;
+            }
+        }
+        self.loss.duration_s = self.loss_time.iter().sum();
+        self.loss.worst_wheel = worst;
+    }
+}

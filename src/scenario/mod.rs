@@ -1,0 +1,576 @@
+//! Scenario files: plain data, defaults from ../shared/reference/MODEL.md (the paper's
+//! Tables 1 and 2 and the pinned gaps), validated before anything is allocated.
+//!
+//! Units are in the key names. Every key has a default; a scenario file only states
+//! what differs. Unknown keys are errors.
+
+pub mod embedded;
+pub mod validate;
+
+use serde::{Deserialize, Serialize};
+
+pub use validate::{validate, Finding, Severity};
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Scenario {
+    pub name: String,
+    pub description: String,
+    pub vehicle: VehicleSection,
+    pub consist: ConsistSection,
+    pub track: TrackSection,
+    pub contact: ContactSection,
+    pub irregularity: IrregularitySection,
+    pub run: RunSection,
+    pub evaluation: EvaluationSection,
+    pub output: OutputSection,
+}
+
+impl Default for Scenario {
+    fn default() -> Self {
+        Scenario {
+            name: "custom".into(),
+            description: String::new(),
+            vehicle: Default::default(),
+            consist: Default::default(),
+            track: Default::default(),
+            contact: Default::default(),
+            irregularity: Default::default(),
+            run: Default::default(),
+            evaluation: Default::default(),
+            output: Default::default(),
+        }
+    }
+}
+
+/// The 10-DOF vehicle, half-vehicle values (one rail).
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct VehicleSection {
+    pub car_body_mass_kg: f64,
+    pub car_body_pitch_inertia_kg_m2: f64,
+    pub bogie_mass_kg: f64,
+    pub bogie_pitch_inertia_kg_m2: f64,
+    pub wheelset_mass_kg: f64,
+    pub primary_stiffness_n_per_m: f64,
+    pub primary_damping_n_s_per_m: f64,
+    pub secondary_stiffness_n_per_m: f64,
+    pub secondary_damping_n_s_per_m: f64,
+    pub wheelbase_m: f64,
+    pub bogie_centre_distance_m: f64,
+}
+
+impl Default for VehicleSection {
+    fn default() -> Self {
+        VehicleSection {
+            car_body_mass_kg: 21200.0,
+            car_body_pitch_inertia_kg_m2: 685000.0,
+            bogie_mass_kg: 1700.0,
+            bogie_pitch_inertia_kg_m2: 1800.0,
+            wheelset_mass_kg: 1100.0,
+            primary_stiffness_n_per_m: 1.04e6,
+            primary_damping_n_s_per_m: 3.5e4,
+            secondary_stiffness_n_per_m: 4.0e5,
+            secondary_damping_n_s_per_m: 3.5e4,
+            wheelbase_m: 2.5,
+            bogie_centre_distance_m: 17.375,
+        }
+    }
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ConsistSection {
+    pub vehicles: usize,
+    pub car_length_m: f64,
+}
+
+impl Default for ConsistSection {
+    fn default() -> Self {
+        ConsistSection { vehicles: 1, car_length_m: 25.0 }
+    }
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TrackSection {
+    pub length_m: f64,
+    pub element_size_m: f64,
+    pub rail: RailSection,
+    pub fastener: FastenerSection,
+    pub slab: SlabSection,
+    pub mat: MatSection,
+    pub tunnel: TunnelSection,
+    pub foundation: FoundationSection,
+}
+
+impl Default for TrackSection {
+    fn default() -> Self {
+        TrackSection {
+            length_m: 200.0,
+            element_size_m: 0.15625,
+            rail: Default::default(),
+            fastener: Default::default(),
+            slab: Default::default(),
+            mat: Default::default(),
+            tunnel: Default::default(),
+            foundation: Default::default(),
+        }
+    }
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RailSection {
+    pub area_cm2: f64,
+    pub second_moment_cm4: f64,
+    pub youngs_modulus_gpa: f64,
+    pub density_kg_m3: f64,
+}
+
+impl Default for RailSection {
+    fn default() -> Self {
+        RailSection { area_cm2: 77.45, second_moment_cm4: 3217.0, youngs_modulus_gpa: 210.0, density_kg_m3: 7800.0 }
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum FastenerModelKey {
+    Discrete,
+    Smeared,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FastenerSection {
+    pub spacing_m: f64,
+    pub first_position_m: f64,
+    pub stiffness_kn_per_mm: f64,
+    pub damping_kn_s_per_m: f64,
+    pub model: FastenerModelKey,
+}
+
+impl Default for FastenerSection {
+    fn default() -> Self {
+        FastenerSection { spacing_m: 0.625, first_position_m: 0.0, stiffness_kn_per_mm: 30.0, damping_kn_s_per_m: 20.0, model: FastenerModelKey::Discrete }
+    }
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SlabSection {
+    pub width_m: f64,
+    pub thickness_m: f64,
+    pub youngs_modulus_gpa: f64,
+    pub density_kg_m3: f64,
+}
+
+impl Default for SlabSection {
+    fn default() -> Self {
+        SlabSection { width_m: 1.2, thickness_m: 0.19, youngs_modulus_gpa: 36.0, density_kg_m3: 2500.0 }
+    }
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MatSection {
+    /// Default damping per unit area for zones that do not set their own.
+    pub damping_n_s_per_m3: f64,
+    pub zones: Vec<MatZoneSection>,
+}
+
+impl Default for MatSection {
+    fn default() -> Self {
+        MatSection { damping_n_s_per_m3: 3.5e4, zones: vec![MatZoneSection { start_m: 0.0, end_m: None, stiffness_n_per_mm3: 0.04, damping_n_s_per_m3: None }] }
+    }
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MatZoneSection {
+    pub start_m: f64,
+    /// Omitted: to the end of the track.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub end_m: Option<f64>,
+    pub stiffness_n_per_mm3: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub damping_n_s_per_m3: Option<f64>,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TunnelSection {
+    pub area_m2: f64,
+    pub second_moment_m4: f64,
+    pub youngs_modulus_gpa: f64,
+    pub density_kg_m3: f64,
+}
+
+impl Default for TunnelSection {
+    fn default() -> Self {
+        TunnelSection { area_m2: 6.5, second_moment_m4: 125.0, youngs_modulus_gpa: 34.5, density_kg_m3: 2500.0 }
+    }
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FoundationSection {
+    pub stiffness_n_per_m2: f64,
+    pub damping_n_s_per_m2: f64,
+}
+
+impl Default for FoundationSection {
+    fn default() -> Self {
+        FoundationSection { stiffness_n_per_m2: 6.0e6, damping_n_s_per_m2: 6.0e4 }
+    }
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ContactSection {
+    /// G in m/N^(2/3); when omitted it follows from the wheel radius and tread.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub constant_m_per_n2_3: Option<f64>,
+    pub wheel_radius_m: f64,
+    pub tread: crate::contact::Tread,
+}
+
+impl Default for ContactSection {
+    fn default() -> Self {
+        ContactSection { constant_m_per_n2_3: None, wheel_radius_m: 0.43, tread: crate::contact::Tread::Conical }
+    }
+}
+
+/// One spectrum of a random irregularity, with its wavelength band.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, tag = "kind", rename_all = "kebab-case")]
+pub enum SpectrumSection {
+    /// German vertical profile, low interference (Av = 4.032e-7 m rad).
+    GermanLow {
+        #[serde(default = "d_german_min")]
+        min_wavelength_m: f64,
+        #[serde(default = "d_german_max")]
+        max_wavelength_m: f64,
+    },
+    /// German vertical profile, high interference (Av = 1.080e-6 m rad).
+    GermanHigh {
+        #[serde(default = "d_german_min")]
+        min_wavelength_m: f64,
+        #[serde(default = "d_german_max")]
+        max_wavelength_m: f64,
+    },
+    /// Sato short-wave spectrum S = A / Omega^3.
+    Sato {
+        #[serde(default = "d_sato_a")]
+        a: f64,
+        #[serde(default = "d_sato_min")]
+        min_wavelength_m: f64,
+        #[serde(default = "d_sato_max")]
+        max_wavelength_m: f64,
+    },
+    /// A table file: header names the columns, `wavenumber_rad_per_m` or `wavelength_m`,
+    /// and `psd_m2_per_rad_per_m`; interpolated log-log.
+    Table {
+        file: String,
+        min_wavelength_m: f64,
+        max_wavelength_m: f64,
+    },
+}
+fn d_german_min() -> f64 {
+    1.0
+}
+fn d_german_max() -> f64 {
+    80.0
+}
+fn d_sato_a() -> f64 {
+    3.15e-7
+}
+fn d_sato_min() -> f64 {
+    0.01
+}
+fn d_sato_max() -> f64 {
+    1.0
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SynthesisMethod {
+    Series,
+    Ifft,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, tag = "kind", rename_all = "kebab-case")]
+pub enum IrregularitySection {
+    /// Smooth track.
+    None,
+    /// z0 = amplitude cos(2 pi x / wavelength).
+    Harmonic { amplitude_mm: f64, wavelength_m: f64 },
+    /// A CSV file with columns x_m,z_m (uniform spacing; z positive = dip).
+    Profile { file: String },
+    /// A random sample of the sum of the listed spectra.
+    Random {
+        #[serde(default = "d_spectra")]
+        spectra: Vec<SpectrumSection>,
+        #[serde(default = "d_seed")]
+        seed: u64,
+        #[serde(default = "d_method")]
+        method: SynthesisMethod,
+        /// Sample spacing of the profile; at most the shortest wavelength / 8.
+        #[serde(default = "d_dx")]
+        sample_spacing_m: f64,
+        /// Length of the cosine taper at each end of the profile.
+        #[serde(default = "d_taper")]
+        taper_m: f64,
+    },
+}
+fn d_spectra() -> Vec<SpectrumSection> {
+    vec![
+        SpectrumSection::GermanLow { min_wavelength_m: 1.0, max_wavelength_m: 80.0 },
+        SpectrumSection::Sato { a: 3.15e-7, min_wavelength_m: 0.01, max_wavelength_m: 1.0 },
+    ]
+}
+fn d_seed() -> u64 {
+    2014
+}
+fn d_method() -> SynthesisMethod {
+    SynthesisMethod::Series
+}
+fn d_dx() -> f64 {
+    0.00125
+}
+fn d_taper() -> f64 {
+    5.0
+}
+
+impl Default for IrregularitySection {
+    fn default() -> Self {
+        IrregularitySection::Random { spectra: d_spectra(), seed: d_seed(), method: d_method(), sample_spacing_m: d_dx(), taper_m: d_taper() }
+    }
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RunSection {
+    pub speed_km_h: f64,
+    pub time_step_s: f64,
+    /// Position of the leading vehicle's car-body centre at t = 0.
+    pub start_position_m: f64,
+    /// Distance the train travels.
+    pub run_distance_m: f64,
+    /// Convergence of the contact forces: max |dP| / static wheel load.
+    pub contact_tolerance: f64,
+    pub contact_max_iterations: usize,
+    /// Convergence of the static state, same measure.
+    pub static_tolerance: f64,
+}
+
+impl Default for RunSection {
+    fn default() -> Self {
+        RunSection {
+            speed_km_h: 300.0,
+            time_step_s: 2.0e-5,
+            start_position_m: 40.0,
+            run_distance_m: 110.0,
+            contact_tolerance: 1e-10,
+            contact_max_iterations: 50,
+            static_tolerance: 1e-10,
+        }
+    }
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct EvaluationSection {
+    pub window_start_m: f64,
+    pub window_end_m: f64,
+}
+
+impl Default for EvaluationSection {
+    fn default() -> Self {
+        EvaluationSection { window_start_m: 60.0, window_end_m: 140.0 }
+    }
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct OutputSection {
+    pub observation_points_m: Vec<f64>,
+    pub timeseries: bool,
+    /// Write every n-th step to timeseries.csv.
+    pub timeseries_every_steps: usize,
+    /// Write the envelope of the maxima along the track (envelope.csv).
+    pub envelopes: bool,
+}
+
+impl Default for OutputSection {
+    fn default() -> Self {
+        OutputSection { observation_points_m: vec![100.0], timeseries: true, timeseries_every_steps: 2, envelopes: true }
+    }
+}
+
+/// A problem reading a scenario.
+#[derive(Debug, thiserror::Error)]
+pub enum ScenarioError {
+    #[error("{0}")]
+    Parse(String),
+    #[error("unknown scenario '{0}': not a file and not an embedded scenario (see `trackdyn scenarios`)")]
+    Unknown(String),
+    #[error("cannot read {path}: {err}")]
+    Io { path: String, err: std::io::Error },
+    #[error("--set {0}: expected dotted.key=value")]
+    BadSet(String),
+    #[error("invalid scenario:\n{0}")]
+    Invalid(String),
+}
+
+/// Parse scenario text, apply `key=value` overrides, and deserialize with the path of
+/// any offending key in the message.
+pub fn parse(text: &str, origin: &str, sets: &[String]) -> Result<Scenario, ScenarioError> {
+    let mut table: toml::Table = text
+        .parse()
+        .map_err(|e: toml::de::Error| ScenarioError::Parse(format!("{origin}: {}", one_line(&e.to_string()))))?;
+    for s in sets {
+        let (k, v) = s.split_once('=').ok_or_else(|| ScenarioError::BadSet(s.clone()))?;
+        let value: toml::Value = match format!("x = {v}").parse::<toml::Table>() {
+            Ok(mut t) => t.remove("x").unwrap_or(toml::Value::String(v.to_string())),
+            Err(_) => toml::Value::String(v.to_string()),
+        };
+        set_path(&mut table, k.trim(), value).map_err(|_| ScenarioError::BadSet(s.clone()))?;
+    }
+    let text2 = if sets.is_empty() { text.to_string() } else { toml::to_string(&table).map_err(|e| ScenarioError::Parse(e.to_string()))? };
+    let de = toml::Deserializer::parse(&text2).map_err(|e| ScenarioError::Parse(format!("{origin}: {}", one_line(&e.to_string()))))?;
+    let sc: Scenario = serde_path_to_error::deserialize(de).map_err(|e| {
+        let path = e.path().to_string();
+        let inner = one_line(&e.into_inner().to_string());
+        ScenarioError::Parse(format!("{origin}: {path}: {inner}"))
+    })?;
+    Ok(sc)
+}
+
+fn one_line(s: &str) -> String {
+    // toml's messages span several lines (with a caret under the column); keep them on
+    // one line: "TOML parse error at line 3, column 5 | ... | message".
+    s.lines().map(str::trim).filter(|l| !l.is_empty() && *l != "|").collect::<Vec<_>>().join(" ")
+}
+
+fn set_path(t: &mut toml::Table, key: &str, value: toml::Value) -> Result<(), ()> {
+    let mut parts = key.split('.').peekable();
+    let mut cur = t;
+    while let Some(p) = parts.next() {
+        if p.is_empty() {
+            return Err(());
+        }
+        if parts.peek().is_none() {
+            cur.insert(p.to_string(), value);
+            return Ok(());
+        }
+        let entry = cur.entry(p.to_string()).or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        cur = match entry {
+            toml::Value::Table(t) => t,
+            _ => return Err(()),
+        };
+    }
+    Err(())
+}
+
+/// Load a scenario by file path or embedded name.
+pub fn load(spec: Option<&str>, sets: &[String]) -> Result<(Scenario, std::path::PathBuf), ScenarioError> {
+    let spec = spec.unwrap_or(embedded::DEFAULT);
+    let path = std::path::Path::new(spec);
+    if path.exists() {
+        let text = std::fs::read_to_string(path).map_err(|err| ScenarioError::Io { path: spec.into(), err })?;
+        let dir = path.parent().map(|p| p.to_path_buf()).unwrap_or_default();
+        return Ok((parse(&text, spec, sets)?, dir));
+    }
+    match embedded::get(spec) {
+        Some(text) => Ok((parse(text, spec, sets)?, std::path::PathBuf::from("."))),
+        None => Err(ScenarioError::Unknown(spec.into())),
+    }
+}
+
+impl Scenario {
+    pub fn speed_m_s(&self) -> f64 {
+        self.run.speed_km_h / 3.6
+    }
+    pub fn steps(&self) -> usize {
+        (self.run.run_distance_m / self.speed_m_s() / self.run.time_step_s).round() as usize
+    }
+    /// Mat zones with the end of an open zone filled in.
+    pub fn zones(&self) -> Vec<crate::track::MatZone> {
+        let z = &self.track.mat.zones;
+        z.iter()
+            .map(|s| crate::track::MatZone {
+                start_m: s.start_m,
+                end_m: s.end_m.unwrap_or(self.track.length_m),
+                stiffness_n_per_m3: s.stiffness_n_per_mm3 * 1e9,
+                damping_n_s_per_m3: s.damping_n_s_per_m3.unwrap_or(self.track.mat.damping_n_s_per_m3),
+            })
+            .collect()
+    }
+    pub fn track_spec(&self) -> crate::track::TrackSpec {
+        use crate::track::*;
+        let t = &self.track;
+        let rail = BeamSection {
+            ei: t.rail.youngs_modulus_gpa * 1e9 * t.rail.second_moment_cm4 * 1e-8,
+            mass_per_m: t.rail.density_kg_m3 * t.rail.area_cm2 * 1e-4,
+        };
+        let slab = BeamSection {
+            ei: t.slab.youngs_modulus_gpa * 1e9 * t.slab.width_m * t.slab.thickness_m.powi(3) / 12.0,
+            mass_per_m: t.slab.density_kg_m3 * t.slab.width_m * t.slab.thickness_m,
+        };
+        let tunnel = BeamSection { ei: t.tunnel.youngs_modulus_gpa * 1e9 * t.tunnel.second_moment_m4, mass_per_m: t.tunnel.density_kg_m3 * t.tunnel.area_m2 };
+        TrackSpec {
+            length_m: t.length_m,
+            element_size_m: t.element_size_m,
+            rail,
+            slab,
+            tunnel,
+            slab_width_m: t.slab.width_m,
+            fastener: FastenerSpec {
+                spacing_m: t.fastener.spacing_m,
+                first_m: t.fastener.first_position_m,
+                stiffness_n_per_m: t.fastener.stiffness_kn_per_mm * 1e6,
+                damping_n_s_per_m: t.fastener.damping_kn_s_per_m * 1e3,
+                model: match t.fastener.model {
+                    FastenerModelKey::Discrete => FastenerModel::Discrete,
+                    FastenerModelKey::Smeared => FastenerModel::Smeared,
+                },
+            },
+            mat_zones: self.zones(),
+            foundation: Winkler { stiffness_n_per_m2: t.foundation.stiffness_n_per_m2, damping_n_s_per_m2: t.foundation.damping_n_s_per_m2 },
+            rigid_base: false,
+            constraints: vec![],
+        }
+    }
+    pub fn vehicle_params(&self) -> crate::vehicle::TenDofParams {
+        let v = &self.vehicle;
+        crate::vehicle::TenDofParams {
+            car_body_mass_kg: v.car_body_mass_kg,
+            car_body_pitch_inertia_kg_m2: v.car_body_pitch_inertia_kg_m2,
+            bogie_mass_kg: v.bogie_mass_kg,
+            bogie_pitch_inertia_kg_m2: v.bogie_pitch_inertia_kg_m2,
+            wheelset_mass_kg: v.wheelset_mass_kg,
+            primary_stiffness_n_per_m: v.primary_stiffness_n_per_m,
+            primary_damping_n_s_per_m: v.primary_damping_n_s_per_m,
+            secondary_stiffness_n_per_m: v.secondary_stiffness_n_per_m,
+            secondary_damping_n_s_per_m: v.secondary_damping_n_s_per_m,
+            wheelbase_m: v.wheelbase_m,
+            bogie_centre_distance_m: v.bogie_centre_distance_m,
+        }
+    }
+    pub fn hertz(&self) -> crate::contact::Hertz {
+        match self.contact.constant_m_per_n2_3 {
+            Some(g) => crate::contact::Hertz { g },
+            None => crate::contact::Hertz::from_radius(self.contact.tread, self.contact.wheel_radius_m),
+        }
+    }
+    /// Longitudinal extent of the train's wheels relative to the leading car centre.
+    pub fn wheel_extent(&self) -> (f64, f64) {
+        let lc = self.vehicle.bogie_centre_distance_m / 2.0;
+        let lt = self.vehicle.wheelbase_m / 2.0;
+        let rear = -lc - lt - (self.consist.vehicles.saturating_sub(1)) as f64 * self.consist.car_length_m;
+        (rear, lc + lt)
+    }
+}

@@ -1,0 +1,360 @@
+//! Validation of a whole scenario before anything is allocated. Every problem is
+//! reported, each as one line naming the dotted key, the value and what is allowed.
+
+use super::*;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Severity {
+    Error,
+    Warning,
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct Finding {
+    pub severity: Severity,
+    pub key: String,
+    pub value: String,
+    pub message: String,
+}
+
+impl std::fmt::Display for Finding {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let s = match self.severity {
+            Severity::Error => "error",
+            Severity::Warning => "warning",
+        };
+        write!(f, "{s}: {} = {}: {}", self.key, self.value, self.message)
+    }
+}
+
+struct V {
+    out: Vec<Finding>,
+}
+
+impl V {
+    fn err(&mut self, key: &str, value: impl std::fmt::Display, msg: impl Into<String>) {
+        self.out.push(Finding { severity: Severity::Error, key: key.into(), value: value.to_string(), message: msg.into() });
+    }
+    fn warn(&mut self, key: &str, value: impl std::fmt::Display, msg: impl Into<String>) {
+        self.out.push(Finding { severity: Severity::Warning, key: key.into(), value: value.to_string(), message: msg.into() });
+    }
+    fn finite(&mut self, key: &str, v: f64) -> bool {
+        if !v.is_finite() {
+            self.err(key, v, "must be a finite number");
+            false
+        } else {
+            true
+        }
+    }
+    fn pos(&mut self, key: &str, v: f64) {
+        if self.finite(key, v) && v <= 0.0 {
+            self.err(key, v, "must be > 0");
+        }
+    }
+    fn nonneg(&mut self, key: &str, v: f64) {
+        if self.finite(key, v) && v < 0.0 {
+            self.err(key, v, "must be >= 0");
+        }
+    }
+}
+
+/// Lowest of three estimates of the track's critical speed (m/s): the rail on its
+/// fasteners over a rigid slab, rail and slab on the softest mat over a rigid tunnel,
+/// and the whole track on the tunnel foundation; each v = (4 k EI / m^2)^(1/4) for a
+/// beam on a Winkler foundation (MODEL.md section 4). An estimate, documented as such.
+pub fn critical_speed_estimate(sc: &Scenario) -> f64 {
+    let ts = sc.track_spec();
+    let vcr = |k: f64, ei: f64, m: f64| (4.0 * k * ei / (m * m)).powf(0.25);
+    let kf = ts.fastener.stiffness_n_per_m / ts.fastener.spacing_m;
+    let kmat = ts.mat_zones.iter().map(|z| z.stiffness_n_per_m3).fold(f64::INFINITY, f64::min) * ts.slab_width_m;
+    let a = vcr(kf, ts.rail.ei, ts.rail.mass_per_m);
+    let b = vcr(kmat, ts.slab.ei + ts.rail.ei, ts.slab.mass_per_m + ts.rail.mass_per_m);
+    let c = vcr(ts.foundation.stiffness_n_per_m2, ts.tunnel.ei + ts.slab.ei + ts.rail.ei, ts.tunnel.mass_per_m + ts.slab.mass_per_m + ts.rail.mass_per_m);
+    a.min(b).min(c)
+}
+
+/// Shortest wavelength the scenario's irregularity contains.
+pub fn shortest_wavelength_m(sc: &Scenario) -> Option<f64> {
+    match &sc.irregularity {
+        IrregularitySection::None => None,
+        IrregularitySection::Harmonic { wavelength_m, .. } => Some(*wavelength_m),
+        IrregularitySection::Profile { .. } => None,
+        IrregularitySection::Random { spectra, .. } => spectra
+            .iter()
+            .map(|s| match s {
+                SpectrumSection::GermanLow { min_wavelength_m, .. }
+                | SpectrumSection::GermanHigh { min_wavelength_m, .. }
+                | SpectrumSection::Sato { min_wavelength_m, .. }
+                | SpectrumSection::Table { min_wavelength_m, .. } => *min_wavelength_m,
+            })
+            .reduce(f64::min),
+    }
+}
+
+/// Steps per passing period of a wavelength below which the time step is too coarse:
+/// at 8 steps a period Newmark's period error, (omega dt)^2 / 12, is 5 %.
+pub const STEPS_PER_WAVE: f64 = 8.0;
+
+pub fn validate(sc: &Scenario) -> Vec<Finding> {
+    let mut v = V { out: Vec::new() };
+    let ve = &sc.vehicle;
+    for (k, x) in [
+        ("vehicle.car_body_mass_kg", ve.car_body_mass_kg),
+        ("vehicle.car_body_pitch_inertia_kg_m2", ve.car_body_pitch_inertia_kg_m2),
+        ("vehicle.bogie_mass_kg", ve.bogie_mass_kg),
+        ("vehicle.bogie_pitch_inertia_kg_m2", ve.bogie_pitch_inertia_kg_m2),
+        ("vehicle.wheelset_mass_kg", ve.wheelset_mass_kg),
+        ("vehicle.primary_stiffness_n_per_m", ve.primary_stiffness_n_per_m),
+        ("vehicle.secondary_stiffness_n_per_m", ve.secondary_stiffness_n_per_m),
+        ("vehicle.wheelbase_m", ve.wheelbase_m),
+        ("vehicle.bogie_centre_distance_m", ve.bogie_centre_distance_m),
+    ] {
+        v.pos(k, x);
+    }
+    v.nonneg("vehicle.primary_damping_n_s_per_m", ve.primary_damping_n_s_per_m);
+    v.nonneg("vehicle.secondary_damping_n_s_per_m", ve.secondary_damping_n_s_per_m);
+    if ve.bogie_centre_distance_m.is_finite() && ve.wheelbase_m.is_finite() && ve.bogie_centre_distance_m <= ve.wheelbase_m {
+        v.err("vehicle.bogie_centre_distance_m", ve.bogie_centre_distance_m, format!("must exceed vehicle.wheelbase_m = {}", ve.wheelbase_m));
+    }
+    if sc.consist.vehicles == 0 || sc.consist.vehicles > 16 {
+        v.err("consist.vehicles", sc.consist.vehicles, "must be 1 to 16");
+    }
+    v.pos("consist.car_length_m", sc.consist.car_length_m);
+    if sc.consist.vehicles > 1 && sc.consist.car_length_m < ve.bogie_centre_distance_m + ve.wheelbase_m {
+        v.err("consist.car_length_m", sc.consist.car_length_m, format!("must be at least the wheel spread of one car ({} m)", ve.bogie_centre_distance_m + ve.wheelbase_m));
+    }
+    let t = &sc.track;
+    v.pos("track.length_m", t.length_m);
+    v.pos("track.element_size_m", t.element_size_m);
+    for (k, x) in [
+        ("track.rail.area_cm2", t.rail.area_cm2),
+        ("track.rail.second_moment_cm4", t.rail.second_moment_cm4),
+        ("track.rail.youngs_modulus_gpa", t.rail.youngs_modulus_gpa),
+        ("track.rail.density_kg_m3", t.rail.density_kg_m3),
+        ("track.fastener.spacing_m", t.fastener.spacing_m),
+        ("track.fastener.stiffness_kn_per_mm", t.fastener.stiffness_kn_per_mm),
+        ("track.slab.width_m", t.slab.width_m),
+        ("track.slab.thickness_m", t.slab.thickness_m),
+        ("track.slab.youngs_modulus_gpa", t.slab.youngs_modulus_gpa),
+        ("track.slab.density_kg_m3", t.slab.density_kg_m3),
+        ("track.tunnel.area_m2", t.tunnel.area_m2),
+        ("track.tunnel.second_moment_m4", t.tunnel.second_moment_m4),
+        ("track.tunnel.youngs_modulus_gpa", t.tunnel.youngs_modulus_gpa),
+        ("track.tunnel.density_kg_m3", t.tunnel.density_kg_m3),
+        ("track.foundation.stiffness_n_per_m2", t.foundation.stiffness_n_per_m2),
+    ] {
+        v.pos(k, x);
+    }
+    v.nonneg("track.fastener.damping_kn_s_per_m", t.fastener.damping_kn_s_per_m);
+    v.nonneg("track.fastener.first_position_m", t.fastener.first_position_m);
+    v.nonneg("track.mat.damping_n_s_per_m3", t.mat.damping_n_s_per_m3);
+    v.nonneg("track.foundation.damping_n_s_per_m2", t.foundation.damping_n_s_per_m2);
+    let geom_ok = t.length_m.is_finite() && t.length_m > 0.0 && t.element_size_m.is_finite() && t.element_size_m > 0.0;
+    if geom_ok {
+        let ne = t.length_m / t.element_size_m;
+        if (ne - ne.round()).abs() > 1e-6 {
+            v.err("track.element_size_m", t.element_size_m, format!("must divide track.length_m = {} into a whole number of elements", t.length_m));
+        } else if ne.round() > 2.0e5 {
+            v.err("track.element_size_m", t.element_size_m, format!("gives {} elements; at most 200000 are allowed", ne.round()));
+        }
+        let per = t.fastener.spacing_m / t.element_size_m;
+        if t.fastener.spacing_m.is_finite() && t.fastener.spacing_m > 0.0 {
+            if (per - per.round()).abs() > 1e-6 || per.round() < 2.0 {
+                v.err(
+                    "track.fastener.spacing_m",
+                    t.fastener.spacing_m,
+                    format!("must be a whole number (at least 2) of rail elements of track.element_size_m = {}", t.element_size_m),
+                );
+            }
+            let off = t.fastener.first_position_m / t.element_size_m;
+            if (off - off.round()).abs() > 1e-6 {
+                v.err("track.fastener.first_position_m", t.fastener.first_position_m, "must be at a mesh node (a multiple of track.element_size_m)");
+            }
+        }
+    }
+    // Mat zones: sorted, contiguous, covering [0, length], boundaries at nodes.
+    let zones = &t.mat.zones;
+    if zones.is_empty() {
+        v.err("track.mat.zones", "[]", "at least one zone is required");
+    }
+    let mut expect = 0.0;
+    for (i, z) in zones.iter().enumerate() {
+        let key = format!("track.mat.zones[{i}]");
+        v.pos(&format!("{key}.stiffness_n_per_mm3"), z.stiffness_n_per_mm3);
+        if let Some(d) = z.damping_n_s_per_m3 {
+            v.nonneg(&format!("{key}.damping_n_s_per_m3"), d);
+        }
+        let end = z.end_m.unwrap_or(t.length_m);
+        if !v.finite(&format!("{key}.start_m"), z.start_m) || !v.finite(&format!("{key}.end_m"), end) {
+            continue;
+        }
+        if (z.start_m - expect).abs() > 1e-6 {
+            if z.start_m > expect {
+                v.err(&format!("{key}.start_m"), z.start_m, format!("leaves a gap: the previous zone ends at {expect} m; zones must cover the track without gaps"));
+            } else {
+                v.err(&format!("{key}.start_m"), z.start_m, format!("overlaps the previous zone, which ends at {expect} m"));
+            }
+        }
+        if end <= z.start_m {
+            v.err(&format!("{key}.end_m"), end, format!("must be greater than start_m = {}", z.start_m));
+        }
+        if geom_ok {
+            for (k2, x) in [("start_m", z.start_m), ("end_m", end)] {
+                let r = x / t.element_size_m;
+                if (r - r.round()).abs() > 1e-6 {
+                    v.err(&format!("{key}.{k2}"), x, format!("zone boundaries must lie on mesh nodes (multiples of track.element_size_m = {})", t.element_size_m));
+                }
+            }
+        }
+        if i + 1 == zones.len() && (end - t.length_m).abs() > 1e-6 {
+            v.err(&format!("{key}.end_m"), end, format!("the last zone must end at track.length_m = {}", t.length_m));
+        }
+        expect = end;
+    }
+    // Contact.
+    if let Some(g) = sc.contact.constant_m_per_n2_3 {
+        v.pos("contact.constant_m_per_n2_3", g);
+    }
+    v.pos("contact.wheel_radius_m", sc.contact.wheel_radius_m);
+    // Run.
+    let r = &sc.run;
+    v.pos("run.speed_km_h", r.speed_km_h);
+    v.pos("run.time_step_s", r.time_step_s);
+    v.pos("run.run_distance_m", r.run_distance_m);
+    v.finite("run.start_position_m", r.start_position_m);
+    if !(r.contact_tolerance > 0.0 && r.contact_tolerance <= 1e-8) {
+        v.err("run.contact_tolerance", r.contact_tolerance, "must be > 0 and at most 1e-8");
+    }
+    if !(r.static_tolerance > 0.0 && r.static_tolerance <= 1e-6) {
+        v.err("run.static_tolerance", r.static_tolerance, "must be > 0 and at most 1e-6");
+    }
+    if r.contact_max_iterations == 0 || r.contact_max_iterations > 1000 {
+        v.err("run.contact_max_iterations", r.contact_max_iterations, "must be 1 to 1000");
+    }
+    let speed_ok = r.speed_km_h.is_finite() && r.speed_km_h > 0.0;
+    if speed_ok && r.time_step_s > 0.0 && r.run_distance_m > 0.0 {
+        let steps = r.run_distance_m / (r.speed_km_h / 3.6) / r.time_step_s;
+        if steps > 5.0e7 {
+            v.err("run.time_step_s", r.time_step_s, format!("gives {steps:.0} steps; at most 5e7 are allowed"));
+        }
+    }
+    let (rear, front) = sc.wheel_extent();
+    if geom_ok && r.start_position_m.is_finite() && r.run_distance_m.is_finite() {
+        if r.start_position_m + rear < 0.0 {
+            v.err("run.start_position_m", r.start_position_m, format!("puts the rear wheel at {:.3} m, before the start of the track (must be >= {:.3})", r.start_position_m + rear, -rear));
+        }
+        let end_front = r.start_position_m + r.run_distance_m + front;
+        if end_front > t.length_m {
+            v.err(
+                "run.run_distance_m",
+                r.run_distance_m,
+                format!("takes the leading wheel to {end_front:.3} m, off the track (length {} m); at most {:.3} is allowed", t.length_m, t.length_m - front - r.start_position_m),
+            );
+        }
+    }
+    // Evaluation window and observation points.
+    let e = &sc.evaluation;
+    if v.finite("evaluation.window_start_m", e.window_start_m) && v.finite("evaluation.window_end_m", e.window_end_m) && geom_ok {
+        if e.window_start_m < 0.0 || e.window_start_m >= t.length_m {
+            v.err("evaluation.window_start_m", e.window_start_m, format!("must lie on the track, 0 to {} m", t.length_m));
+        }
+        if e.window_end_m <= e.window_start_m || e.window_end_m > t.length_m {
+            v.err("evaluation.window_end_m", e.window_end_m, format!("must be greater than window_start_m = {} and at most track.length_m = {}", e.window_start_m, t.length_m));
+        }
+    }
+    for (i, &x) in sc.output.observation_points_m.iter().enumerate() {
+        let key = format!("output.observation_points_m[{i}]");
+        if v.finite(&key, x) && geom_ok && (x < 0.0 || x > t.length_m) {
+            v.err(&key, x, format!("must lie on the track, 0 to {} m", t.length_m));
+        }
+    }
+    if sc.output.observation_points_m.len() > 64 {
+        v.err("output.observation_points_m", sc.output.observation_points_m.len(), "at most 64 points");
+    }
+    if sc.output.timeseries_every_steps == 0 {
+        v.err("output.timeseries_every_steps", 0, "must be >= 1");
+    }
+    // Irregularity.
+    match &sc.irregularity {
+        IrregularitySection::None => {}
+        IrregularitySection::Harmonic { amplitude_mm, wavelength_m } => {
+            v.finite("irregularity.amplitude_mm", *amplitude_mm);
+            v.pos("irregularity.wavelength_m", *wavelength_m);
+        }
+        IrregularitySection::Profile { file } => {
+            if file.is_empty() {
+                v.err("irregularity.file", "\"\"", "must name a CSV file with columns x_m,z_m");
+            }
+        }
+        IrregularitySection::Random { spectra, sample_spacing_m, taper_m, .. } => {
+            v.pos("irregularity.sample_spacing_m", *sample_spacing_m);
+            v.nonneg("irregularity.taper_m", *taper_m);
+            if spectra.is_empty() {
+                v.err("irregularity.spectra", "[]", "list at least one spectrum (or use kind = \"none\")");
+            }
+            let mut shortest = f64::INFINITY;
+            for (i, s) in spectra.iter().enumerate() {
+                let key = format!("irregularity.spectra[{i}]");
+                let (lo, hi) = match s {
+                    SpectrumSection::GermanLow { min_wavelength_m, max_wavelength_m } | SpectrumSection::GermanHigh { min_wavelength_m, max_wavelength_m } => (*min_wavelength_m, *max_wavelength_m),
+                    SpectrumSection::Sato { a, min_wavelength_m, max_wavelength_m } => {
+                        if v.finite(&format!("{key}.a"), *a) {
+                            if *a <= 0.0 {
+                                v.err(&format!("{key}.a"), a, "must be > 0");
+                            } else if !(4.15e-8..=5.0e-7).contains(a) {
+                                v.warn(&format!("{key}.a"), a, "outside the published range 4.15e-8 to 5.0e-7 m rad");
+                            }
+                        }
+                        (*min_wavelength_m, *max_wavelength_m)
+                    }
+                    SpectrumSection::Table { file, min_wavelength_m, max_wavelength_m } => {
+                        if file.is_empty() {
+                            v.err(&format!("{key}.file"), "\"\"", "must name a spectrum table file");
+                        }
+                        (*min_wavelength_m, *max_wavelength_m)
+                    }
+                };
+                v.pos(&format!("{key}.min_wavelength_m"), lo);
+                if v.finite(&format!("{key}.max_wavelength_m"), hi) && hi <= lo {
+                    v.err(&format!("{key}.max_wavelength_m"), hi, format!("must exceed min_wavelength_m = {lo}"));
+                }
+                if lo > 0.0 {
+                    shortest = shortest.min(lo);
+                }
+            }
+            if shortest.is_finite() && *sample_spacing_m > shortest / 8.0 {
+                v.err("irregularity.sample_spacing_m", sample_spacing_m, format!("must be at most the shortest wavelength / 8 = {} m", shortest / 8.0));
+            }
+        }
+    }
+    // Resolution of the shortest wavelength at the run's speed.
+    if let Some(lmin) = shortest_wavelength_m(sc) {
+        if speed_ok && r.time_step_s > 0.0 && lmin > 0.0 {
+            let v_ms = r.speed_km_h / 3.6;
+            let per = lmin / (v_ms * r.time_step_s);
+            if per < STEPS_PER_WAVE {
+                v.warn(
+                    "run.time_step_s",
+                    r.time_step_s,
+                    format!(
+                        "resolves the shortest irregularity wavelength ({lmin} m, {:.0} Hz at {} km/h) with {per:.1} steps a period; at least {STEPS_PER_WAVE} need time_step_s <= {:.2e}",
+                        v_ms / lmin,
+                        r.speed_km_h,
+                        lmin / (v_ms * STEPS_PER_WAVE)
+                    ),
+                );
+            }
+        }
+    }
+    // Critical speed.
+    if speed_ok && v.out.iter().all(|f| f.severity != Severity::Error) {
+        let vcr = critical_speed_estimate(sc) * 3.6;
+        if r.speed_km_h >= vcr {
+            v.err("run.speed_km_h", r.speed_km_h, format!("is at or above the estimated critical speed of the track, {vcr:.0} km/h"));
+        } else if r.speed_km_h >= 0.8 * vcr {
+            v.warn("run.speed_km_h", r.speed_km_h, format!("is within 20 % of the estimated critical speed of the track, {vcr:.0} km/h"));
+        }
+    }
+    v.out
+}

@@ -1,0 +1,350 @@
+//! The slab track–tunnel model: three Euler–Bernoulli beams (rail, slab, tunnel) on
+//! shared nodes, discrete fasteners between rail and slab, a zoned continuous mat
+//! between slab and tunnel, and a Winkler foundation under the tunnel.
+//!
+//! DOF layout (node-interleaved, so the matrices are banded with half-bandwidth 11):
+//! node i carries `[rail w, rail theta, slab w, slab theta, tunnel w, tunnel theta]` at
+//! `6 i + 0 .. 6 i + 5`. Displacements are positive downward, theta = dw/dx.
+//!
+//! End conditions: all three beams have free ends (the rail rests on its fasteners, the
+//! slab on the mat, the tunnel on its foundation); the model is made long enough that
+//! the evaluation window does not see the ends (see docs/model.md).
+
+pub mod beam;
+pub mod fastener;
+pub mod foundation;
+pub mod mat;
+
+use crate::analysis::linalg::{Entry, SymPattern};
+pub use foundation::Winkler;
+pub use mat::MatZone;
+
+pub const DOF_PER_NODE: usize = 6;
+pub const RAIL: usize = 0;
+pub const SLAB: usize = 2;
+pub const TUNNEL: usize = 4;
+
+/// Bending stiffness and mass per length of one beam.
+#[derive(Clone, Copy, Debug)]
+pub struct BeamSection {
+    /// E I, N m^2.
+    pub ei: f64,
+    /// rho A, kg/m.
+    pub mass_per_m: f64,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FastenerModel {
+    /// A spring-damper at every fastener position.
+    Discrete,
+    /// The fastener stiffness spread uniformly along the rail (k / spacing per metre).
+    Smeared,
+}
+
+#[derive(Clone, Debug)]
+pub struct FastenerSpec {
+    pub spacing_m: f64,
+    /// Position of the first fastener from the start of the model.
+    pub first_m: f64,
+    pub stiffness_n_per_m: f64,
+    pub damping_n_s_per_m: f64,
+    pub model: FastenerModel,
+}
+
+/// Plain SI description of a track model, built from a scenario (or directly in tests).
+#[derive(Clone, Debug)]
+pub struct TrackSpec {
+    pub length_m: f64,
+    pub element_size_m: f64,
+    pub rail: BeamSection,
+    pub slab: BeamSection,
+    pub tunnel: BeamSection,
+    pub slab_width_m: f64,
+    pub fastener: FastenerSpec,
+    pub mat_zones: Vec<MatZone>,
+    pub foundation: Winkler,
+    /// Fix every slab and tunnel DOF (a rail on a rigid base: closed-form tests).
+    pub rigid_base: bool,
+    /// Extra constrained DOFs, as (node, local dof) pairs (for example pinned ends).
+    pub constraints: Vec<(usize, usize)>,
+}
+
+/// The meshed, assembled track: matrices and everything needed to compute element
+/// forces from a state.
+#[derive(Clone, Debug)]
+pub struct TrackModel {
+    pub spec: TrackSpec,
+    pub n_nodes: usize,
+    pub h: f64,
+    pub node_x: Vec<f64>,
+    /// Nodes carrying a discrete fastener.
+    pub fastener_nodes: Vec<usize>,
+    /// Mat zone index of each element.
+    pub element_zone: Vec<usize>,
+    pub matrices: SymPattern,
+    /// Constrained global DOFs (rows and columns replaced by the identity in K).
+    pub constrained: Vec<usize>,
+}
+
+/// Mesh or assembly problems found while building the model.
+#[derive(Debug, thiserror::Error)]
+pub enum TrackError {
+    #[error("track.element_size_m = {h}: must divide track.length_m = {l} into a whole number of elements")]
+    Length { h: f64, l: f64 },
+    #[error("track.fastener.spacing_m = {s}: must be a whole number (>= 2) of rail elements of {h} m")]
+    Spacing { s: f64, h: f64 },
+    #[error("track.mat.zones: no zone covers x = {x} m (zones must cover the whole track without gaps)")]
+    ZoneGap { x: f64 },
+}
+
+fn whole(a: f64, b: f64) -> Option<usize> {
+    let r = a / b;
+    let n = r.round();
+    if n >= 1.0 && (r - n).abs() < 1e-6 {
+        Some(n as usize)
+    } else {
+        None
+    }
+}
+
+impl TrackModel {
+    pub fn build(spec: &TrackSpec) -> Result<TrackModel, TrackError> {
+        let h = spec.element_size_m;
+        let ne = whole(spec.length_m, h).ok_or(TrackError::Length { h, l: spec.length_m })?;
+        let n_nodes = ne + 1;
+        let node_x: Vec<f64> = (0..n_nodes).map(|i| i as f64 * h).collect();
+        let per_bay = whole(spec.fastener.spacing_m, h)
+            .filter(|&n| n >= 2 || spec.fastener.model == FastenerModel::Smeared)
+            .ok_or(TrackError::Spacing { s: spec.fastener.spacing_m, h })?;
+        let first = (spec.fastener.first_m / h).round() as usize;
+        let mut fastener_nodes = Vec::new();
+        if spec.fastener.model == FastenerModel::Discrete {
+            let mut i = first;
+            while i < n_nodes {
+                fastener_nodes.push(i);
+                i += per_bay;
+            }
+        }
+        let mut element_zone = Vec::with_capacity(ne);
+        for e in 0..ne {
+            let xm = (e as f64 + 0.5) * h;
+            let z = spec
+                .mat_zones
+                .iter()
+                .position(|z| xm >= z.start_m - 1e-9 && xm <= z.end_m + 1e-9)
+                .ok_or(TrackError::ZoneGap { x: xm })?;
+            element_zone.push(z);
+        }
+
+        let n = n_nodes * DOF_PER_NODE;
+        let mut entries: Vec<Entry> = Vec::with_capacity(ne * 200);
+        let add4 = |entries: &mut Vec<Entry>, dofs: [usize; 4], k: &[[f64; 4]; 4], m: &[[f64; 4]; 4], c: &[[f64; 4]; 4]| {
+            for a in 0..4 {
+                for b in 0..4 {
+                    entries.push(Entry { row: dofs[a], col: dofs[b], k: k[a][b], m: m[a][b], c: c[a][b] });
+                }
+            }
+        };
+        let zero = [[0.0; 4]; 4];
+        let beam_dofs = |e: usize, off: usize| -> [usize; 4] {
+            let i = e * DOF_PER_NODE + off;
+            [i, i + 1, i + DOF_PER_NODE, i + DOF_PER_NODE + 1]
+        };
+        // Continuous layer between beam `top` and beam `bot` (bot = None: to ground).
+        let layer = |entries: &mut Vec<Entry>, e: usize, top: usize, bot: Option<usize>, k: f64, c: f64| {
+            let kk = beam::consistent(k, h);
+            let cc = beam::consistent(c, h);
+            let dt = beam_dofs(e, top);
+            for a in 0..4 {
+                for b in 0..4 {
+                    entries.push(Entry { row: dt[a], col: dt[b], k: kk[a][b], m: 0.0, c: cc[a][b] });
+                }
+            }
+            if let Some(bot) = bot {
+                let db = beam_dofs(e, bot);
+                for a in 0..4 {
+                    for b in 0..4 {
+                        entries.push(Entry { row: db[a], col: db[b], k: kk[a][b], m: 0.0, c: cc[a][b] });
+                        entries.push(Entry { row: dt[a], col: db[b], k: -kk[a][b], m: 0.0, c: -cc[a][b] });
+                        entries.push(Entry { row: db[a], col: dt[b], k: -kk[a][b], m: 0.0, c: -cc[a][b] });
+                    }
+                }
+            }
+        };
+        for e in 0..ne {
+            for (off, sec) in [(RAIL, spec.rail), (SLAB, spec.slab), (TUNNEL, spec.tunnel)] {
+                let k = beam::stiffness(sec.ei, h);
+                let m = beam::consistent(sec.mass_per_m, h);
+                add4(&mut entries, beam_dofs(e, off), &k, &m, &zero);
+            }
+            if spec.fastener.model == FastenerModel::Smeared {
+                let s = spec.fastener.spacing_m;
+                layer(&mut entries, e, RAIL, Some(SLAB), spec.fastener.stiffness_n_per_m / s, spec.fastener.damping_n_s_per_m / s);
+            }
+            let z = &spec.mat_zones[element_zone[e]];
+            let w = spec.slab_width_m;
+            layer(&mut entries, e, SLAB, Some(TUNNEL), z.stiffness_n_per_m3 * w, z.damping_n_s_per_m3 * w);
+            layer(&mut entries, e, TUNNEL, None, spec.foundation.stiffness_n_per_m2, spec.foundation.damping_n_s_per_m2);
+        }
+        for &i in &fastener_nodes {
+            let r = i * DOF_PER_NODE + RAIL;
+            let s = i * DOF_PER_NODE + SLAB;
+            let (k, c) = (spec.fastener.stiffness_n_per_m, spec.fastener.damping_n_s_per_m);
+            for (a, b, sg) in [(r, r, 1.0), (s, s, 1.0), (r, s, -1.0), (s, r, -1.0)] {
+                entries.push(Entry { row: a, col: b, k: sg * k, m: 0.0, c: sg * c });
+            }
+        }
+        let mut constrained: Vec<usize> = spec.constraints.iter().map(|&(i, d)| i * DOF_PER_NODE + d).collect();
+        if spec.rigid_base {
+            for i in 0..n_nodes {
+                for d in [SLAB, SLAB + 1, TUNNEL, TUNNEL + 1] {
+                    constrained.push(i * DOF_PER_NODE + d);
+                }
+            }
+        }
+        constrained.sort_unstable();
+        constrained.dedup();
+        let mut is_fixed = vec![false; n];
+        for &d in &constrained {
+            is_fixed[d] = true;
+        }
+        entries.retain(|e| !(is_fixed[e.row] || is_fixed[e.col]));
+        for &d in &constrained {
+            entries.push(Entry { row: d, col: d, k: 1.0, m: 0.0, c: 0.0 });
+        }
+        let matrices = SymPattern::from_entries(n, &entries);
+        Ok(TrackModel { spec: spec.clone(), n_nodes, h, node_x, fastener_nodes, element_zone, matrices, constrained })
+    }
+
+    pub fn ndof(&self) -> usize {
+        self.n_nodes * DOF_PER_NODE
+    }
+
+    #[inline]
+    pub fn dof(&self, node: usize, local: usize) -> usize {
+        node * DOF_PER_NODE + local
+    }
+
+    /// Element containing `x` and the local coordinate in [0, 1].
+    #[inline]
+    pub fn locate(&self, x: f64) -> (usize, f64) {
+        let ne = self.n_nodes - 1;
+        let e = ((x / self.h).floor().max(0.0) as usize).min(ne - 1);
+        let xi = (x - e as f64 * self.h) / self.h;
+        (e, xi.clamp(0.0, 1.0))
+    }
+
+    /// The four global rail DOFs of element `e`.
+    #[inline]
+    pub fn rail_dofs(&self, e: usize) -> [usize; 4] {
+        let i = e * DOF_PER_NODE + RAIL;
+        [i, i + 1, i + DOF_PER_NODE, i + DOF_PER_NODE + 1]
+    }
+
+    #[inline]
+    pub fn beam_values(&self, u: &[f64], e: usize, off: usize) -> [f64; 4] {
+        let i = e * DOF_PER_NODE + off;
+        [u[i], u[i + 1], u[i + DOF_PER_NODE], u[i + DOF_PER_NODE + 1]]
+    }
+
+    pub fn section(&self, off: usize) -> BeamSection {
+        match off {
+            RAIL => self.spec.rail,
+            SLAB => self.spec.slab,
+            _ => self.spec.tunnel,
+        }
+    }
+
+    /// Sagging moment at node `i` of beam `off`, averaged over the adjacent elements
+    /// (each evaluated from its Hermite interpolation).
+    pub fn nodal_moment(&self, u: &[f64], i: usize, off: usize) -> f64 {
+        let ei = self.section(off).ei;
+        let ne = self.n_nodes - 1;
+        let mut s = 0.0;
+        let mut cnt = 0.0;
+        if i > 0 {
+            s += beam::moment_hermite(ei, self.h, 1.0, &self.beam_values(u, i - 1, off));
+            cnt += 1.0;
+        }
+        if i < ne {
+            s += beam::moment_hermite(ei, self.h, 0.0, &self.beam_values(u, i, off));
+            cnt += 1.0;
+        }
+        s / cnt
+    }
+
+    /// Zone of the mat at node `i` (the zone of the element to its right, or left at the end).
+    #[inline]
+    pub fn node_zone(&self, i: usize) -> &MatZone {
+        let e = i.min(self.n_nodes - 2);
+        &self.spec.mat_zones[self.element_zone[e]]
+    }
+
+    /// Nodes whose x lies in [a, b].
+    pub fn nodes_in(&self, a: f64, b: f64) -> std::ops::Range<usize> {
+        let lo = ((a / self.h) - 1e-9).ceil().max(0.0) as usize;
+        let hi = (((b / self.h) + 1e-9).floor() as usize).min(self.n_nodes - 1);
+        lo..(hi + 1).max(lo)
+    }
+}
+
+impl TrackModel {
+    /// `y = M x1 + C x2` computed element by element from the (uniform-mesh) element
+    /// matrices, without reading the assembled matrices: the Newmark right-hand side.
+    /// Equal to the assembled product (tested); about three times fewer operations.
+    pub fn apply_mass_damping(&self, x1: &[f64], x2: &[f64], y: &mut [f64]) {
+        let h = self.h;
+        let ne = self.n_nodes - 1;
+        let d = DOF_PER_NODE;
+        let s = &self.spec;
+        let n0 = beam::consistent(1.0, h);
+        let smeared = s.fastener.model == FastenerModel::Smeared;
+        let cfs = if smeared { s.fastener.damping_n_s_per_m / s.fastener.spacing_m } else { 0.0 };
+        let (mr, ms, mt) = (s.rail.mass_per_m, s.slab.mass_per_m, s.tunnel.mass_per_m);
+        let cf = s.foundation.damping_n_s_per_m2;
+        y.fill(0.0);
+        let zone_c: Vec<f64> = s.mat_zones.iter().map(|z| z.damping_n_s_per_m3 * s.slab_width_m).collect();
+        #[inline(always)]
+        fn gather(x: &[f64], b: usize, off: usize) -> [f64; 4] {
+            [x[b + off], x[b + off + 1], x[b + DOF_PER_NODE + off], x[b + DOF_PER_NODE + off + 1]]
+        }
+        #[inline(always)]
+        fn scatter(y: &mut [f64], b: usize, off: usize, n0: &[[f64; 4]; 4], v: &[f64; 4]) {
+            for a in 0..4 {
+                let t = n0[a][0] * v[0] + n0[a][1] * v[1] + n0[a][2] * v[2] + n0[a][3] * v[3];
+                let idx = if a < 2 { b + off + a } else { b + DOF_PER_NODE + off + a - 2 };
+                y[idx] += t;
+            }
+        }
+        for e in 0..ne {
+            let b = e * d;
+            let ce = zone_c[self.element_zone[e]];
+            let (r1, r2) = (gather(x1, b, RAIL), gather(x2, b, RAIL));
+            let (s1, s2) = (gather(x1, b, SLAB), gather(x2, b, SLAB));
+            let (t1, t2) = (gather(x1, b, TUNNEL), gather(x2, b, TUNNEL));
+            let mut vr = [0.0; 4];
+            let mut vs = [0.0; 4];
+            let mut vt = [0.0; 4];
+            for k in 0..4 {
+                let dst = s2[k] - t2[k];
+                let drs = r2[k] - s2[k];
+                vr[k] = mr * r1[k] + cfs * drs;
+                vs[k] = ms * s1[k] + ce * dst - cfs * drs;
+                vt[k] = mt * t1[k] + cf * t2[k] - ce * dst;
+            }
+            scatter(y, b, RAIL, &n0, &vr);
+            scatter(y, b, SLAB, &n0, &vs);
+            scatter(y, b, TUNNEL, &n0, &vt);
+        }
+        let cd = s.fastener.damping_n_s_per_m;
+        for &i in &self.fastener_nodes {
+            let (r, sl) = (i * d + RAIL, i * d + SLAB);
+            let f = cd * (x2[r] - x2[sl]);
+            y[r] += f;
+            y[sl] -= f;
+        }
+        for &c in &self.constrained {
+            y[c] = 0.0;
+        }
+    }
+}
