@@ -2,5 +2,6 @@
 pub mod band;
 pub mod coupled;
 pub mod linalg;
+pub mod moving_load;
 pub mod newmark;
 pub use coupled::{AnalysisError, CoupledModel, Observer, RunConfig, Simulation, StaticState, StepView};

@@ -348,3 +348,54 @@ impl TrackModel {
         }
     }
 }
+
+impl TrackModel {
+    /// Strain energy of the track (J), element by element: bending from the curvature,
+    /// layers from their compression, fasteners from theirs. Exact (4-point Gauss for
+    /// the cubic-squared layer terms, 2-point for the linear-squared curvature) and free
+    /// of the cancellation of u'Ku with stiff beams.
+    pub fn strain_energy(&self, u: &[f64]) -> f64 {
+        let h = self.h;
+        let s = &self.spec;
+        let g2 = [0.5 - 0.5 / 3f64.sqrt(), 0.5 + 0.5 / 3f64.sqrt()];
+        let (a, b) = ((3.0 / 7.0 - 2.0 / 7.0 * (6.0f64 / 5.0).sqrt()).sqrt(), (3.0 / 7.0 + 2.0 / 7.0 * (6.0f64 / 5.0).sqrt()).sqrt());
+        let (wa, wb) = ((18.0 + 30f64.sqrt()) / 36.0, (18.0 - 30f64.sqrt()) / 36.0);
+        let g4 = [(0.5 - 0.5 * b, wb), (0.5 - 0.5 * a, wa), (0.5 + 0.5 * a, wa), (0.5 + 0.5 * b, wb)];
+        let interp = |d: &[f64; 4], xi: f64| -> f64 {
+            let n = beam::shape(xi, h);
+            n[0] * d[0] + n[1] * d[1] + n[2] * d[2] + n[3] * d[3]
+        };
+        let smeared = s.fastener.model == FastenerModel::Smeared;
+        let mut e = 0.0;
+        for el in 0..self.n_nodes - 1 {
+            for off in [RAIL, SLAB, TUNNEL] {
+                let d = self.beam_values(u, el, off);
+                let ei = self.section(off).ei;
+                for &xi in &g2 {
+                    let c = curvature_at(&d, xi, h);
+                    e += 0.5 * ei * c * c * 0.5 * h;
+                }
+            }
+            let (dr, ds, dt) = (self.beam_values(u, el, RAIL), self.beam_values(u, el, SLAB), self.beam_values(u, el, TUNNEL));
+            let km = s.mat_zones[self.element_zone[el]].stiffness_n_per_m3 * s.slab_width_m;
+            let kf = s.foundation.stiffness_n_per_m2;
+            let kfs = if smeared { s.fastener.stiffness_n_per_m / s.fastener.spacing_m } else { 0.0 };
+            for &(xi, w) in &g4 {
+                let (wr, ws, wt) = (interp(&dr, xi), interp(&ds, xi), interp(&dt, xi));
+                // 1/2 (energy) x h/2 (Jacobian of the Gauss rule on [-1, 1]) x weight
+                e += 0.25 * h * w * (km * (ws - wt).powi(2) + kf * wt * wt + kfs * (wr - ws).powi(2));
+            }
+        }
+        for &i in &self.fastener_nodes {
+            let c = u[self.dof(i, RAIL)] - u[self.dof(i, SLAB)];
+            e += 0.5 * s.fastener.stiffness_n_per_m * c * c;
+        }
+        e
+    }
+}
+
+#[inline]
+fn curvature_at(d: &[f64; 4], xi: f64, h: f64) -> f64 {
+    let b = beam::curvature_shape(xi, h);
+    b[0] * d[0] + b[1] * d[1] + b[2] * d[2] + b[3] * d[3]
+}
