@@ -72,7 +72,7 @@ mod tests {
         let p = Profile::Sampled { x0_m: 0.0, dx_m: dx, z_m: z };
         let mut worst: f64 = 0.0;
         for k in 0..1000 {
-            let x = 2.0 + k as f64 * 1e-3 * lam;
+            let x = 0.5 + k as f64 * 1e-3 * lam;
             worst = worst.max((p.eval(x) - (2.0 * std::f64::consts::PI * x / lam).cos()).abs());
         }
         assert!(worst < 0.01, "worst {worst}");

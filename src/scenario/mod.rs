@@ -201,6 +201,9 @@ pub struct MatZoneSection {
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct TunnelSection {
+    /// "semi-infinite" (static end stiffness of an endless tunnel on its foundation)
+    /// or "free".
+    pub ends: TunnelEndsKey,
     pub area_m2: f64,
     pub second_moment_m4: f64,
     pub youngs_modulus_gpa: f64,
@@ -209,8 +212,15 @@ pub struct TunnelSection {
 
 impl Default for TunnelSection {
     fn default() -> Self {
-        TunnelSection { area_m2: 6.5, second_moment_m4: 125.0, youngs_modulus_gpa: 34.5, density_kg_m3: 2500.0 }
+        TunnelSection { ends: TunnelEndsKey::SemiInfinite, area_m2: 6.5, second_moment_m4: 125.0, youngs_modulus_gpa: 34.5, density_kg_m3: 2500.0 }
     }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum TunnelEndsKey {
+    SemiInfinite,
+    Free,
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -542,6 +552,10 @@ impl Scenario {
             foundation: Winkler { stiffness_n_per_m2: t.foundation.stiffness_n_per_m2, damping_n_s_per_m2: t.foundation.damping_n_s_per_m2 },
             rigid_base: false,
             constraints: vec![],
+            tunnel_ends: match t.tunnel.ends {
+                TunnelEndsKey::SemiInfinite => TunnelEnds::SemiInfinite,
+                TunnelEndsKey::Free => TunnelEnds::Free,
+            },
         }
     }
     pub fn vehicle_params(&self) -> crate::vehicle::TenDofParams {

@@ -67,6 +67,19 @@ pub struct TrackSpec {
     pub rigid_base: bool,
     /// Extra constrained DOFs, as (node, local dof) pairs (for example pinned ends).
     pub constraints: Vec<(usize, usize)>,
+    /// End condition of the tunnel beam.
+    pub tunnel_ends: TunnelEnds,
+}
+
+/// End condition of the tunnel beam. Its characteristic length on the foundation,
+/// 1/beta = (4 EI / k)^(1/4), is about 41 m for the reference tunnel: free ends within
+/// a few of those lengths would soften the track under the train.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TunnelEnds {
+    Free,
+    /// The static end stiffness of a semi-infinite beam on the Winkler foundation:
+    /// the model behaves, quasi-statically, as if the tunnel went on for ever.
+    SemiInfinite,
 }
 
 /// The meshed, assembled track: matrices and everything needed to compute element
@@ -185,6 +198,22 @@ impl TrackModel {
             let w = spec.slab_width_m;
             layer(&mut entries, e, SLAB, Some(TUNNEL), z.stiffness_n_per_m3 * w, z.damping_n_s_per_m3 * w);
             layer(&mut entries, e, TUNNEL, None, spec.foundation.stiffness_n_per_m2, spec.foundation.damping_n_s_per_m2);
+        }
+        if spec.tunnel_ends == TunnelEnds::SemiInfinite {
+            // [F; M] = [[4 EI b^3, s 2 EI b^2], [s 2 EI b^2, 2 EI b]] [w; theta], with
+            // s = -1 at the left end (beam continuing to -x) and +1 at the right end.
+            let ei = spec.tunnel.ei;
+            let b = (spec.foundation.stiffness_n_per_m2 / (4.0 * ei)).powf(0.25);
+            for (node, sg) in [(0usize, -1.0), (n_nodes - 1, 1.0)] {
+                let w = node * DOF_PER_NODE + TUNNEL;
+                let t = w + 1;
+                let kww = 4.0 * ei * b * b * b;
+                let kwt = sg * 2.0 * ei * b * b;
+                let ktt = 2.0 * ei * b;
+                for (a, c, v) in [(w, w, kww), (w, t, kwt), (t, w, kwt), (t, t, ktt)] {
+                    entries.push(Entry { row: a, col: c, k: v, m: 0.0, c: 0.0 });
+                }
+            }
         }
         for &i in &fastener_nodes {
             let r = i * DOF_PER_NODE + RAIL;
@@ -389,6 +418,14 @@ impl TrackModel {
         for &i in &self.fastener_nodes {
             let c = u[self.dof(i, RAIL)] - u[self.dof(i, SLAB)];
             e += 0.5 * s.fastener.stiffness_n_per_m * c * c;
+        }
+        if s.tunnel_ends == TunnelEnds::SemiInfinite {
+            let ei = s.tunnel.ei;
+            let b = (s.foundation.stiffness_n_per_m2 / (4.0 * ei)).powf(0.25);
+            for (node, sg) in [(0usize, -1.0), (self.n_nodes - 1, 1.0)] {
+                let (w, t) = (u[self.dof(node, TUNNEL)], u[self.dof(node, TUNNEL + 1)]);
+                e += 0.5 * (4.0 * ei * b * b * b * w * w + 2.0 * sg * 2.0 * ei * b * b * w * t + 2.0 * ei * b * t * t);
+            }
         }
         e
     }

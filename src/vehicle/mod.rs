@@ -211,7 +211,7 @@ mod tests {
         let v = ten_dof(&reference(), 9.81);
         let (lc, lt) = (17.375 / 2.0, 1.25);
         // Bounce of everything by 1 mm, and a pitch of the whole vehicle by 1 mrad.
-        let bounce = nalgebra::DVector::from_element(10, 1e-3);
+        let bounce = nalgebra::DVector::from_row_slice(&[1e-3, 0.0, 1e-3, 0.0, 1e-3, 0.0, 1e-3, 1e-3, 1e-3, 1e-3]);
         let phi = 1e-3;
         let pitch = nalgebra::DVector::from_row_slice(&[
             0.0, phi, lc * phi, phi, -lc * phi, phi, (lc + lt) * phi, (lc - lt) * phi, (-lc + lt) * phi, (-lc - lt) * phi,

@@ -1,0 +1,84 @@
+//! The command line: bad input gets one line per problem naming the key, exit code 2,
+//! no panic and no result files; --help works; scenarios lists the embedded cases.
+
+use std::process::Command;
+
+fn trackdyn() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_trackdyn"))
+}
+
+fn tmpdir(tag: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("trackdyn-cli-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+#[test]
+fn bad_input_exits_2_naming_the_key() {
+    let cases: &[(&[&str], &str)] = &[
+        (&["--set", "run.speed_km_h=-300"], "run.speed_km_h"),
+        (&["--set", "run.sped_km_h=300"], "sped_km_h"),
+        (&["--set", "track.element_size_m=0.2"], "track.element_size_m"),
+        (&["--set", "vehicle.car_body_mass_kg=0"], "vehicle.car_body_mass_kg"),
+        (&["--set", "run.run_distance_m=500"], "run.run_distance_m"),
+        (&["--set", "evaluation.window_end_m=900"], "evaluation.window_end_m"),
+        (&["--set", "track.mat.damping_n_s_per_m3=-1"], "track.mat.damping_n_s_per_m3"),
+        (&["--set", "run.speed_km_h=3000"], "run.speed_km_h"),
+        (&["--set", "track.length_m=\"long\""], "track.length_m"),
+    ];
+    for (i, (args, key)) in cases.iter().enumerate() {
+        let out = tmpdir(&format!("bad{i}"));
+        let o = trackdyn().arg("run").args(*args).arg("--out").arg(&out).output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(key), "{args:?}: message does not name {key}: {err}");
+        assert!(!err.contains("panicked"), "{err}");
+        assert!(!out.join("summary.json").exists(), "{args:?} wrote a summary");
+    }
+}
+
+#[test]
+fn all_problems_reported_at_once() {
+    let out = tmpdir("many");
+    let o = trackdyn()
+        .args(["run", "--set", "run.speed_km_h=-1", "--set", "vehicle.bogie_mass_kg=-5", "--set", "track.fastener.damping_kn_s_per_m=-2", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2));
+    for k in ["run.speed_km_h", "vehicle.bogie_mass_kg", "track.fastener.damping_kn_s_per_m"] {
+        assert!(err.contains(k), "{k} missing from: {err}");
+    }
+}
+
+#[test]
+fn help_scenarios_and_init() {
+    let o = trackdyn().arg("--help").output().unwrap();
+    assert!(o.status.success());
+    assert!(String::from_utf8_lossy(&o.stdout).contains("trackdyn run"));
+    let o = trackdyn().arg("scenarios").output().unwrap();
+    let s = String::from_utf8_lossy(&o.stdout);
+    for n in 1..=9 {
+        assert!(s.contains(&format!("paper-case{n}")), "{s}");
+    }
+    let d = tmpdir("init");
+    std::fs::create_dir_all(&d).unwrap();
+    let p = d.join("s.toml");
+    assert!(trackdyn().arg("init").arg(&p).status().unwrap().success());
+    let o = trackdyn().arg("run").arg(&p).arg("--check").output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // init refuses to overwrite
+    assert_eq!(trackdyn().arg("init").arg(&p).status().unwrap().code(), Some(2));
+}
+
+#[test]
+fn existing_results_are_not_overwritten() {
+    let d = tmpdir("exists");
+    std::fs::create_dir_all(&d).unwrap();
+    std::fs::write(d.join("summary.json"), "{}").unwrap();
+    let o = trackdyn().args(["run", "--set", "irregularity.kind=\"none\"", "--out"]).arg(&d).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--force"));
+    assert_eq!(std::fs::read_to_string(d.join("summary.json")).unwrap(), "{}");
+}
