@@ -14,7 +14,14 @@ fn bench(c: &mut Criterion) {
     let profile = trackdyn::run::build_profile(&sc, &base).expect("profile");
     let track = TrackModel::build(&sc.track_spec()).expect("track");
     let consist = trackdyn::run::consist(&sc);
-    let model = CoupledModel { track: &track, consist: &consist, hertz: sc.hertz(), profile: &profile, speed_m_s: sc.speed_m_s(), lead_start_m: sc.run.start_position_m };
+    let model = CoupledModel {
+        track: &track,
+        consist: &consist,
+        hertz: sc.hertz(),
+        profile: &profile,
+        speed_m_s: sc.speed_m_s(),
+        lead_start_m: sc.run.start_position_m,
+    };
     let cfg = RunConfig {
         dt: sc.run.time_step_s,
         steps: usize::MAX,
@@ -24,10 +31,16 @@ fn bench(c: &mut Criterion) {
     };
     let st = model.static_state(cfg.static_tolerance).expect("static");
     let mut sim = Simulation::new(&model, cfg, &st).expect("sim");
-    eprintln!("DOF {}, half-bandwidth {}", sim.ndof(), sim.half_bandwidth());
+    eprintln!(
+        "DOF {}, half-bandwidth {}",
+        sim.ndof(),
+        sim.half_bandwidth()
+    );
     let _ = AtomicBool::new(false);
     let mut g = c.benchmark_group("paper-case3");
-    g.bench_function("back_substitution", |b| b.iter(|| sim.bench_back_substitution()));
+    g.bench_function("back_substitution", |b| {
+        b.iter(|| sim.bench_back_substitution())
+    });
     g.bench_function("rhs_product_m_c", |b| b.iter(|| sim.bench_rhs_product()));
     // Steps advance the train; a few thousand steps stay well within the track.
     g.bench_function("coupled_step", |b| b.iter(|| sim.step().expect("step")));

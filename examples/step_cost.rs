@@ -8,8 +8,21 @@ fn main() {
     let profile = trackdyn::run::build_profile(&sc, &base).expect("profile");
     let track = trackdyn::track::TrackModel::build(&sc.track_spec()).expect("track");
     let consist = trackdyn::run::consist(&sc);
-    let model = CoupledModel { track: &track, consist: &consist, hertz: sc.hertz(), profile: &profile, speed_m_s: sc.speed_m_s(), lead_start_m: sc.run.start_position_m };
-    let cfg = RunConfig { dt: sc.run.time_step_s, steps: usize::MAX, contact_tolerance: sc.run.contact_tolerance, contact_max_iterations: 50, static_tolerance: 1e-10 };
+    let model = CoupledModel {
+        track: &track,
+        consist: &consist,
+        hertz: sc.hertz(),
+        profile: &profile,
+        speed_m_s: sc.speed_m_s(),
+        lead_start_m: sc.run.start_position_m,
+    };
+    let cfg = RunConfig {
+        dt: sc.run.time_step_s,
+        steps: usize::MAX,
+        contact_tolerance: sc.run.contact_tolerance,
+        contact_max_iterations: 50,
+        static_tolerance: 1e-10,
+    };
     let st = model.static_state(1e-10).expect("static");
     let mut sim = Simulation::new(&model, cfg, &st).expect("sim");
     for _ in 0..200 {

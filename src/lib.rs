@@ -6,10 +6,10 @@
 pub mod analysis;
 pub mod contact;
 pub mod irregularity;
-pub mod track;
-pub mod units;
+pub mod output;
 pub mod record;
 pub mod run;
 pub mod scenario;
-pub mod output;
+pub mod track;
+pub mod units;
 pub mod vehicle;

@@ -22,7 +22,10 @@ pub enum OutputError {
 pub fn write_atomic(dir: &Path, name: &str, bytes: &[u8]) -> Result<(), OutputError> {
     let tmp = dir.join(format!(".{name}.tmp"));
     let fin = dir.join(name);
-    let io = |err| OutputError::Io { path: fin.display().to_string(), err };
+    let io = |err| OutputError::Io {
+        path: fin.display().to_string(),
+        err,
+    };
     {
         let mut f = std::fs::File::create(&tmp).map_err(io)?;
         f.write_all(bytes).map_err(io)?;
@@ -37,9 +40,17 @@ pub fn prepare_dir(dir: &Path, force: bool) -> Result<(), OutputError> {
     if dir.join("summary.json").exists() && !force {
         return Err(OutputError::Exists(dir.display().to_string()));
     }
-    std::fs::create_dir_all(dir).map_err(|err| OutputError::Io { path: dir.display().to_string(), err })?;
+    std::fs::create_dir_all(dir).map_err(|err| OutputError::Io {
+        path: dir.display().to_string(),
+        err,
+    })?;
     // Remove results of an earlier run so nothing stale looks current.
-    for f in ["timeseries.csv", "envelope.csv", "irregularity.csv", "summary.json"] {
+    for f in [
+        "timeseries.csv",
+        "envelope.csv",
+        "irregularity.csv",
+        "summary.json",
+    ] {
         let _ = std::fs::remove_file(dir.join(f));
     }
     Ok(())
@@ -57,11 +68,21 @@ pub fn provenance(sc: &Scenario) -> Provenance<'_> {
         crate::scenario::IrregularitySection::Random { seed, .. } => Some(*seed),
         _ => None,
     };
-    Provenance { trackdyn_version: env!("CARGO_PKG_VERSION"), scenario_name: &sc.name, seed }
+    Provenance {
+        trackdyn_version: env!("CARGO_PKG_VERSION"),
+        scenario_name: &sc.name,
+        seed,
+    }
 }
 
 /// A summary for a run that did not finish.
-pub fn write_status(dir: &Path, sc: &Scenario, status: &str, reason: &str, time_reached_s: Option<f64>) -> Result<(), OutputError> {
+pub fn write_status(
+    dir: &Path,
+    sc: &Scenario,
+    status: &str,
+    reason: &str,
+    time_reached_s: Option<f64>,
+) -> Result<(), OutputError> {
     let v = serde_json::json!({
         "status": status,
         "reason": reason,
@@ -69,7 +90,11 @@ pub fn write_status(dir: &Path, sc: &Scenario, status: &str, reason: &str, time_
         "provenance": provenance(sc),
         "scenario": sc,
     });
-    write_atomic(dir, "summary.json", serde_json::to_string_pretty(&v).expect("json").as_bytes())
+    write_atomic(
+        dir,
+        "summary.json",
+        serde_json::to_string_pretty(&v).expect("json").as_bytes(),
+    )
 }
 
 pub fn summary_json(sc: &Scenario, r: &RunResult) -> serde_json::Value {
@@ -98,7 +123,11 @@ fn csv_bytes(header: &[String], rows: &[f64], ncol: usize) -> Vec<u8> {
 }
 
 /// Write every result file, summary.json last.
-pub fn write_results(dir: &Path, sc: &Scenario, r: &RunResult) -> Result<Vec<PathBuf>, OutputError> {
+pub fn write_results(
+    dir: &Path,
+    sc: &Scenario,
+    r: &RunResult,
+) -> Result<Vec<PathBuf>, OutputError> {
     let mut written = Vec::new();
     if let Some((h, rows)) = &r.timeseries {
         write_atomic(dir, "timeseries.csv", &csv_bytes(h, rows, h.len()))?;
@@ -135,7 +164,11 @@ pub fn write_results(dir: &Path, sc: &Scenario, r: &RunResult) -> Result<Vec<Pat
                 e.tunnel_acceleration[i],
             ]);
         }
-        write_atomic(dir, "envelope.csv", &csv_bytes(&header, &rows, header.len()))?;
+        write_atomic(
+            dir,
+            "envelope.csv",
+            &csv_bytes(&header, &rows, header.len()),
+        )?;
         written.push(dir.join("envelope.csv"));
     }
     if let Some((dx, z)) = &r.profile {
@@ -157,9 +190,17 @@ pub fn write_results(dir: &Path, sc: &Scenario, r: &RunResult) -> Result<Vec<Pat
 pub fn maxima_table(r: &RunResult) -> String {
     let m = &r.maxima;
     let rows: [(&str, &str, f64); 17] = [
-        ("Wheelset acceleration", "m/s^2", m.wheelset_acceleration_m_s2),
+        (
+            "Wheelset acceleration",
+            "m/s^2",
+            m.wheelset_acceleration_m_s2,
+        ),
         ("Bogie acceleration", "m/s^2", m.bogie_acceleration_m_s2),
-        ("Car body acceleration", "m/s^2", m.car_body_acceleration_m_s2),
+        (
+            "Car body acceleration",
+            "m/s^2",
+            m.car_body_acceleration_m_s2,
+        ),
         ("Wheel-rail force", "kN", m.wheel_rail_force_kn),
         ("Rail displacement", "mm", m.rail_displacement_mm),
         ("Rail acceleration", "m/s^2", m.rail_acceleration_m_s2),
@@ -170,13 +211,28 @@ pub fn maxima_table(r: &RunResult) -> String {
         ("Rail negative moment", "kN m", m.rail_negative_moment_kn_m),
         ("Fastener compression", "kN", m.fastener_compression_kn),
         ("Fastener tension", "kN", m.fastener_tension_kn),
-        ("Slab positive moment", "kN m/m", m.slab_positive_moment_kn_m_per_m),
-        ("Slab negative moment", "kN m/m", m.slab_negative_moment_kn_m_per_m),
-        ("Mat compressive stress", "MPa", m.mat_compressive_stress_mpa),
+        (
+            "Slab positive moment",
+            "kN m/m",
+            m.slab_positive_moment_kn_m_per_m,
+        ),
+        (
+            "Slab negative moment",
+            "kN m/m",
+            m.slab_negative_moment_kn_m_per_m,
+        ),
+        (
+            "Mat compressive stress",
+            "MPa",
+            m.mat_compressive_stress_mpa,
+        ),
         ("Mat compression", "mm", m.mat_compression_mm),
     ];
     let mut s = String::new();
-    s.push_str(&format!("{:<26} {:>8} {:>12}\n", "maximum", "unit", "value"));
+    s.push_str(&format!(
+        "{:<26} {:>8} {:>12}\n",
+        "maximum", "unit", "value"
+    ));
     for (n, u, v) in rows {
         s.push_str(&format!("{n:<26} {u:>8} {v:>12.4}\n"));
     }

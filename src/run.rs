@@ -11,7 +11,9 @@ use crate::analysis::{AnalysisError, CoupledModel, RunConfig, Simulation};
 use crate::irregularity::{self, Band, Profile, Spectrum};
 use crate::record::maxima::{ContactLoss, Envelope};
 use crate::record::{Maxima, MaximaRecorder, TimeseriesRecorder};
-use crate::scenario::{self, IrregularitySection, Scenario, Severity, SpectrumSection, SynthesisMethod};
+use crate::scenario::{
+    self, IrregularitySection, Scenario, Severity, SpectrumSection, SynthesisMethod,
+};
 use crate::track::{TrackError, TrackModel};
 use crate::vehicle::{ten_dof, Consist};
 
@@ -72,14 +74,51 @@ pub fn bands(spectra: &[SpectrumSection], base: &Path) -> Result<Vec<Band>, RunE
     let mut out = Vec::new();
     for (i, s) in spectra.iter().enumerate() {
         let (spectrum, lo, hi, label) = match s {
-            SpectrumSection::GermanLow { min_wavelength_m, max_wavelength_m } => (Spectrum::german_low(), *min_wavelength_m, *max_wavelength_m, "german-low"),
-            SpectrumSection::GermanHigh { min_wavelength_m, max_wavelength_m } => (Spectrum::german_high(), *min_wavelength_m, *max_wavelength_m, "german-high"),
-            SpectrumSection::Sato { a, min_wavelength_m, max_wavelength_m } => (Spectrum::Sato { a: *a }, *min_wavelength_m, *max_wavelength_m, "sato"),
-            SpectrumSection::Table { file, min_wavelength_m, max_wavelength_m } => {
-                (read_spectrum_table(&base.join(file), &format!("irregularity.spectra[{i}].file"))?, *min_wavelength_m, *max_wavelength_m, "table")
-            }
+            SpectrumSection::GermanLow {
+                min_wavelength_m,
+                max_wavelength_m,
+            } => (
+                Spectrum::german_low(),
+                *min_wavelength_m,
+                *max_wavelength_m,
+                "german-low",
+            ),
+            SpectrumSection::GermanHigh {
+                min_wavelength_m,
+                max_wavelength_m,
+            } => (
+                Spectrum::german_high(),
+                *min_wavelength_m,
+                *max_wavelength_m,
+                "german-high",
+            ),
+            SpectrumSection::Sato {
+                a,
+                min_wavelength_m,
+                max_wavelength_m,
+            } => (
+                Spectrum::Sato { a: *a },
+                *min_wavelength_m,
+                *max_wavelength_m,
+                "sato",
+            ),
+            SpectrumSection::Table {
+                file,
+                min_wavelength_m,
+                max_wavelength_m,
+            } => (
+                read_spectrum_table(&base.join(file), &format!("irregularity.spectra[{i}].file"))?,
+                *min_wavelength_m,
+                *max_wavelength_m,
+                "table",
+            ),
         };
-        out.push(Band { spectrum, min_wavelength_m: lo, max_wavelength_m: hi, label: label.into() });
+        out.push(Band {
+            spectrum,
+            min_wavelength_m: lo,
+            max_wavelength_m: hi,
+            label: label.into(),
+        });
     }
     Ok(out)
 }
@@ -87,9 +126,22 @@ pub fn bands(spectra: &[SpectrumSection], base: &Path) -> Result<Vec<Band>, RunE
 /// A spectrum table: CSV with header `wavenumber_rad_per_m,psd_m2_per_rad_per_m` or
 /// `wavelength_m,psd_m2_per_rad_per_m`.
 pub fn read_spectrum_table(path: &Path, key: &str) -> Result<Spectrum, RunError> {
-    let text = std::fs::read_to_string(path).map_err(|e| RunError::Invalid(format!("error: {key} = {:?}: cannot read: {e}", path.display().to_string())))?;
-    let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty() && !l.starts_with('#'));
-    let (_, header) = lines.next().ok_or_else(|| RunError::Invalid(format!("error: {key} = {:?}: empty file", path.display().to_string())))?;
+    let text = std::fs::read_to_string(path).map_err(|e| {
+        RunError::Invalid(format!(
+            "error: {key} = {:?}: cannot read: {e}",
+            path.display().to_string()
+        ))
+    })?;
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty() && !l.starts_with('#'));
+    let (_, header) = lines.next().ok_or_else(|| {
+        RunError::Invalid(format!(
+            "error: {key} = {:?}: empty file",
+            path.display().to_string()
+        ))
+    })?;
     let cols: Vec<&str> = header.split(',').map(str::trim).collect();
     let by_wavelength = match cols.as_slice() {
         ["wavenumber_rad_per_m", "psd_m2_per_rad_per_m"] => false,
@@ -105,69 +157,143 @@ pub fn read_spectrum_table(path: &Path, key: &str) -> Result<Spectrum, RunError>
     for (ln, l) in lines {
         let f: Vec<&str> = l.split(',').map(str::trim).collect();
         if f.len() != 2 {
-            return Err(RunError::Invalid(format!("error: {key} = {:?}: line {}: expected 2 columns, found {}", path.display().to_string(), ln + 1, f.len())));
+            return Err(RunError::Invalid(format!(
+                "error: {key} = {:?}: line {}: expected 2 columns, found {}",
+                path.display().to_string(),
+                ln + 1,
+                f.len()
+            )));
         }
         let mut v = [0.0; 2];
         for c in 0..2 {
-            v[c] = f[c].parse::<f64>().ok().filter(|x| x.is_finite() && *x > 0.0).ok_or_else(|| {
-                RunError::Invalid(format!("error: {key} = {:?}: line {}, column {}: {:?} is not a positive number", path.display().to_string(), ln + 1, c + 1, f[c]))
-            })?;
+            v[c] = f[c]
+                .parse::<f64>()
+                .ok()
+                .filter(|x| x.is_finite() && *x > 0.0)
+                .ok_or_else(|| {
+                    RunError::Invalid(format!(
+                        "error: {key} = {:?}: line {}, column {}: {:?} is not a positive number",
+                        path.display().to_string(),
+                        ln + 1,
+                        c + 1,
+                        f[c]
+                    ))
+                })?;
         }
-        let o = if by_wavelength { 2.0 * std::f64::consts::PI / v[0] } else { v[0] };
+        let o = if by_wavelength {
+            2.0 * std::f64::consts::PI / v[0]
+        } else {
+            v[0]
+        };
         pts.push((o, v[1]));
     }
     if pts.len() < 2 {
-        return Err(RunError::Invalid(format!("error: {key} = {:?}: needs at least 2 rows", path.display().to_string())));
+        return Err(RunError::Invalid(format!(
+            "error: {key} = {:?}: needs at least 2 rows",
+            path.display().to_string()
+        )));
     }
     pts.sort_by(|a, b| a.0.total_cmp(&b.0));
-    Ok(Spectrum::Table { omega: pts.iter().map(|p| p.0).collect(), psd: pts.iter().map(|p| p.1).collect() })
+    Ok(Spectrum::Table {
+        omega: pts.iter().map(|p| p.0).collect(),
+        psd: pts.iter().map(|p| p.1).collect(),
+    })
 }
 
 /// A profile file: CSV with header x_m,z_m, uniformly spaced x.
 pub fn read_profile(path: &Path, key: &str) -> Result<Profile, RunError> {
     let name = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| RunError::Invalid(format!("error: {key} = {name:?}: cannot read: {e}")))?;
-    let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty() && !l.starts_with('#'));
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| RunError::Invalid(format!("error: {key} = {name:?}: cannot read: {e}")))?;
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty() && !l.starts_with('#'));
     match lines.next() {
         Some((_, h)) if h.split(',').map(str::trim).collect::<Vec<_>>() == ["x_m", "z_m"] => {}
-        _ => return Err(RunError::Invalid(format!("error: {key} = {name:?}: line 1: header must be `x_m,z_m`"))),
+        _ => {
+            return Err(RunError::Invalid(format!(
+                "error: {key} = {name:?}: line 1: header must be `x_m,z_m`"
+            )))
+        }
     }
     let mut xs = Vec::new();
     let mut zs = Vec::new();
     for (ln, l) in lines {
         let f: Vec<&str> = l.split(',').map(str::trim).collect();
         if f.len() != 2 {
-            return Err(RunError::Invalid(format!("error: {key} = {name:?}: line {}: expected 2 columns (x_m,z_m), found {}", ln + 1, f.len())));
+            return Err(RunError::Invalid(format!(
+                "error: {key} = {name:?}: line {}: expected 2 columns (x_m,z_m), found {}",
+                ln + 1,
+                f.len()
+            )));
         }
         let mut v = [0.0; 2];
         for c in 0..2 {
-            v[c] = f[c].parse::<f64>().ok().filter(|x| x.is_finite()).ok_or_else(|| RunError::Invalid(format!("error: {key} = {name:?}: line {}, column {}: {:?} is not a finite number", ln + 1, c + 1, f[c])))?;
+            v[c] = f[c]
+                .parse::<f64>()
+                .ok()
+                .filter(|x| x.is_finite())
+                .ok_or_else(|| {
+                    RunError::Invalid(format!(
+                        "error: {key} = {name:?}: line {}, column {}: {:?} is not a finite number",
+                        ln + 1,
+                        c + 1,
+                        f[c]
+                    ))
+                })?;
         }
         xs.push(v[0]);
         zs.push(v[1]);
     }
     if xs.len() < 2 {
-        return Err(RunError::Invalid(format!("error: {key} = {name:?}: needs at least 2 rows")));
+        return Err(RunError::Invalid(format!(
+            "error: {key} = {name:?}: needs at least 2 rows"
+        )));
     }
     let dx = (xs[xs.len() - 1] - xs[0]) / (xs.len() - 1) as f64;
     if dx <= 0.0 {
-        return Err(RunError::Invalid(format!("error: {key} = {name:?}: x_m must increase")));
+        return Err(RunError::Invalid(format!(
+            "error: {key} = {name:?}: x_m must increase"
+        )));
     }
     for i in 1..xs.len() {
         if ((xs[i] - xs[i - 1]) - dx).abs() > 1e-6 * dx.max(1e-3) {
-            return Err(RunError::Invalid(format!("error: {key} = {name:?}: line {}: x_m must be uniformly spaced ({dx} m)", i + 2)));
+            return Err(RunError::Invalid(format!(
+                "error: {key} = {name:?}: line {}: x_m must be uniformly spaced ({dx} m)",
+                i + 2
+            )));
         }
     }
-    Ok(Profile::Sampled { x0_m: xs[0], dx_m: dx, z_m: zs })
+    Ok(Profile::Sampled {
+        x0_m: xs[0],
+        dx_m: dx,
+        z_m: zs,
+    })
 }
 
 /// Resolve the scenario's irregularity into a profile over the track.
 pub fn build_profile(sc: &Scenario, base: &Path) -> Result<Profile, RunError> {
     Ok(match &sc.irregularity {
         IrregularitySection::None => Profile::Smooth,
-        IrregularitySection::Harmonic { amplitude_mm, wavelength_m } => Profile::Harmonic { amplitude_m: amplitude_mm * 1e-3, wavelength_m: *wavelength_m, phase_rad: 0.0 },
-        IrregularitySection::Profile { file } => read_profile(&base.join(file), "irregularity.file")?,
-        IrregularitySection::Random { spectra, seed, method, sample_spacing_m, taper_m } => {
+        IrregularitySection::Harmonic {
+            amplitude_mm,
+            wavelength_m,
+        } => Profile::Harmonic {
+            amplitude_m: amplitude_mm * 1e-3,
+            wavelength_m: *wavelength_m,
+            phase_rad: 0.0,
+        },
+        IrregularitySection::Profile { file } => {
+            read_profile(&base.join(file), "irregularity.file")?
+        }
+        IrregularitySection::Random {
+            spectra,
+            seed,
+            method,
+            sample_spacing_m,
+            taper_m,
+        } => {
             let b = bands(spectra, base)?;
             let spec = irregularity::SampleSpec {
                 length_m: sc.track.length_m,
@@ -180,7 +306,11 @@ pub fn build_profile(sc: &Scenario, base: &Path) -> Result<Profile, RunError> {
                 taper_m: *taper_m,
             };
             let s = irregularity::generate(&b, &spec);
-            Profile::Sampled { x0_m: 0.0, dx_m: s.dx_m, z_m: s.z_m }
+            Profile::Sampled {
+                x0_m: 0.0,
+                dx_m: s.dx_m,
+                z_m: s.z_m,
+            }
         }
     })
 }
@@ -188,26 +318,49 @@ pub fn build_profile(sc: &Scenario, base: &Path) -> Result<Profile, RunError> {
 /// Validate: errors become one `RunError::Invalid` with every line; warnings are returned.
 pub fn check(sc: &Scenario) -> Result<Vec<String>, RunError> {
     let f = scenario::validate(sc);
-    let errors: Vec<String> = f.iter().filter(|x| x.severity == Severity::Error).map(|x| x.to_string()).collect();
+    let errors: Vec<String> = f
+        .iter()
+        .filter(|x| x.severity == Severity::Error)
+        .map(|x| x.to_string())
+        .collect();
     if !errors.is_empty() {
         return Err(RunError::Invalid(errors.join("\n")));
     }
-    Ok(f.iter().filter(|x| x.severity == Severity::Warning).map(|x| x.to_string()).collect())
+    Ok(f.iter()
+        .filter(|x| x.severity == Severity::Warning)
+        .map(|x| x.to_string())
+        .collect())
 }
 
 pub fn consist(sc: &Scenario) -> Consist {
-    Consist { vehicle: ten_dof(&sc.vehicle_params(), GRAVITY_M_S2), count: sc.consist.vehicles, spacing_m: sc.consist.car_length_m }
+    Consist {
+        vehicle: ten_dof(&sc.vehicle_params(), GRAVITY_M_S2),
+        count: sc.consist.vehicles,
+        spacing_m: sc.consist.car_length_m,
+    }
 }
 
 /// Run a scenario. `stop` is polled every step; `progress(step, steps)` is called now
 /// and then.
-pub fn execute(sc: &Scenario, base: &Path, stop: &AtomicBool, progress: &mut dyn FnMut(usize, usize)) -> Result<RunResult, RunError> {
+pub fn execute(
+    sc: &Scenario,
+    base: &Path,
+    stop: &AtomicBool,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<RunResult, RunError> {
     let warnings = check(sc)?;
     let profile = build_profile(sc, base)?;
     let t0 = Instant::now();
     let track = TrackModel::build(&sc.track_spec())?;
     let consist = consist(sc);
-    let model = CoupledModel { track: &track, consist: &consist, hertz: sc.hertz(), profile: &profile, speed_m_s: sc.speed_m_s(), lead_start_m: sc.run.start_position_m };
+    let model = CoupledModel {
+        track: &track,
+        consist: &consist,
+        hertz: sc.hertz(),
+        profile: &profile,
+        speed_m_s: sc.speed_m_s(),
+        lead_start_m: sc.run.start_position_m,
+    };
     let steps = sc.steps();
     let cfg = RunConfig {
         dt: sc.run.time_step_s,
@@ -218,8 +371,22 @@ pub fn execute(sc: &Scenario, base: &Path, stop: &AtomicBool, progress: &mut dyn
     };
     let st = model.static_state(cfg.static_tolerance)?;
     let mut sim = Simulation::new(&model, cfg, &st)?;
-    let mut maxima = MaximaRecorder::new(&track, &consist, (sc.evaluation.window_start_m, sc.evaluation.window_end_m), cfg.dt);
-    let mut ts = if sc.output.timeseries { Some(TimeseriesRecorder::new(&track, &consist, &sc.output.observation_points_m, sc.output.timeseries_every_steps)) } else { None };
+    let mut maxima = MaximaRecorder::new(
+        &track,
+        &consist,
+        (sc.evaluation.window_start_m, sc.evaluation.window_end_m),
+        cfg.dt,
+    );
+    let mut ts = if sc.output.timeseries {
+        Some(TimeseriesRecorder::new(
+            &track,
+            &consist,
+            &sc.output.observation_points_m,
+            sc.output.timeseries_every_steps,
+        ))
+    } else {
+        None
+    };
     struct Both<'a, 'b> {
         m: &'a mut MaximaRecorder<'b>,
         t: Option<&'a mut TimeseriesRecorder<'b>>,
@@ -233,7 +400,10 @@ pub fn execute(sc: &Scenario, base: &Path, stop: &AtomicBool, progress: &mut dyn
         }
     }
     {
-        let mut both = Both { m: &mut maxima, t: ts.as_mut() };
+        let mut both = Both {
+            m: &mut maxima,
+            t: ts.as_mut(),
+        };
         sim.run(&mut both, stop, &mut |s| progress(s, steps))?;
     }
     maxima.finish_loss();

@@ -18,22 +18,46 @@ fn bad_input_exits_2_naming_the_key() {
     let cases: &[(&[&str], &str)] = &[
         (&["--set", "run.speed_km_h=-300"], "run.speed_km_h"),
         (&["--set", "run.sped_km_h=300"], "sped_km_h"),
-        (&["--set", "track.element_size_m=0.2"], "track.element_size_m"),
-        (&["--set", "vehicle.car_body_mass_kg=0"], "vehicle.car_body_mass_kg"),
+        (
+            &["--set", "track.element_size_m=0.2"],
+            "track.element_size_m",
+        ),
+        (
+            &["--set", "vehicle.car_body_mass_kg=0"],
+            "vehicle.car_body_mass_kg",
+        ),
         (&["--set", "run.run_distance_m=500"], "run.run_distance_m"),
-        (&["--set", "evaluation.window_end_m=900"], "evaluation.window_end_m"),
-        (&["--set", "track.mat.damping_n_s_per_m3=-1"], "track.mat.damping_n_s_per_m3"),
+        (
+            &["--set", "evaluation.window_end_m=900"],
+            "evaluation.window_end_m",
+        ),
+        (
+            &["--set", "track.mat.damping_n_s_per_m3=-1"],
+            "track.mat.damping_n_s_per_m3",
+        ),
         (&["--set", "run.speed_km_h=3000"], "run.speed_km_h"),
         (&["--set", "track.length_m=\"long\""], "track.length_m"),
     ];
     for (i, (args, key)) in cases.iter().enumerate() {
         let out = tmpdir(&format!("bad{i}"));
-        let o = trackdyn().arg("run").args(*args).arg("--out").arg(&out).output().unwrap();
+        let o = trackdyn()
+            .arg("run")
+            .args(*args)
+            .arg("--out")
+            .arg(&out)
+            .output()
+            .unwrap();
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
-        assert!(err.contains(key), "{args:?}: message does not name {key}: {err}");
+        assert!(
+            err.contains(key),
+            "{args:?}: message does not name {key}: {err}"
+        );
         assert!(!err.contains("panicked"), "{err}");
-        assert!(!out.join("summary.json").exists(), "{args:?} wrote a summary");
+        assert!(
+            !out.join("summary.json").exists(),
+            "{args:?} wrote a summary"
+        );
     }
 }
 
@@ -41,13 +65,26 @@ fn bad_input_exits_2_naming_the_key() {
 fn all_problems_reported_at_once() {
     let out = tmpdir("many");
     let o = trackdyn()
-        .args(["run", "--set", "run.speed_km_h=-1", "--set", "vehicle.bogie_mass_kg=-5", "--set", "track.fastener.damping_kn_s_per_m=-2", "--out"])
+        .args([
+            "run",
+            "--set",
+            "run.speed_km_h=-1",
+            "--set",
+            "vehicle.bogie_mass_kg=-5",
+            "--set",
+            "track.fastener.damping_kn_s_per_m=-2",
+            "--out",
+        ])
         .arg(&out)
         .output()
         .unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2));
-    for k in ["run.speed_km_h", "vehicle.bogie_mass_kg", "track.fastener.damping_kn_s_per_m"] {
+    for k in [
+        "run.speed_km_h",
+        "vehicle.bogie_mass_kg",
+        "track.fastener.damping_kn_s_per_m",
+    ] {
         assert!(err.contains(k), "{k} missing from: {err}");
     }
 }
@@ -66,10 +103,18 @@ fn help_scenarios_and_init() {
     std::fs::create_dir_all(&d).unwrap();
     let p = d.join("s.toml");
     assert!(trackdyn().arg("init").arg(&p).status().unwrap().success());
-    let o = trackdyn().arg("run").arg(&p).arg("--check").output().unwrap();
+    let o = trackdyn()
+        .arg("run")
+        .arg(&p)
+        .arg("--check")
+        .output()
+        .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     // init refuses to overwrite
-    assert_eq!(trackdyn().arg("init").arg(&p).status().unwrap().code(), Some(2));
+    assert_eq!(
+        trackdyn().arg("init").arg(&p).status().unwrap().code(),
+        Some(2)
+    );
 }
 
 #[test]
@@ -77,8 +122,15 @@ fn existing_results_are_not_overwritten() {
     let d = tmpdir("exists");
     std::fs::create_dir_all(&d).unwrap();
     std::fs::write(d.join("summary.json"), "{}").unwrap();
-    let o = trackdyn().args(["run", "--set", "irregularity.kind=\"none\"", "--out"]).arg(&d).output().unwrap();
+    let o = trackdyn()
+        .args(["run", "--set", "irregularity.kind=\"none\"", "--out"])
+        .arg(&d)
+        .output()
+        .unwrap();
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("--force"));
-    assert_eq!(std::fs::read_to_string(d.join("summary.json")).unwrap(), "{}");
+    assert_eq!(
+        std::fs::read_to_string(d.join("summary.json")).unwrap(),
+        "{}"
+    );
 }

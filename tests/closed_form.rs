@@ -13,17 +13,45 @@ use trackdyn::vehicle::{Consist, DofRole, SpringSet, VehicleModel, Wheel};
 
 /// A rail (beam) on a rigid base: slab and tunnel DOFs fixed. Fasteners discrete or
 /// smeared with stiffness `k_per_m` per metre.
-fn rail_on_rigid_base(length: f64, h: f64, ei: f64, m: f64, k_per_m: f64, model: FastenerModel, spacing: f64) -> TrackSpec {
+fn rail_on_rigid_base(
+    length: f64,
+    h: f64,
+    ei: f64,
+    m: f64,
+    k_per_m: f64,
+    model: FastenerModel,
+    spacing: f64,
+) -> TrackSpec {
     TrackSpec {
         length_m: length,
         element_size_m: h,
         rail: BeamSection { ei, mass_per_m: m },
-        slab: BeamSection { ei: 1.0, mass_per_m: 1.0 },
-        tunnel: BeamSection { ei: 1.0, mass_per_m: 1.0 },
+        slab: BeamSection {
+            ei: 1.0,
+            mass_per_m: 1.0,
+        },
+        tunnel: BeamSection {
+            ei: 1.0,
+            mass_per_m: 1.0,
+        },
         slab_width_m: 1.0,
-        fastener: FastenerSpec { spacing_m: spacing, first_m: 0.0, stiffness_n_per_m: k_per_m * spacing, damping_n_s_per_m: 0.0, model },
-        mat_zones: vec![MatZone { start_m: 0.0, end_m: length, stiffness_n_per_m3: 1.0, damping_n_s_per_m3: 0.0 }],
-        foundation: Winkler { stiffness_n_per_m2: 1.0, damping_n_s_per_m2: 0.0 },
+        fastener: FastenerSpec {
+            spacing_m: spacing,
+            first_m: 0.0,
+            stiffness_n_per_m: k_per_m * spacing,
+            damping_n_s_per_m: 0.0,
+            model,
+        },
+        mat_zones: vec![MatZone {
+            start_m: 0.0,
+            end_m: length,
+            stiffness_n_per_m3: 1.0,
+            damping_n_s_per_m3: 0.0,
+        }],
+        foundation: Winkler {
+            stiffness_n_per_m2: 1.0,
+            damping_n_s_per_m2: 0.0,
+        },
         rigid_base: true,
         constraints: vec![],
         tunnel_ends: TunnelEnds::Free,
@@ -65,22 +93,38 @@ fn hetenyi_static_deflection_and_moment() {
             let x0 = 30.0 + q as f64 * 0.625 / 8.0;
             let u = static_track(&tr, &[(x0, p)]).unwrap();
             let w = rail_displacement_at(&tr, &u, x0, p);
-            let tol = if model == FastenerModel::Smeared { 0.01 } else { 0.02 };
-            assert!((w - w_ref).abs() / w_ref < tol, "{model:?} x0={x0}: w = {w:.6e}, Hetényi {w_ref:.6e}");
+            let tol = if model == FastenerModel::Smeared {
+                0.01
+            } else {
+                0.02
+            };
+            assert!(
+                (w - w_ref).abs() / w_ref < tol,
+                "{model:?} x0={x0}: w = {w:.6e}, Hetényi {w_ref:.6e}"
+            );
             let (e, xi) = tr.locate(x0);
             let mut mo = beam::moment_hermite(RAIL_EI, tr.h, xi, &tr.beam_values(&u, e, RAIL));
             mo += beam::fixed_fixed_moment(tr.h, xi * tr.h, p, xi * tr.h);
             moments.push(mo);
             if model == FastenerModel::Smeared {
-                assert!((mo - m_ref).abs() / m_ref < 0.01, "smeared x0={x0}: M = {mo:.1}, Hetényi {m_ref:.1}");
+                assert!(
+                    (mo - m_ref).abs() / m_ref < 0.01,
+                    "smeared x0={x0}: M = {mo:.1}, Hetényi {m_ref:.1}"
+                );
                 let (w15, _) = hetenyi(p, k, RAIL_EI, 1.5);
                 let w1 = rail_displacement_at(&tr, &u, x0 + 1.5, 0.0);
-                assert!((w1 - w15).abs() < 0.005 * w_ref, "w(1.5 m) = {w1:.4e}, Hetényi {w15:.4e}");
+                assert!(
+                    (w1 - w15).abs() < 0.005 * w_ref,
+                    "w(1.5 m) = {w1:.4e}, Hetényi {w15:.4e}"
+                );
             }
         }
         if model == FastenerModel::Discrete {
             let mean = moments.iter().sum::<f64>() / moments.len() as f64;
-            assert!((mean - m_ref).abs() / m_ref < 0.02, "bay-mean moment {mean:.1}, Hetényi {m_ref:.1}; per position {moments:?}");
+            assert!(
+                (mean - m_ref).abs() / m_ref < 0.02,
+                "bay-mean moment {mean:.1}, Hetényi {m_ref:.1}; per position {moments:?}"
+            );
             // Over the fastener below, mid-bay above the continuous value.
             assert!(moments[0] < m_ref && moments[4] > m_ref, "{moments:?}");
         }
@@ -102,9 +146,18 @@ fn moving_load_on_winkler_beam_steady_state() {
         let v = alpha * vcr;
         let a_ = (1.0 - alpha * alpha).sqrt();
         let b_ = (1.0 + alpha * alpha).sqrt();
-        let w = |s: f64| p * beta / (2.0 * k * a_) * (-a_ * beta * s.abs()).exp() * ((b_ * beta * s).cos() + a_ / b_ * (b_ * beta * s.abs()).sin());
-        let peak_exact = (0..4001).map(|i| w(-2.0 + i as f64 * 1e-3)).fold(0.0f64, f64::max);
-        assert!((peak_exact - w_pub).abs() / w_pub < 0.005, "closed form {peak_exact:.4e}");
+        let w = |s: f64| {
+            p * beta / (2.0 * k * a_)
+                * (-a_ * beta * s.abs()).exp()
+                * ((b_ * beta * s).cos() + a_ / b_ * (b_ * beta * s.abs()).sin())
+        };
+        let peak_exact = (0..4001)
+            .map(|i| w(-2.0 + i as f64 * 1e-3))
+            .fold(0.0f64, f64::max);
+        assert!(
+            (peak_exact - w_pub).abs() / w_pub < 0.005,
+            "closed form {peak_exact:.4e}"
+        );
         let length = 120.0;
         let spec = rail_on_rigid_base(length, 0.0625, ei, m, k, FastenerModel::Smeared, 0.125);
         let tr = TrackModel::build(&spec).unwrap();
@@ -136,7 +189,10 @@ fn moving_load_on_winkler_beam_steady_state() {
                 }
             }
         }
-        assert!((peak - w_pub).abs() / w_pub < 0.02, "alpha {alpha}: peak {peak:.4e}, closed form {w_pub:.4e}");
+        assert!(
+            (peak - w_pub).abs() / w_pub < 0.02,
+            "alpha {alpha}: peak {peak:.4e}, closed form {w_pub:.4e}"
+        );
     }
 }
 
@@ -148,10 +204,21 @@ fn simply_supported_frequencies() {
     for k_found in [0.0f64, 4.8e7] {
         let l = 10.0;
         let ne = 40;
-        let mut spec = rail_on_rigid_base(l, l / ne as f64, RAIL_EI, RAIL_M, k_found.max(1e-30), FastenerModel::Smeared, 0.25);
+        let mut spec = rail_on_rigid_base(
+            l,
+            l / ne as f64,
+            RAIL_EI,
+            RAIL_M,
+            k_found.max(1e-30),
+            FastenerModel::Smeared,
+            0.25,
+        );
         spec.constraints = vec![(0, RAIL), (ne, RAIL)];
         let tr = TrackModel::build(&spec).unwrap();
-        let free: Vec<usize> = (0..=ne).flat_map(|i| [tr.dof(i, RAIL), tr.dof(i, RAIL + 1)]).filter(|d| !tr.constrained.contains(d)).collect();
+        let free: Vec<usize> = (0..=ne)
+            .flat_map(|i| [tr.dof(i, RAIL), tr.dof(i, RAIL + 1)])
+            .filter(|d| !tr.constrained.contains(d))
+            .collect();
         let nf = free.len();
         let mut kd = nalgebra::DMatrix::zeros(nf, nf);
         let mut md = nalgebra::DMatrix::zeros(nf, nf);
@@ -164,13 +231,21 @@ fn simply_supported_frequencies() {
         let lm = md.clone().cholesky().unwrap().l();
         let li = lm.clone().try_inverse().unwrap();
         let a = &li * &kd * li.transpose();
-        let mut ev: Vec<f64> = nalgebra::SymmetricEigen::new(a).eigenvalues.iter().map(|x| x.sqrt()).collect();
+        let mut ev: Vec<f64> = nalgebra::SymmetricEigen::new(a)
+            .eigenvalues
+            .iter()
+            .map(|x| x.sqrt())
+            .collect();
         ev.sort_by(|a, b| a.total_cmp(b));
         for n in 1..=4 {
             let kn = n as f64 * std::f64::consts::PI / l;
             let exact = ((RAIL_EI * kn.powi(4) + k_found) / RAIL_M).sqrt();
             let rel = (ev[n - 1] - exact).abs() / exact;
-            assert!(rel < 1e-4, "k={k_found} mode {n}: {:.4} rad/s vs {exact:.4} (rel {rel:.2e})", ev[n - 1]);
+            assert!(
+                rel < 1e-4,
+                "k={k_found} mode {n}: {:.4} rad/s vs {exact:.4} (rel {rel:.2e})",
+                ev[n - 1]
+            );
         }
     }
 }
@@ -201,28 +276,58 @@ fn biggs_moving_sprung_mass() {
     s.connect(&[(0, 1.0)], &[(1, 1.0)], 1.595e8, 1e3);
     let g = 9.81;
     let veh = VehicleModel {
-        mass: nalgebra::DMatrix::from_diagonal(&nalgebra::DVector::from_row_slice(&[3000.0, 5750.0])),
+        mass: nalgebra::DMatrix::from_diagonal(&nalgebra::DVector::from_row_slice(&[
+            3000.0, 5750.0,
+        ])),
         stiffness: s.k,
         damping: s.c,
         gravity: vec![3000.0 * g, 5750.0 * g],
-        wheels: vec![Wheel { dof: 1, offset_m: 0.0 }],
+        wheels: vec![Wheel {
+            dof: 1,
+            offset_m: 0.0,
+        }],
         roles: vec![DofRole::Other, DofRole::Wheelset],
     };
-    let consist = Consist { vehicle: veh, count: 1, spacing_m: 0.0 };
+    let consist = Consist {
+        vehicle: veh,
+        count: 1,
+        spacing_m: 0.0,
+    };
     let profile = Profile::Smooth;
     let v = 100.0 / 3.6;
-    let model = CoupledModel { track: &tr, consist: &consist, hertz: Hertz { g: 1e-10 }, profile: &profile, speed_m_s: v, lead_start_m: 0.0 };
+    let model = CoupledModel {
+        track: &tr,
+        consist: &consist,
+        hertz: Hertz { g: 1e-10 },
+        profile: &profile,
+        speed_m_s: v,
+        lead_start_m: 0.0,
+    };
     let dt = 1e-3;
     let steps = (l / v / dt) as usize;
-    let cfg = RunConfig { dt, steps, contact_tolerance: 1e-10, contact_max_iterations: 50, static_tolerance: 1e-10 };
+    let cfg = RunConfig {
+        dt,
+        steps,
+        contact_tolerance: 1e-10,
+        contact_max_iterations: 50,
+        static_tolerance: 1e-10,
+    };
     let st = model.static_state(1e-10).unwrap();
     let mut sim = Simulation::new(&model, cfg, &st).unwrap();
-    let mut obs = Midspan { dof: tr.dof(ne / 2, RAIL), max: 0.0 };
-    sim.run(&mut obs, &AtomicBool::new(false), &mut |_| {}).unwrap();
+    let mut obs = Midspan {
+        dof: tr.dof(ne / 2, RAIL),
+        max: 0.0,
+    };
+    sim.run(&mut obs, &AtomicBool::new(false), &mut |_| {})
+        .unwrap();
     // Static midspan deflection under the total weight: P L^3 / (48 EI) = 26.9 mm.
     let stat = 8750.0 * g * l.powi(3) / (48.0 * ei);
     assert!((stat - 26.9e-3).abs() < 0.2e-3);
-    assert!((obs.max - 32.6e-3).abs() / 32.6e-3 < 0.03, "peak midspan {:.2} mm, Biggs 32.6 mm", obs.max * 1e3);
+    assert!(
+        (obs.max - 32.6e-3).abs() / 32.6e-3 < 0.03,
+        "peak midspan {:.2} mm, Biggs 32.6 mm",
+        obs.max * 1e3
+    );
 }
 
 /// Energy balance of the undamped track under a moving load: Newmark average
@@ -248,7 +353,11 @@ fn energy_balance_of_undamped_rail() {
         }
         let e = run.energy_j();
         assert!(e > 10.0);
-        assert!((e - run.work_j).abs() / e < 1e-10, "{model:?}: energy {e:.12e} J, work {:.12e} J", run.work_j);
+        assert!(
+            (e - run.work_j).abs() / e < 1e-10,
+            "{model:?}: energy {e:.12e} J, work {:.12e} J",
+            run.work_j
+        );
     }
 }
 
@@ -279,7 +388,10 @@ fn energy_balance_of_undamped_track() {
     let e1 = run.energy_j();
     e0 += run.work_j;
     assert!(e1 > 0.0);
-    assert!((e1 - e0).abs() / e1 < 1e-6, "energy {e1:.9e} J, work {e0:.9e} J");
+    assert!(
+        (e1 - e0).abs() / e1 < 1e-6,
+        "energy {e1:.9e} J, work {e0:.9e} J"
+    );
 }
 
 /// The assembled matrices are symmetric; the element-by-element product M x1 + C x2
@@ -291,16 +403,30 @@ fn matrices_symmetric_and_operators_agree() {
     let mut spec = sc.track_spec();
     spec.length_m = 50.0;
     spec.mat_zones = vec![
-        MatZone { start_m: 0.0, end_m: 20.0, stiffness_n_per_m3: 4e9, damping_n_s_per_m3: 3.5e4 },
-        MatZone { start_m: 20.0, end_m: 50.0, stiffness_n_per_m3: 4e7, damping_n_s_per_m3: 7e4 },
+        MatZone {
+            start_m: 0.0,
+            end_m: 20.0,
+            stiffness_n_per_m3: 4e9,
+            damping_n_s_per_m3: 3.5e4,
+        },
+        MatZone {
+            start_m: 20.0,
+            end_m: 50.0,
+            stiffness_n_per_m3: 4e7,
+            damping_n_s_per_m3: 7e4,
+        },
     ];
     for model in [FastenerModel::Discrete, FastenerModel::Smeared] {
         spec.fastener.model = model;
         let tr = TrackModel::build(&spec).unwrap();
         assert!(tr.matrices.max_asymmetry() < 1e-14);
         let n = tr.ndof();
-        let x1: Vec<f64> = (0..n).map(|i| ((i * 7919) % 1000) as f64 * 1e-3 - 0.5).collect();
-        let x2: Vec<f64> = (0..n).map(|i| ((i * 104729) % 997) as f64 * 1e-3 - 0.5).collect();
+        let x1: Vec<f64> = (0..n)
+            .map(|i| ((i * 7919) % 1000) as f64 * 1e-3 - 0.5)
+            .collect();
+        let x2: Vec<f64> = (0..n)
+            .map(|i| ((i * 104729) % 997) as f64 * 1e-3 - 0.5)
+            .collect();
         let (mut y1, mut y2, mut t) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
         tr.apply_mass_damping(&x1, &x2, &mut y1);
         tr.matrices.mul(Which::M, &x1, &mut y2);
@@ -309,7 +435,8 @@ fn matrices_symmetric_and_operators_agree() {
         for i in 0..n {
             assert!((y1[i] - y2[i] - t[i]).abs() < 1e-12 * scale, "row {i}");
         }
-        let band = trackdyn::analysis::band::BandCholesky::new(&tr.matrices, 1.0, 1e9, 2e4, "t").unwrap();
+        let band =
+            trackdyn::analysis::band::BandCholesky::new(&tr.matrices, 1.0, 1e9, 2e4, "t").unwrap();
         let a = tr.matrices.upper_csc(1.0, 1e9, 2e4);
         let mut fa = trackdyn::analysis::linalg::Factor::new(&a, true, 1, "t").unwrap();
         let mut r1 = x1.clone();
@@ -318,7 +445,12 @@ fn matrices_symmetric_and_operators_agree() {
         fa.solve_in_place(&mut r2, 1);
         let s = r2.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         for i in 0..n {
-            assert!((r1[i] - r2[i]).abs() < 1e-9 * s, "solve row {i}: {} vs {}", r1[i], r2[i]);
+            assert!(
+                (r1[i] - r2[i]).abs() < 1e-9 * s,
+                "solve row {i}: {} vs {}",
+                r1[i],
+                r2[i]
+            );
         }
     }
 }
@@ -332,7 +464,9 @@ fn strain_energy_matches_quadratic_form() {
     spec.mat_zones[0].end_m = 20.0;
     let tr = TrackModel::build(&spec).unwrap();
     let n = tr.ndof();
-    let u: Vec<f64> = (0..n).map(|i| (((i * 7919) % 1000) as f64 * 1e-3 - 0.5) * 1e-3).collect();
+    let u: Vec<f64> = (0..n)
+        .map(|i| (((i * 7919) % 1000) as f64 * 1e-3 - 0.5) * 1e-3)
+        .collect();
     let mut ku = vec![0.0; n];
     tr.matrices.mul(Which::K, &u, &mut ku);
     let q: f64 = 0.5 * u.iter().zip(&ku).map(|(a, b)| a * b).sum::<f64>();
@@ -369,8 +503,16 @@ fn strain_energy_of_rigid_beam_translations() {
         let q: f64 = 0.5 * u.iter().zip(&ku).map(|(a, b)| a * b).sum::<f64>();
         let e = tr.strain_energy(&u);
         // u'Ku cancels terms of EI/h^3 ~ 1e15 for the tunnel: only ~1e-6 accurate.
-        assert!((q - expected[k]).abs() / expected[k] < 1e-5, "beam {off}: quadratic form {q}, expected {}", expected[k]);
-        assert!((e - expected[k]).abs() / expected[k] < 1e-12, "beam {off}: element energy {e}, expected {}", expected[k]);
+        assert!(
+            (q - expected[k]).abs() / expected[k] < 1e-5,
+            "beam {off}: quadratic form {q}, expected {}",
+            expected[k]
+        );
+        assert!(
+            (e - expected[k]).abs() / expected[k] < 1e-12,
+            "beam {off}: element energy {e}, expected {}",
+            expected[k]
+        );
     }
 }
 
@@ -404,14 +546,18 @@ fn semi_infinite_tunnel_ends() {
             }
             let (w_ref, _) = hetenyi(p, k, ei, xs);
             let w = r[tr.dof((x / tr.h).round() as usize, TUNNEL)];
-            assert!((w - w_ref).abs() / w_ref < 0.005, "x0 {x0} x {x}: w {w:.6e} vs Hetényi {w_ref:.6e}");
+            assert!(
+                (w - w_ref).abs() / w_ref < 0.005,
+                "x0 {x0} x {x}: w {w:.6e} vs Hetényi {w_ref:.6e}"
+            );
         }
     }
     // With free ends the same load at 5 m from the end deflects the tunnel far more.
     let mut free = spec.clone();
     free.tunnel_ends = TunnelEnds::Free;
     let trf = TrackModel::build(&free).unwrap();
-    let ff = trackdyn::analysis::band::BandCholesky::new(&trf.matrices, 1.0, 0.0, 0.0, "k").unwrap();
+    let ff =
+        trackdyn::analysis::band::BandCholesky::new(&trf.matrices, 1.0, 0.0, 0.0, "k").unwrap();
     let mut r = vec![0.0; trf.ndof()];
     r[trf.dof(32, TUNNEL)] = p;
     ff.solve_in_place(&mut r);

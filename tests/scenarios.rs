@@ -12,7 +12,10 @@ fn every_embedded_scenario_is_valid() {
     for (name, text) in embedded::ALL {
         let sc = scenario::parse(text, name, &[]).unwrap_or_else(|e| panic!("{name}: {e}"));
         assert_eq!(&sc.name, name);
-        let errors: Vec<_> = scenario::validate(&sc).into_iter().filter(|f| f.severity == Severity::Error).collect();
+        let errors: Vec<_> = scenario::validate(&sc)
+            .into_iter()
+            .filter(|f| f.severity == Severity::Error)
+            .collect();
         assert!(errors.is_empty(), "{name}: {errors:?}");
     }
 }
@@ -21,22 +24,35 @@ fn every_embedded_scenario_is_valid() {
 /// defaults (so `trackdyn init` documents exactly what runs).
 #[test]
 fn default_file_equals_built_in_defaults() {
-    let from_file = scenario::parse(embedded::get("paper-case3").unwrap(), "paper-case3", &[]).unwrap();
+    let from_file =
+        scenario::parse(embedded::get("paper-case3").unwrap(), "paper-case3", &[]).unwrap();
     let mut builtin = scenario::Scenario::default();
     builtin.name = from_file.name.clone();
     builtin.description = from_file.description.clone();
-    assert_eq!(serde_json::to_value(&from_file).unwrap(), serde_json::to_value(&builtin).unwrap());
+    assert_eq!(
+        serde_json::to_value(&from_file).unwrap(),
+        serde_json::to_value(&builtin).unwrap()
+    );
 }
 
 #[test]
 fn overrides_and_unknown_keys() {
     let t = embedded::get("paper-case3").unwrap();
-    let sc = scenario::parse(t, "x", &["run.speed_km_h=250".into(), "consist.vehicles=2".into()]).unwrap();
+    let sc = scenario::parse(
+        t,
+        "x",
+        &["run.speed_km_h=250".into(), "consist.vehicles=2".into()],
+    )
+    .unwrap();
     assert_eq!(sc.run.speed_km_h, 250.0);
     assert_eq!(sc.consist.vehicles, 2);
-    let e = scenario::parse(t, "x", &["run.sped_km_h=250".into()]).unwrap_err().to_string();
+    let e = scenario::parse(t, "x", &["run.sped_km_h=250".into()])
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("run") && e.contains("sped_km_h"), "{e}");
-    let e = scenario::parse("[track]\nlength_m = \"long\"\n", "f.toml", &[]).unwrap_err().to_string();
+    let e = scenario::parse("[track]\nlength_m = \"long\"\n", "f.toml", &[])
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("track.length_m"), "{e}");
 }
 
@@ -49,13 +65,26 @@ fn static_wheel_loads_sum_to_the_weight() {
         let sc = scenario::parse(
             embedded::get("paper-case3").unwrap(),
             "x",
-            &[format!("consist.vehicles={cars}"), format!("irregularity.kind=\"{irr}\""), "track.length_m=260".into(), "run.start_position_m=200".into(), "run.run_distance_m=1".into()],
+            &[
+                format!("consist.vehicles={cars}"),
+                format!("irregularity.kind=\"{irr}\""),
+                "track.length_m=260".into(),
+                "run.start_position_m=200".into(),
+                "run.run_distance_m=1".into(),
+            ],
         )
         .unwrap();
         let profile = trackdyn::run::build_profile(&sc, std::path::Path::new(".")).unwrap();
         let track = TrackModel::build(&sc.track_spec()).unwrap();
         let consist = trackdyn::run::consist(&sc);
-        let model = CoupledModel { track: &track, consist: &consist, hertz: sc.hertz(), profile: &profile, speed_m_s: sc.speed_m_s(), lead_start_m: sc.run.start_position_m };
+        let model = CoupledModel {
+            track: &track,
+            consist: &consist,
+            hertz: sc.hertz(),
+            profile: &profile,
+            speed_m_s: sc.speed_m_s(),
+            lead_start_m: sc.run.start_position_m,
+        };
         let st = model.static_state(1e-10).unwrap();
         let w = consist.total_weight_n();
         let sum: f64 = st.wheel_load_n.iter().sum();
@@ -80,10 +109,23 @@ fn short_reference_run() {
     let sc = scenario::parse(
         embedded::get("paper-case3").unwrap(),
         "x",
-        &["track.length_m=100".into(), "run.run_distance_m=20".into(), "evaluation.window_start_m=40".into(), "evaluation.window_end_m=70".into(), "output.observation_points_m=[55.0]".into(), "run.time_step_s=4e-5".into()],
+        &[
+            "track.length_m=100".into(),
+            "run.run_distance_m=20".into(),
+            "evaluation.window_start_m=40".into(),
+            "evaluation.window_end_m=70".into(),
+            "output.observation_points_m=[55.0]".into(),
+            "run.time_step_s=4e-5".into(),
+        ],
     )
     .unwrap();
-    let r = trackdyn::run::execute(&sc, std::path::Path::new("."), &AtomicBool::new(false), &mut |_, _| {}).unwrap();
+    let r = trackdyn::run::execute(
+        &sc,
+        std::path::Path::new("."),
+        &AtomicBool::new(false),
+        &mut |_, _| {},
+    )
+    .unwrap();
     let js = serde_json::to_value(&r.maxima).unwrap();
     for key in [
         "wheelset_acceleration_m_s2",
@@ -112,9 +154,18 @@ fn short_reference_run() {
     // load on an irregular track; accelerations fall from rail to slab to tunnel and
     // from wheelset to bogie to car body; the vibration level is 20 log10(a / 1e-6).
     assert!(m.wheel_rail_force_kn > 71.1);
-    assert!(m.rail_acceleration_m_s2 > m.slab_acceleration_m_s2 && m.slab_acceleration_m_s2 > m.tunnel_acceleration_m_s2);
-    assert!(m.wheelset_acceleration_m_s2 > m.bogie_acceleration_m_s2 && m.bogie_acceleration_m_s2 > m.car_body_acceleration_m_s2);
-    assert!((m.tunnel_vibration_level_db - 20.0 * (m.tunnel_acceleration_m_s2 / 1e-6).log10()).abs() < 1e-9);
+    assert!(
+        m.rail_acceleration_m_s2 > m.slab_acceleration_m_s2
+            && m.slab_acceleration_m_s2 > m.tunnel_acceleration_m_s2
+    );
+    assert!(
+        m.wheelset_acceleration_m_s2 > m.bogie_acceleration_m_s2
+            && m.bogie_acceleration_m_s2 > m.car_body_acceleration_m_s2
+    );
+    assert!(
+        (m.tunnel_vibration_level_db - 20.0 * (m.tunnel_acceleration_m_s2 / 1e-6).log10()).abs()
+            < 1e-9
+    );
     assert!(r.solver.contact_iterations_max >= 1 && r.solver.contact_iterations_max <= 50);
     let (h, rows) = r.timeseries.as_ref().unwrap();
     assert_eq!(rows.len() % h.len(), 0);

@@ -30,7 +30,13 @@ impl BandCholesky {
     }
 
     /// Factor `ak K + am M + ac C`.
-    pub fn new(p: &SymPattern, ak: f64, am: f64, ac: f64, what: &'static str) -> Result<Self, FactorError> {
+    pub fn new(
+        p: &SymPattern,
+        ak: f64,
+        am: f64,
+        ac: f64,
+        what: &'static str,
+    ) -> Result<Self, FactorError> {
         let n = p.n;
         let b = Self::bandwidth(p);
         let w = b + 1;
@@ -55,7 +61,10 @@ impl BandCholesky {
                 }
                 if j == i {
                     if !(s > 0.0) || !s.is_finite() {
-                        return Err(FactorError { what, detail: format!("pivot {s:.3e} at DOF {i}") });
+                        return Err(FactorError {
+                            what,
+                            detail: format!("pivot {s:.3e} at DOF {i}"),
+                        });
                     }
                     let d = s.sqrt();
                     l[i * w + b] = d;

@@ -56,11 +56,30 @@ pub enum AnalysisError {
     #[error("static state did not converge in {iterations} Newton iterations (last force change {change:.3e} of the wheel load); the train may not rest on the track")]
     StaticNotConverged { iterations: usize, change: f64 },
     #[error("contact forces did not converge at step {step} (t = {time_s:.6} s) under wheel {wheel} after {iterations} iterations (last relative change {change:.3e}); reduce run.time_step_s")]
-    ContactNotConverged { step: usize, time_s: f64, wheel: usize, iterations: usize, change: f64 },
-    #[error("non-finite value at step {step} (t = {time_s:.6} s) in {what}; the integration diverged")]
-    NonFinite { step: usize, time_s: f64, what: String },
-    #[error("wheel {wheel} left the track at step {step} (x = {x_m:.3} m, track is 0..{length_m} m)")]
-    OffTrack { step: usize, wheel: usize, x_m: f64, length_m: f64 },
+    ContactNotConverged {
+        step: usize,
+        time_s: f64,
+        wheel: usize,
+        iterations: usize,
+        change: f64,
+    },
+    #[error(
+        "non-finite value at step {step} (t = {time_s:.6} s) in {what}; the integration diverged"
+    )]
+    NonFinite {
+        step: usize,
+        time_s: f64,
+        what: String,
+    },
+    #[error(
+        "wheel {wheel} left the track at step {step} (x = {x_m:.3} m, track is 0..{length_m} m)"
+    )]
+    OffTrack {
+        step: usize,
+        wheel: usize,
+        x_m: f64,
+        length_m: f64,
+    },
     #[error("interrupted at step {step} (t = {time_s:.6} s)")]
     Interrupted { step: usize, time_s: f64 },
 }
@@ -110,7 +129,11 @@ fn wheels_of(consist: &Consist) -> Vec<WheelInfo> {
     consist
         .wheel_offsets()
         .into_iter()
-        .map(|(v, w, off)| WheelInfo { vehicle: v, dof: v * nv + consist.vehicle.wheels[w].dof, offset_m: off })
+        .map(|(v, w, off)| WheelInfo {
+            vehicle: v,
+            dof: v * nv + consist.vehicle.wheels[w].dof,
+            offset_m: off,
+        })
         .collect()
 }
 
@@ -155,7 +178,12 @@ impl<'a> CoupledModel<'a> {
                         nn[a] = 0.0;
                     }
                 }
-                (dofs, nn, beam::fixed_fixed_flexibility(ei, tr.h, xi * tr.h), self.profile.eval(x))
+                (
+                    dofs,
+                    nn,
+                    beam::fixed_fixed_flexibility(ei, tr.h, xi * tr.h),
+                    self.profile.eval(x),
+                )
             })
             .collect();
         // Base stiffness triplets (upper).
@@ -216,7 +244,12 @@ impl<'a> CoupledModel<'a> {
                 }
             }
             if it > 0 {
-                last_change = pc.iter().zip(&p).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max) / pref;
+                last_change = pc
+                    .iter()
+                    .zip(&p)
+                    .map(|(a, b)| (a - b).abs())
+                    .fold(0.0, f64::max)
+                    / pref;
             }
             p.copy_from_slice(&pc);
             // Residual r = F - K x - contact terms; Newton: K_T dx = r.
@@ -262,29 +295,50 @@ impl<'a> CoupledModel<'a> {
                 }
             }
             let kmat = SparseColMat::<usize, f64>::try_new_from_triplets(ntot, ntot, &trip)
-                .map_err(|e| FactorError { what: "static", detail: format!("{e:?}") })?;
+                .map_err(|e| FactorError {
+                    what: "static",
+                    detail: format!("{e:?}"),
+                })?;
             let llt = kmat
                 .sp_cholesky(faer::Side::Upper)
-                .map_err(|e| FactorError { what: "static tangent", detail: format!("{e:?}") })?;
+                .map_err(|e| FactorError {
+                    what: "static tangent",
+                    detail: format!("{e:?}"),
+                })?;
             let rhs = faer::Col::<f64>::from_fn(ntot, |i| r[i]);
             let dx = llt.solve(&rhs);
             for i in 0..ntot {
                 x[i] += dx[i];
             }
             if !x.iter().all(|v| v.is_finite()) {
-                return Err(AnalysisError::NonFinite { step: 0, time_s: 0.0, what: "static state".into() });
+                return Err(AnalysisError::NonFinite {
+                    step: 0,
+                    time_s: 0.0,
+                    what: "static state".into(),
+                });
             }
         }
         if !(last_change < tol) {
-            return Err(AnalysisError::StaticNotConverged { iterations, change: last_change });
+            return Err(AnalysisError::StaticNotConverged {
+                iterations,
+                change: last_change,
+            });
         }
         let u = x[..n].to_vec();
         let rail: Vec<f64> = geo
             .iter()
             .zip(&p)
-            .map(|((dofs, nn, floc, _), pj)| (0..4).map(|a| nn[a] * u[dofs[a]]).sum::<f64>() + floc * pj)
+            .map(|((dofs, nn, floc, _), pj)| {
+                (0..4).map(|a| nn[a] * u[dofs[a]]).sum::<f64>() + floc * pj
+            })
             .collect();
-        Ok(StaticState { u, q: x[n..].to_vec(), wheel_load_n: p, rail_displacement_m: rail, iterations })
+        Ok(StaticState {
+            u,
+            q: x[n..].to_vec(),
+            wheel_load_n: p,
+            rail_displacement_m: rail,
+            iterations,
+        })
     }
 }
 
@@ -298,7 +352,7 @@ struct Workspace {
     x2: Vec<f64>,
     r: Vec<f64>,
     fixed: Vec<bool>,
-    cols: Vec<f64>,     // nw * 4 * n: columns of K_eff^-1 per wheel
+    cols: Vec<f64>, // nw * 4 * n: columns of K_eff^-1 per wheel
     col_elem: Vec<usize>,
     /// Per wheel and column: index range outside which the column is below 1e-18 of its peak.
     col_range: Vec<[(usize, usize); 4]>,
@@ -341,17 +395,30 @@ pub struct Simulation<'a> {
 }
 
 impl<'a> Simulation<'a> {
-    pub fn new(model: &'a CoupledModel<'a>, cfg: RunConfig, st: &StaticState) -> Result<Self, AnalysisError> {
+    pub fn new(
+        model: &'a CoupledModel<'a>,
+        cfg: RunConfig,
+        st: &StaticState,
+    ) -> Result<Self, AnalysisError> {
         let tr = model.track;
         let n = tr.ndof();
         let nm = Newmark::average_acceleration(cfg.dt);
         let factor = BandCholesky::new(&tr.matrices, 1.0, nm.a0, nm.a1, "track effective")?;
         let veh = &model.consist.vehicle;
+        if veh.ndof() > 32 {
+            return Err(AnalysisError::Factor(FactorError {
+                what: "vehicle",
+                detail: format!("{} DOF; at most 32 are supported", veh.ndof()),
+            }));
+        }
         let kv = &veh.stiffness + &veh.mass * nm.a0 + &veh.damping * nm.a1;
         let veh_inv = kv
             .clone()
             .cholesky()
-            .ok_or(FactorError { what: "vehicle effective", detail: "not positive definite".into() })?
+            .ok_or(FactorError {
+                what: "vehicle effective",
+                detail: "not positive definite".into(),
+            })?
             .inverse();
         let wheels = wheels_of(model.consist);
         let nw = wheels.len();
@@ -389,7 +456,20 @@ impl<'a> Simulation<'a> {
             rail_c: st.rail_displacement_m.clone(),
         };
         let pref = mean_wheel_load(model.consist);
-        Ok(Simulation { model, cfg, nm, factor, veh_inv, wheels, ws, step: 0, pref, iterations_total: 0, iterations_max: 0, column_solves: 0 })
+        Ok(Simulation {
+            model,
+            cfg,
+            nm,
+            factor,
+            veh_inv,
+            wheels,
+            ws,
+            step: 0,
+            pref,
+            iterations_total: 0,
+            iterations_max: 0,
+            column_solves: 0,
+        })
     }
 
     pub fn ndof(&self) -> usize {
@@ -405,8 +485,11 @@ impl<'a> Simulation<'a> {
     /// The Newmark right-hand side product M x1 + C x2 alone (benchmark).
     pub fn bench_rhs_product(&mut self) {
         let ws = &mut self.ws;
-        self.nm.predictors(&ws.u, &ws.v, &ws.a, &mut ws.x1, &mut ws.x2);
-        self.model.track.apply_mass_damping(&ws.x1, &ws.x2, &mut ws.r);
+        self.nm
+            .predictors(&ws.u, &ws.v, &ws.a, &mut ws.x1, &mut ws.x2);
+        self.model
+            .track
+            .apply_mass_damping(&ws.x1, &ws.x2, &mut ws.r);
     }
 
     pub fn half_bandwidth(&self) -> usize {
@@ -450,7 +533,11 @@ impl<'a> Simulation<'a> {
             let peak = col.iter().fold(0.0f64, |m, v| m.max(v.abs()));
             let cut = peak * 1e-18;
             let lo = col.iter().position(|v| v.abs() > cut).unwrap_or(0);
-            let hi = col.iter().rposition(|v| v.abs() > cut).map(|i| i + 1).unwrap_or(0);
+            let hi = col
+                .iter()
+                .rposition(|v| v.abs() > cut)
+                .map(|i| i + 1)
+                .unwrap_or(0);
             self.ws.col_range[j][a] = (lo, hi);
         }
         self.ws.col_elem[j] = e;
@@ -469,7 +556,12 @@ impl<'a> Simulation<'a> {
         for j in 0..nw {
             let x = model.lead_start_m + self.wheels[j].offset_m + model.speed_m_s * t;
             if x < 0.0 || x > tr.spec.length_m {
-                return Err(AnalysisError::OffTrack { step, wheel: j + 1, x_m: x, length_m: tr.spec.length_m });
+                return Err(AnalysisError::OffTrack {
+                    step,
+                    wheel: j + 1,
+                    x_m: x,
+                    length_m: tr.spec.length_m,
+                });
             }
             let (e, xi) = tr.locate(x);
             self.ensure_columns(j, e);
@@ -579,14 +671,24 @@ impl<'a> Simulation<'a> {
             }
             change /= self.pref;
             if !change.is_finite() {
-                return Err(AnalysisError::NonFinite { step, time_s: t, what: format!("contact force of wheel {}", worst + 1) });
+                return Err(AnalysisError::NonFinite {
+                    step,
+                    time_s: t,
+                    what: format!("contact force of wheel {}", worst + 1),
+                });
             }
             if change <= self.cfg.contact_tolerance {
                 break;
             }
         }
         if change > self.cfg.contact_tolerance {
-            return Err(AnalysisError::ContactNotConverged { step, time_s: t, wheel: worst + 1, iterations: iters, change });
+            return Err(AnalysisError::ContactNotConverged {
+                step,
+                time_s: t,
+                wheel: worst + 1,
+                iterations: iters,
+                change,
+            });
         }
         self.iterations_total += iters as u64;
         self.iterations_max = self.iterations_max.max(iters);
@@ -630,11 +732,19 @@ impl<'a> Simulation<'a> {
         let ok_v = nm.update(&ws.q, &ws.qold, &mut ws.qd, &mut ws.qdd);
         if !ok_t {
             let i = ws.a.iter().position(|x| !x.is_finite()).unwrap_or(0);
-            return Err(AnalysisError::NonFinite { step, time_s: t, what: format!("track DOF {} (node {})", i, i / crate::track::DOF_PER_NODE) });
+            return Err(AnalysisError::NonFinite {
+                step,
+                time_s: t,
+                what: format!("track DOF {} (node {})", i, i / crate::track::DOF_PER_NODE),
+            });
         }
         if !ok_v {
             let i = ws.qdd.iter().position(|x| !x.is_finite()).unwrap_or(0);
-            return Err(AnalysisError::NonFinite { step, time_s: t, what: format!("vehicle DOF {}", i) });
+            return Err(AnalysisError::NonFinite {
+                step,
+                time_s: t,
+                what: format!("vehicle DOF {}", i),
+            });
         }
         self.step = step;
         Ok(iters)
@@ -660,10 +770,18 @@ impl<'a> Simulation<'a> {
     }
 
     /// Run all steps, reporting each to the observer. `stop` is polled every step.
-    pub fn run(&mut self, obs: &mut dyn Observer, stop: &AtomicBool, progress: &mut dyn FnMut(usize)) -> Result<(), AnalysisError> {
+    pub fn run(
+        &mut self,
+        obs: &mut dyn Observer,
+        stop: &AtomicBool,
+        progress: &mut dyn FnMut(usize),
+    ) -> Result<(), AnalysisError> {
         while self.step < self.cfg.steps {
             if stop.load(Ordering::Relaxed) {
-                return Err(AnalysisError::Interrupted { step: self.step, time_s: self.time_s() });
+                return Err(AnalysisError::Interrupted {
+                    step: self.step,
+                    time_s: self.time_s(),
+                });
             }
             let it = self.step()?;
             obs.observe(&self.view(it));

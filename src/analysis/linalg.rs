@@ -65,7 +65,14 @@ impl SymPattern {
             }
             row_ptr.push(col.len());
         }
-        SymPattern { n, row_ptr, col, k, m, c }
+        SymPattern {
+            n,
+            row_ptr,
+            col,
+            k,
+            m,
+            c,
+        }
     }
 
     pub fn nnz(&self) -> usize {
@@ -215,9 +222,17 @@ impl Factor {
         what: &'static str,
     ) -> Result<Self, FactorError> {
         let n = a.nrows();
-        let ord = if amd { SymmetricOrdering::Amd } else { SymmetricOrdering::Identity };
-        let symbolic = factorize_symbolic_cholesky(a.symbolic(), Side::Upper, ord, Default::default())
-            .map_err(|e| FactorError { what, detail: format!("{e:?}") })?;
+        let ord = if amd {
+            SymmetricOrdering::Amd
+        } else {
+            SymmetricOrdering::Identity
+        };
+        let symbolic =
+            factorize_symbolic_cholesky(a.symbolic(), Side::Upper, ord, Default::default())
+                .map_err(|e| FactorError {
+                    what,
+                    detail: format!("{e:?}"),
+                })?;
         let mut values = vec![0.0; symbolic.len_val()];
         let par = Par::Seq;
         {
@@ -234,10 +249,19 @@ impl Factor {
                     stack,
                     Default::default(),
                 )
-                .map_err(|e| FactorError { what, detail: format!("{e:?}") })?;
+                .map_err(|e| FactorError {
+                    what,
+                    detail: format!("{e:?}"),
+                })?;
         }
         let scratch = MemBuffer::new(symbolic.solve_in_place_scratch::<f64>(max_rhs, par));
-        Ok(Factor { symbolic, values, scratch, max_rhs, n })
+        Ok(Factor {
+            symbolic,
+            values,
+            scratch,
+            max_rhs,
+            n,
+        })
     }
 
     pub fn n(&self) -> usize {
@@ -255,6 +279,11 @@ impl Factor {
         assert!(ncols <= self.max_rhs && rhs.len() == self.n * ncols);
         let mat = MatMut::from_column_major_slice_mut(rhs, self.n, ncols);
         let stack = MemStack::new(&mut self.scratch);
-        LltRef::new(&self.symbolic, &self.values).solve_in_place_with_conj(Conj::No, mat, Par::Seq, stack);
+        LltRef::new(&self.symbolic, &self.values).solve_in_place_with_conj(
+            Conj::No,
+            mat,
+            Par::Seq,
+            stack,
+        );
     }
 }

@@ -4,4 +4,6 @@ pub mod coupled;
 pub mod linalg;
 pub mod moving_load;
 pub mod newmark;
-pub use coupled::{AnalysisError, CoupledModel, Observer, RunConfig, Simulation, StaticState, StepView};
+pub use coupled::{
+    AnalysisError, CoupledModel, Observer, RunConfig, Simulation, StaticState, StepView,
+};

@@ -34,7 +34,8 @@ pub fn rail_displacement_at(track: &TrackModel, u: &[f64], x: f64, p_at_x: f64) 
     let (e, xi) = track.locate(x);
     let n = beam::shape(xi, track.h);
     let d = track.beam_values(u, e, crate::track::RAIL);
-    (0..4).map(|a| n[a] * d[a]).sum::<f64>() + p_at_x * beam::fixed_fixed_flexibility(track.spec.rail.ei, track.h, xi * track.h)
+    (0..4).map(|a| n[a] * d[a]).sum::<f64>()
+        + p_at_x * beam::fixed_fixed_flexibility(track.spec.rail.ei, track.h, xi * track.h)
 }
 
 pub struct MovingLoadRun<'a> {
@@ -91,7 +92,8 @@ impl<'a> MovingLoadRun<'a> {
             self.x1[c] = 0.0;
             self.x2[c] = 0.0;
         }
-        self.track.apply_mass_damping(&self.x1, &self.x2, &mut self.r);
+        self.track
+            .apply_mass_damping(&self.x1, &self.x2, &mut self.r);
         self.f_new.fill(0.0);
         add_loads(self.track, loads, &mut self.f_new);
         for i in 0..self.r.len() {

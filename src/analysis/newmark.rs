@@ -93,6 +93,9 @@ mod tests {
         let period = (crossings[crossings.len() - 1] - crossings[0]) / (crossings.len() - 1) as f64;
         let w_dt = 2.0 * std::f64::consts::PI * dt;
         let expected = 1.0 * (1.0 + w_dt * w_dt / 12.0);
-        assert!((period - expected).abs() < 2e-5, "period {period} expected {expected}");
+        assert!(
+            (period - expected).abs() < 2e-5,
+            "period {period} expected {expected}"
+        );
     }
 }

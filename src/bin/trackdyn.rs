@@ -17,7 +17,12 @@ use trackdyn::run::{self, RunError};
 use trackdyn::scenario::{self, embedded};
 
 #[derive(Parser)]
-#[command(name = "trackdyn", version, about = "Vertical train - slab track - tunnel coupled dynamics", long_about = "Vertical train - slab track - tunnel coupled dynamics: 10-DOF vehicles on a 2D finite-element rail/slab/tunnel model with Hertz contact, after Xu et al. (2014).\n\nQuick start:\n  trackdyn run                      run the default scenario (paper case 3) into ./out\n  trackdyn scenarios                list the embedded reference scenarios\n  trackdyn run paper-case7          run one by name\n  trackdyn init my.toml             write the default scenario, every key commented\n  trackdyn run my.toml --set run.speed_km_h=250 --out out250\n\nExit codes: 0 success, 2 invalid input or usage, 1 numerical or I/O failure, 130 interrupted.")]
+#[command(
+    name = "trackdyn",
+    version,
+    about = "Vertical train - slab track - tunnel coupled dynamics",
+    long_about = "Vertical train - slab track - tunnel coupled dynamics: 10-DOF vehicles on a 2D finite-element rail/slab/tunnel model with Hertz contact, after Xu et al. (2014).\n\nQuick start:\n  trackdyn run                      run the default scenario (paper case 3) into ./out\n  trackdyn scenarios                list the embedded reference scenarios\n  trackdyn run paper-case7          run one by name\n  trackdyn init my.toml             write the default scenario, every key commented\n  trackdyn run my.toml --set run.speed_km_h=250 --out out250\n\nExit codes: 0 success, 2 invalid input or usage, 1 numerical or I/O failure, 130 interrupted."
+)]
 struct Cli {
     #[command(subcommand)]
     cmd: Cmd,
@@ -78,14 +83,21 @@ fn main() -> ExitCode {
     match cli.cmd {
         Cmd::Scenarios => {
             for (n, t) in embedded::ALL {
-                let mark = if *n == embedded::DEFAULT { " (default)" } else { "" };
+                let mark = if *n == embedded::DEFAULT {
+                    " (default)"
+                } else {
+                    ""
+                };
                 println!("{n:<24} {}{mark}", embedded::summary(t));
             }
             ExitCode::SUCCESS
         }
         Cmd::Init { path, force } => {
             if path.exists() && !force {
-                return fail(2, &format!("{} exists; pass --force to overwrite", path.display()));
+                return fail(
+                    2,
+                    &format!("{} exists; pass --force to overwrite", path.display()),
+                );
             }
             let text = embedded::get(embedded::DEFAULT).expect("default scenario is embedded");
             match std::fs::write(&path, text) {
@@ -96,11 +108,23 @@ fn main() -> ExitCode {
                 Err(e) => fail(1, &format!("cannot write {}: {e}", path.display())),
             }
         }
-        Cmd::Run { scenario, out, sets, force, check } => cmd_run(scenario.as_deref(), &out, &sets, force, check),
+        Cmd::Run {
+            scenario,
+            out,
+            sets,
+            force,
+            check,
+        } => cmd_run(scenario.as_deref(), &out, &sets, force, check),
     }
 }
 
-fn cmd_run(spec: Option<&str>, out: &Path, sets: &[String], force: bool, check_only: bool) -> ExitCode {
+fn cmd_run(
+    spec: Option<&str>,
+    out: &Path,
+    sets: &[String],
+    force: bool,
+    check_only: bool,
+) -> ExitCode {
     let (sc, base) = match scenario::load(spec, sets) {
         Ok(x) => x,
         Err(e) => return fail(2, &e.to_string()),
@@ -132,7 +156,13 @@ fn cmd_run(spec: Option<&str>, out: &Path, sets: &[String], force: bool, check_o
     }
     let bar = if std::io::stderr().is_terminal() {
         let b = indicatif::ProgressBar::new(sc.steps() as u64);
-        b.set_style(indicatif::ProgressStyle::with_template("{spinner} {msg} [{bar:40}] {pos}/{len} steps, {eta} left").expect("template").progress_chars("=> "));
+        b.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{spinner} {msg} [{bar:40}] {pos}/{len} steps, {eta} left",
+            )
+            .expect("template")
+            .progress_chars("=> "),
+        );
         b.set_message(sc.name.clone());
         Some(b)
     } else {
@@ -152,7 +182,10 @@ fn cmd_run(spec: Option<&str>, out: &Path, sets: &[String], force: bool, check_o
                 let _ = output::write_status(out, &sc, "failed", &e.to_string(), None);
                 return fail(1, &e.to_string());
             }
-            println!("{} ({} DOF, {} steps, {:.2} s)", sc.name, r.solver.dof, r.solver.steps, r.solver.wall_time_s);
+            println!(
+                "{} ({} DOF, {} steps, {:.2} s)",
+                sc.name, r.solver.dof, r.solver.steps, r.solver.wall_time_s
+            );
             print!("{}", output::maxima_table(&r));
             println!(
                 "contact iterations per step: mean {:.2}, max {}; contact loss: {} events, {:.4} s{}",
@@ -167,9 +200,14 @@ fn cmd_run(spec: Option<&str>, out: &Path, sets: &[String], force: bool, check_o
         }
         Err(e) => {
             let (status, code, t) = match &e {
-                RunError::Analysis(AnalysisError::Interrupted { time_s, .. }) => ("incomplete", 130u8, Some(*time_s)),
+                RunError::Analysis(AnalysisError::Interrupted { time_s, .. }) => {
+                    ("incomplete", 130u8, Some(*time_s))
+                }
                 e if e.is_input() => ("failed", 2, None),
-                RunError::Analysis(AnalysisError::ContactNotConverged { time_s, .. }) | RunError::Analysis(AnalysisError::NonFinite { time_s, .. }) => ("failed", 1, Some(*time_s)),
+                RunError::Analysis(AnalysisError::ContactNotConverged { time_s, .. })
+                | RunError::Analysis(AnalysisError::NonFinite { time_s, .. }) => {
+                    ("failed", 1, Some(*time_s))
+                }
                 _ => ("failed", 1, None),
             };
             let _ = output::write_status(out, &sc, status, &e.to_string(), t);

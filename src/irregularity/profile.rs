@@ -9,9 +9,17 @@
 pub enum Profile {
     Smooth,
     /// z0 = amplitude * cos(2 pi (x - x0) / wavelength) (x0 chosen by the caller).
-    Harmonic { amplitude_m: f64, wavelength_m: f64, phase_rad: f64 },
+    Harmonic {
+        amplitude_m: f64,
+        wavelength_m: f64,
+        phase_rad: f64,
+    },
     /// Samples z[i] at x0 + i dx; zero outside (with a warning at validation).
-    Sampled { x0_m: f64, dx_m: f64, z_m: Vec<f64> },
+    Sampled {
+        x0_m: f64,
+        dx_m: f64,
+        z_m: Vec<f64>,
+    },
 }
 
 impl Profile {
@@ -19,9 +27,11 @@ impl Profile {
     pub fn eval(&self, x: f64) -> f64 {
         match self {
             Profile::Smooth => 0.0,
-            Profile::Harmonic { amplitude_m, wavelength_m, phase_rad } => {
-                amplitude_m * (2.0 * std::f64::consts::PI * x / wavelength_m + phase_rad).cos()
-            }
+            Profile::Harmonic {
+                amplitude_m,
+                wavelength_m,
+                phase_rad,
+            } => amplitude_m * (2.0 * std::f64::consts::PI * x / wavelength_m + phase_rad).cos(),
             Profile::Sampled { x0_m, dx_m, z_m } => catmull_rom(z_m, (x - x0_m) / dx_m),
         }
     }
@@ -57,7 +67,10 @@ pub fn catmull_rom(z: &[f64], s: f64) -> f64 {
     let m2 = 0.5 * (p3 - p1);
     let t2 = t * t;
     let t3 = t2 * t;
-    (2.0 * t3 - 3.0 * t2 + 1.0) * p1 + (t3 - 2.0 * t2 + t) * m1 + (-2.0 * t3 + 3.0 * t2) * p2 + (t3 - t2) * m2
+    (2.0 * t3 - 3.0 * t2 + 1.0) * p1
+        + (t3 - 2.0 * t2 + t) * m1
+        + (-2.0 * t3 + 3.0 * t2) * p2
+        + (t3 - t2) * m2
 }
 
 #[cfg(test)]
@@ -68,8 +81,14 @@ mod tests {
         // 8 samples per wavelength: worst amplitude error between samples < 1 %.
         let lam = 0.08;
         let dx = lam / 8.0;
-        let z: Vec<f64> = (0..200).map(|i| (2.0 * std::f64::consts::PI * i as f64 * dx / lam).cos()).collect();
-        let p = Profile::Sampled { x0_m: 0.0, dx_m: dx, z_m: z };
+        let z: Vec<f64> = (0..200)
+            .map(|i| (2.0 * std::f64::consts::PI * i as f64 * dx / lam).cos())
+            .collect();
+        let p = Profile::Sampled {
+            x0_m: 0.0,
+            dx_m: dx,
+            z_m: z,
+        };
         let mut worst: f64 = 0.0;
         for k in 0..1000 {
             let x = 0.5 + k as f64 * 1e-3 * lam;

@@ -21,15 +21,29 @@ pub const GERMAN_OMEGA_R: f64 = 0.0206;
 
 impl Spectrum {
     pub fn german_low() -> Self {
-        Spectrum::German { av: GERMAN_LOW_AV, omega_c: GERMAN_OMEGA_C, omega_r: GERMAN_OMEGA_R }
+        Spectrum::German {
+            av: GERMAN_LOW_AV,
+            omega_c: GERMAN_OMEGA_C,
+            omega_r: GERMAN_OMEGA_R,
+        }
     }
     pub fn german_high() -> Self {
-        Spectrum::German { av: GERMAN_HIGH_AV, omega_c: GERMAN_OMEGA_C, omega_r: GERMAN_OMEGA_R }
+        Spectrum::German {
+            av: GERMAN_HIGH_AV,
+            omega_c: GERMAN_OMEGA_C,
+            omega_r: GERMAN_OMEGA_R,
+        }
     }
     pub fn psd(&self, w: Wavenumber) -> f64 {
         let o = w.rad_per_m();
         match self {
-            Spectrum::German { av, omega_c, omega_r } => av * omega_c * omega_c / ((o * o + omega_r * omega_r) * (o * o + omega_c * omega_c)),
+            Spectrum::German {
+                av,
+                omega_c,
+                omega_r,
+            } => {
+                av * omega_c * omega_c / ((o * o + omega_r * omega_r) * (o * o + omega_c * omega_c))
+            }
             Spectrum::Sato { a } => a / (o * o * o),
             Spectrum::Table { omega, psd } => {
                 if o <= omega[0] {
@@ -57,7 +71,10 @@ pub struct Band {
 
 impl Band {
     pub fn omega_range(&self) -> (Wavenumber, Wavenumber) {
-        (Wavenumber::from_wavelength_m(self.max_wavelength_m), Wavenumber::from_wavelength_m(self.min_wavelength_m))
+        (
+            Wavenumber::from_wavelength_m(self.max_wavelength_m),
+            Wavenumber::from_wavelength_m(self.min_wavelength_m),
+        )
     }
     pub fn contains(&self, w: Wavenumber) -> bool {
         let (lo, hi) = self.omega_range();
@@ -88,10 +105,20 @@ mod tests {
     /// Known answers of MODEL.md section 1.
     #[test]
     fn band_standard_deviations() {
-        let g = Band { spectrum: Spectrum::german_low(), min_wavelength_m: 0.5, max_wavelength_m: 80.0, label: "g".into() };
+        let g = Band {
+            spectrum: Spectrum::german_low(),
+            min_wavelength_m: 0.5,
+            max_wavelength_m: 80.0,
+            label: "g".into(),
+        };
         let sd = g.variance_m2().sqrt();
         assert!((sd - 2.07e-3).abs() / 2.07e-3 < 0.01, "German sd {sd}");
-        let s = Band { spectrum: Spectrum::Sato { a: 3.15e-7 }, min_wavelength_m: 0.01, max_wavelength_m: 1.0, label: "s".into() };
+        let s = Band {
+            spectrum: Spectrum::Sato { a: 3.15e-7 },
+            min_wavelength_m: 0.01,
+            max_wavelength_m: 1.0,
+            label: "s".into(),
+        };
         let sd = s.variance_m2().sqrt();
         assert!((sd - 0.063e-3).abs() / 0.063e-3 < 0.02, "Sato sd {sd}");
         // Closed form for Sato: A/2 (1/O1^2 - 1/O2^2).

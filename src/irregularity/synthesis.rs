@@ -56,7 +56,8 @@ pub fn generate(bands: &[Band], spec: &SampleSpec) -> Sample {
     let c2r = planner.plan_fft_inverse(nfft);
     // One spectrum array per band (the draws are shared bin by bin, so the parts sum to
     // the total exactly).
-    let mut specs: Vec<Vec<realfft::num_complex::Complex<f64>>> = (0..bands.len()).map(|_| c2r.make_input_vec()).collect();
+    let mut specs: Vec<Vec<realfft::num_complex::Complex<f64>>> =
+        (0..bands.len()).map(|_| c2r.make_input_vec()).collect();
     for k in 1..nbins - 1 {
         let w = Wavenumber(k as f64 * domega);
         let (re, im): (f64, f64) = match spec.method {
@@ -92,7 +93,11 @@ pub fn generate(bands: &[Band], spec: &SampleSpec) -> Sample {
             *a += b;
         }
     }
-    Sample { dx_m: spec.dx_m, z_m: z, parts }
+    Sample {
+        dx_m: spec.dx_m,
+        z_m: z,
+        parts,
+    }
 }
 
 /// Cosine taper over `taper_m` at each end.
@@ -114,7 +119,9 @@ pub fn taper(z: &mut [f64], dx: f64, taper_m: f64) {
 pub fn welch_psd(z: &[f64], dx: f64, seg: usize) -> (Vec<Wavenumber>, Vec<f64>) {
     let mut planner = RealFftPlanner::<f64>::new();
     let r2c = planner.plan_fft_forward(seg);
-    let win: Vec<f64> = (0..seg).map(|i| 0.5 * (1.0 - (2.0 * std::f64::consts::PI * i as f64 / seg as f64).cos())).collect();
+    let win: Vec<f64> = (0..seg)
+        .map(|i| 0.5 * (1.0 - (2.0 * std::f64::consts::PI * i as f64 / seg as f64).cos()))
+        .collect();
     let u: f64 = win.iter().map(|w| w * w).sum();
     let mut acc = vec![0.0; seg / 2 + 1];
     let mut inp = r2c.make_input_vec();
@@ -126,7 +133,8 @@ pub fn welch_psd(z: &[f64], dx: f64, seg: usize) -> (Vec<Wavenumber>, Vec<f64>) 
         for i in 0..seg {
             inp[i] = (z[start + i] - mean) * win[i];
         }
-        r2c.process(&mut inp, &mut out).expect("fft sizes are consistent");
+        r2c.process(&mut inp, &mut out)
+            .expect("fft sizes are consistent");
         for (a, c) in acc.iter_mut().zip(&out) {
             *a += c.norm_sqr();
         }

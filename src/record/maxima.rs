@@ -135,7 +135,11 @@ impl<'a> MaximaRecorder<'a> {
             rail_acceleration_m_s2: m[RA],
             slab_acceleration_m_s2: m[SA],
             tunnel_acceleration_m_s2: m[TA],
-            tunnel_vibration_level_db: if m[TA] > 0.0 { vibration_level_db(m[TA]) } else { f64::NEG_INFINITY },
+            tunnel_vibration_level_db: if m[TA] > 0.0 {
+                vibration_level_db(m[TA])
+            } else {
+                f64::NEG_INFINITY
+            },
             rail_positive_moment_kn_m: m[RMP] / 1e3,
             rail_negative_moment_kn_m: m[RMN] / 1e3,
             fastener_compression_kn: m[FC] / 1e3,
@@ -218,7 +222,8 @@ impl Observer for MaximaRecorder<'_> {
             }
             // Moment under the wheel.
             if self.inside(s.wheel_x_m[j]) {
-                let mut mw = beam::moment_hermite(tr.spec.rail.ei, h, xi, &tr.beam_values(u, e, RAIL));
+                let mut mw =
+                    beam::moment_hermite(tr.spec.rail.ei, h, xi, &tr.beam_values(u, e, RAIL));
                 for k in 0..s.wheel_x_m.len() {
                     let (ek, xik) = tr.locate(s.wheel_x_m[k]);
                     if ek == e {

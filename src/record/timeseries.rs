@@ -16,7 +16,12 @@ pub struct TimeseriesRecorder<'a> {
 }
 
 impl<'a> TimeseriesRecorder<'a> {
-    pub fn new(track: &'a TrackModel, consist: &'a Consist, points_m: &[f64], every: usize) -> Self {
+    pub fn new(
+        track: &'a TrackModel,
+        consist: &'a Consist,
+        points_m: &[f64],
+        every: usize,
+    ) -> Self {
         let mut header = vec!["time_s".to_string()];
         let mut points = Vec::new();
         for &x in points_m {
@@ -58,7 +63,15 @@ impl<'a> TimeseriesRecorder<'a> {
             }
         }
         let ncol = header.len();
-        TimeseriesRecorder { track, points, every: every.max(1), header, rows: Vec::new(), ncol, veh_cols }
+        TimeseriesRecorder {
+            track,
+            points,
+            every: every.max(1),
+            header,
+            rows: Vec::new(),
+            ncol,
+            veh_cols,
+        }
     }
     pub fn ncol(&self) -> usize {
         self.ncol

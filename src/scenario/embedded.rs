@@ -3,17 +3,50 @@
 pub const DEFAULT: &str = "paper-case3";
 
 pub const ALL: &[(&str, &str)] = &[
-    ("paper-case1", include_str!("../../scenarios/paper-case1.toml")),
-    ("paper-case2", include_str!("../../scenarios/paper-case2.toml")),
-    ("paper-case3", include_str!("../../scenarios/paper-case3.toml")),
-    ("paper-case4", include_str!("../../scenarios/paper-case4.toml")),
-    ("paper-case5", include_str!("../../scenarios/paper-case5.toml")),
-    ("paper-case6", include_str!("../../scenarios/paper-case6.toml")),
-    ("paper-case7", include_str!("../../scenarios/paper-case7.toml")),
-    ("paper-case8", include_str!("../../scenarios/paper-case8.toml")),
-    ("paper-case8-irregular", include_str!("../../scenarios/paper-case8-irregular.toml")),
-    ("paper-case9", include_str!("../../scenarios/paper-case9.toml")),
-    ("paper-case9-irregular", include_str!("../../scenarios/paper-case9-irregular.toml")),
+    (
+        "paper-case1",
+        include_str!("../../scenarios/paper-case1.toml"),
+    ),
+    (
+        "paper-case2",
+        include_str!("../../scenarios/paper-case2.toml"),
+    ),
+    (
+        "paper-case3",
+        include_str!("../../scenarios/paper-case3.toml"),
+    ),
+    (
+        "paper-case4",
+        include_str!("../../scenarios/paper-case4.toml"),
+    ),
+    (
+        "paper-case5",
+        include_str!("../../scenarios/paper-case5.toml"),
+    ),
+    (
+        "paper-case6",
+        include_str!("../../scenarios/paper-case6.toml"),
+    ),
+    (
+        "paper-case7",
+        include_str!("../../scenarios/paper-case7.toml"),
+    ),
+    (
+        "paper-case8",
+        include_str!("../../scenarios/paper-case8.toml"),
+    ),
+    (
+        "paper-case8-irregular",
+        include_str!("../../scenarios/paper-case8-irregular.toml"),
+    ),
+    (
+        "paper-case9",
+        include_str!("../../scenarios/paper-case9.toml"),
+    ),
+    (
+        "paper-case9-irregular",
+        include_str!("../../scenarios/paper-case9-irregular.toml"),
+    ),
 ];
 
 pub fn get(name: &str) -> Option<&'static str> {

@@ -87,7 +87,10 @@ pub struct ConsistSection {
 
 impl Default for ConsistSection {
     fn default() -> Self {
-        ConsistSection { vehicles: 1, car_length_m: 25.0 }
+        ConsistSection {
+            vehicles: 1,
+            car_length_m: 25.0,
+        }
     }
 }
 
@@ -130,7 +133,12 @@ pub struct RailSection {
 
 impl Default for RailSection {
     fn default() -> Self {
-        RailSection { area_cm2: 77.45, second_moment_cm4: 3217.0, youngs_modulus_gpa: 210.0, density_kg_m3: 7800.0 }
+        RailSection {
+            area_cm2: 77.45,
+            second_moment_cm4: 3217.0,
+            youngs_modulus_gpa: 210.0,
+            density_kg_m3: 7800.0,
+        }
     }
 }
 
@@ -153,7 +161,13 @@ pub struct FastenerSection {
 
 impl Default for FastenerSection {
     fn default() -> Self {
-        FastenerSection { spacing_m: 0.625, first_position_m: 0.0, stiffness_kn_per_mm: 30.0, damping_kn_s_per_m: 20.0, model: FastenerModelKey::Discrete }
+        FastenerSection {
+            spacing_m: 0.625,
+            first_position_m: 0.0,
+            stiffness_kn_per_mm: 30.0,
+            damping_kn_s_per_m: 20.0,
+            model: FastenerModelKey::Discrete,
+        }
     }
 }
 
@@ -168,7 +182,12 @@ pub struct SlabSection {
 
 impl Default for SlabSection {
     fn default() -> Self {
-        SlabSection { width_m: 1.2, thickness_m: 0.19, youngs_modulus_gpa: 36.0, density_kg_m3: 2500.0 }
+        SlabSection {
+            width_m: 1.2,
+            thickness_m: 0.19,
+            youngs_modulus_gpa: 36.0,
+            density_kg_m3: 2500.0,
+        }
     }
 }
 
@@ -182,7 +201,15 @@ pub struct MatSection {
 
 impl Default for MatSection {
     fn default() -> Self {
-        MatSection { damping_n_s_per_m3: 3.5e4, zones: vec![MatZoneSection { start_m: 0.0, end_m: None, stiffness_n_per_mm3: 0.04, damping_n_s_per_m3: None }] }
+        MatSection {
+            damping_n_s_per_m3: 3.5e4,
+            zones: vec![MatZoneSection {
+                start_m: 0.0,
+                end_m: None,
+                stiffness_n_per_mm3: 0.04,
+                damping_n_s_per_m3: None,
+            }],
+        }
     }
 }
 
@@ -212,7 +239,13 @@ pub struct TunnelSection {
 
 impl Default for TunnelSection {
     fn default() -> Self {
-        TunnelSection { ends: TunnelEndsKey::SemiInfinite, area_m2: 6.5, second_moment_m4: 125.0, youngs_modulus_gpa: 34.5, density_kg_m3: 2500.0 }
+        TunnelSection {
+            ends: TunnelEndsKey::SemiInfinite,
+            area_m2: 6.5,
+            second_moment_m4: 125.0,
+            youngs_modulus_gpa: 34.5,
+            density_kg_m3: 2500.0,
+        }
     }
 }
 
@@ -232,7 +265,10 @@ pub struct FoundationSection {
 
 impl Default for FoundationSection {
     fn default() -> Self {
-        FoundationSection { stiffness_n_per_m2: 6.0e6, damping_n_s_per_m2: 6.0e4 }
+        FoundationSection {
+            stiffness_n_per_m2: 6.0e6,
+            damping_n_s_per_m2: 6.0e4,
+        }
     }
 }
 
@@ -248,7 +284,11 @@ pub struct ContactSection {
 
 impl Default for ContactSection {
     fn default() -> Self {
-        ContactSection { constant_m_per_n2_3: None, wheel_radius_m: 0.43, tread: crate::contact::Tread::Conical }
+        ContactSection {
+            constant_m_per_n2_3: None,
+            wheel_radius_m: 0.43,
+            tread: crate::contact::Tread::Conical,
+        }
     }
 }
 
@@ -316,7 +356,10 @@ pub enum IrregularitySection {
     /// Smooth track.
     None,
     /// z0 = amplitude cos(2 pi x / wavelength).
-    Harmonic { amplitude_mm: f64, wavelength_m: f64 },
+    Harmonic {
+        amplitude_mm: f64,
+        wavelength_m: f64,
+    },
     /// A CSV file with columns x_m,z_m (uniform spacing; z positive = dip).
     Profile { file: String },
     /// A random sample of the sum of the listed spectra.
@@ -337,8 +380,15 @@ pub enum IrregularitySection {
 }
 fn d_spectra() -> Vec<SpectrumSection> {
     vec![
-        SpectrumSection::GermanLow { min_wavelength_m: 1.0, max_wavelength_m: 80.0 },
-        SpectrumSection::Sato { a: 3.15e-7, min_wavelength_m: 0.01, max_wavelength_m: 1.0 },
+        SpectrumSection::GermanLow {
+            min_wavelength_m: 1.0,
+            max_wavelength_m: 80.0,
+        },
+        SpectrumSection::Sato {
+            a: 3.15e-7,
+            min_wavelength_m: 0.01,
+            max_wavelength_m: 1.0,
+        },
     ]
 }
 fn d_seed() -> u64 {
@@ -356,7 +406,13 @@ fn d_taper() -> f64 {
 
 impl Default for IrregularitySection {
     fn default() -> Self {
-        IrregularitySection::Random { spectra: d_spectra(), seed: d_seed(), method: d_method(), sample_spacing_m: d_dx(), taper_m: d_taper() }
+        IrregularitySection::Random {
+            spectra: d_spectra(),
+            seed: d_seed(),
+            method: d_method(),
+            sample_spacing_m: d_dx(),
+            taper_m: d_taper(),
+        }
     }
 }
 
@@ -399,7 +455,10 @@ pub struct EvaluationSection {
 
 impl Default for EvaluationSection {
     fn default() -> Self {
-        EvaluationSection { window_start_m: 60.0, window_end_m: 140.0 }
+        EvaluationSection {
+            window_start_m: 60.0,
+            window_end_m: 140.0,
+        }
     }
 }
 
@@ -416,7 +475,12 @@ pub struct OutputSection {
 
 impl Default for OutputSection {
     fn default() -> Self {
-        OutputSection { observation_points_m: vec![100.0], timeseries: true, timeseries_every_steps: 2, envelopes: true }
+        OutputSection {
+            observation_points_m: vec![100.0],
+            timeseries: true,
+            timeseries_every_steps: 2,
+            envelopes: true,
+        }
     }
 }
 
@@ -438,19 +502,26 @@ pub enum ScenarioError {
 /// Parse scenario text, apply `key=value` overrides, and deserialize with the path of
 /// any offending key in the message.
 pub fn parse(text: &str, origin: &str, sets: &[String]) -> Result<Scenario, ScenarioError> {
-    let mut table: toml::Table = text
-        .parse()
-        .map_err(|e: toml::de::Error| ScenarioError::Parse(format!("{origin}: {}", one_line(&e.to_string()))))?;
+    let mut table: toml::Table = text.parse().map_err(|e: toml::de::Error| {
+        ScenarioError::Parse(format!("{origin}: {}", one_line(&e.to_string())))
+    })?;
     for s in sets {
-        let (k, v) = s.split_once('=').ok_or_else(|| ScenarioError::BadSet(s.clone()))?;
+        let (k, v) = s
+            .split_once('=')
+            .ok_or_else(|| ScenarioError::BadSet(s.clone()))?;
         let value: toml::Value = match format!("x = {v}").parse::<toml::Table>() {
             Ok(mut t) => t.remove("x").unwrap_or(toml::Value::String(v.to_string())),
             Err(_) => toml::Value::String(v.to_string()),
         };
         set_path(&mut table, k.trim(), value).map_err(|_| ScenarioError::BadSet(s.clone()))?;
     }
-    let text2 = if sets.is_empty() { text.to_string() } else { toml::to_string(&table).map_err(|e| ScenarioError::Parse(e.to_string()))? };
-    let de = toml::Deserializer::parse(&text2).map_err(|e| ScenarioError::Parse(format!("{origin}: {}", one_line(&e.to_string()))))?;
+    let text2 = if sets.is_empty() {
+        text.to_string()
+    } else {
+        toml::to_string(&table).map_err(|e| ScenarioError::Parse(e.to_string()))?
+    };
+    let de = toml::Deserializer::parse(&text2)
+        .map_err(|e| ScenarioError::Parse(format!("{origin}: {}", one_line(&e.to_string()))))?;
     let sc: Scenario = serde_path_to_error::deserialize(de).map_err(|e| {
         let path = e.path().to_string();
         let inner = one_line(&e.into_inner().to_string());
@@ -462,7 +533,11 @@ pub fn parse(text: &str, origin: &str, sets: &[String]) -> Result<Scenario, Scen
 fn one_line(s: &str) -> String {
     // toml's messages span several lines (with a caret under the column); keep them on
     // one line: "TOML parse error at line 3, column 5 | ... | message".
-    s.lines().map(str::trim).filter(|l| !l.is_empty() && *l != "|").collect::<Vec<_>>().join(" ")
+    s.lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty() && *l != "|")
+        .collect::<Vec<_>>()
+        .join(" ")
 }
 
 fn set_path(t: &mut toml::Table, key: &str, value: toml::Value) -> Result<(), ()> {
@@ -476,7 +551,9 @@ fn set_path(t: &mut toml::Table, key: &str, value: toml::Value) -> Result<(), ()
             cur.insert(p.to_string(), value);
             return Ok(());
         }
-        let entry = cur.entry(p.to_string()).or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        let entry = cur
+            .entry(p.to_string())
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
         cur = match entry {
             toml::Value::Table(t) => t,
             _ => return Err(()),
@@ -486,11 +563,17 @@ fn set_path(t: &mut toml::Table, key: &str, value: toml::Value) -> Result<(), ()
 }
 
 /// Load a scenario by file path or embedded name.
-pub fn load(spec: Option<&str>, sets: &[String]) -> Result<(Scenario, std::path::PathBuf), ScenarioError> {
+pub fn load(
+    spec: Option<&str>,
+    sets: &[String],
+) -> Result<(Scenario, std::path::PathBuf), ScenarioError> {
     let spec = spec.unwrap_or(embedded::DEFAULT);
     let path = std::path::Path::new(spec);
     if path.exists() {
-        let text = std::fs::read_to_string(path).map_err(|err| ScenarioError::Io { path: spec.into(), err })?;
+        let text = std::fs::read_to_string(path).map_err(|err| ScenarioError::Io {
+            path: spec.into(),
+            err,
+        })?;
         let dir = path.parent().map(|p| p.to_path_buf()).unwrap_or_default();
         return Ok((parse(&text, spec, sets)?, dir));
     }
@@ -515,7 +598,9 @@ impl Scenario {
                 start_m: s.start_m,
                 end_m: s.end_m.unwrap_or(self.track.length_m),
                 stiffness_n_per_m3: s.stiffness_n_per_mm3 * 1e9,
-                damping_n_s_per_m3: s.damping_n_s_per_m3.unwrap_or(self.track.mat.damping_n_s_per_m3),
+                damping_n_s_per_m3: s
+                    .damping_n_s_per_m3
+                    .unwrap_or(self.track.mat.damping_n_s_per_m3),
             })
             .collect()
     }
@@ -527,10 +612,14 @@ impl Scenario {
             mass_per_m: t.rail.density_kg_m3 * t.rail.area_cm2 * 1e-4,
         };
         let slab = BeamSection {
-            ei: t.slab.youngs_modulus_gpa * 1e9 * t.slab.width_m * t.slab.thickness_m.powi(3) / 12.0,
+            ei: t.slab.youngs_modulus_gpa * 1e9 * t.slab.width_m * t.slab.thickness_m.powi(3)
+                / 12.0,
             mass_per_m: t.slab.density_kg_m3 * t.slab.width_m * t.slab.thickness_m,
         };
-        let tunnel = BeamSection { ei: t.tunnel.youngs_modulus_gpa * 1e9 * t.tunnel.second_moment_m4, mass_per_m: t.tunnel.density_kg_m3 * t.tunnel.area_m2 };
+        let tunnel = BeamSection {
+            ei: t.tunnel.youngs_modulus_gpa * 1e9 * t.tunnel.second_moment_m4,
+            mass_per_m: t.tunnel.density_kg_m3 * t.tunnel.area_m2,
+        };
         TrackSpec {
             length_m: t.length_m,
             element_size_m: t.element_size_m,
@@ -549,7 +638,10 @@ impl Scenario {
                 },
             },
             mat_zones: self.zones(),
-            foundation: Winkler { stiffness_n_per_m2: t.foundation.stiffness_n_per_m2, damping_n_s_per_m2: t.foundation.damping_n_s_per_m2 },
+            foundation: Winkler {
+                stiffness_n_per_m2: t.foundation.stiffness_n_per_m2,
+                damping_n_s_per_m2: t.foundation.damping_n_s_per_m2,
+            },
             rigid_base: false,
             constraints: vec![],
             tunnel_ends: match t.tunnel.ends {
@@ -577,14 +669,17 @@ impl Scenario {
     pub fn hertz(&self) -> crate::contact::Hertz {
         match self.contact.constant_m_per_n2_3 {
             Some(g) => crate::contact::Hertz { g },
-            None => crate::contact::Hertz::from_radius(self.contact.tread, self.contact.wheel_radius_m),
+            None => {
+                crate::contact::Hertz::from_radius(self.contact.tread, self.contact.wheel_radius_m)
+            }
         }
     }
     /// Longitudinal extent of the train's wheels relative to the leading car centre.
     pub fn wheel_extent(&self) -> (f64, f64) {
         let lc = self.vehicle.bogie_centre_distance_m / 2.0;
         let lt = self.vehicle.wheelbase_m / 2.0;
-        let rear = -lc - lt - (self.consist.vehicles.saturating_sub(1)) as f64 * self.consist.car_length_m;
+        let rear =
+            -lc - lt - (self.consist.vehicles.saturating_sub(1)) as f64 * self.consist.car_length_m;
         (rear, lc + lt)
     }
 }

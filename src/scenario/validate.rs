@@ -34,10 +34,20 @@ struct V {
 
 impl V {
     fn err(&mut self, key: &str, value: impl std::fmt::Display, msg: impl Into<String>) {
-        self.out.push(Finding { severity: Severity::Error, key: key.into(), value: value.to_string(), message: msg.into() });
+        self.out.push(Finding {
+            severity: Severity::Error,
+            key: key.into(),
+            value: value.to_string(),
+            message: msg.into(),
+        });
     }
     fn warn(&mut self, key: &str, value: impl std::fmt::Display, msg: impl Into<String>) {
-        self.out.push(Finding { severity: Severity::Warning, key: key.into(), value: value.to_string(), message: msg.into() });
+        self.out.push(Finding {
+            severity: Severity::Warning,
+            key: key.into(),
+            value: value.to_string(),
+            message: msg.into(),
+        });
     }
     fn finite(&mut self, key: &str, v: f64) -> bool {
         if !v.is_finite() {
@@ -67,10 +77,23 @@ pub fn critical_speed_estimate(sc: &Scenario) -> f64 {
     let ts = sc.track_spec();
     let vcr = |k: f64, ei: f64, m: f64| (4.0 * k * ei / (m * m)).powf(0.25);
     let kf = ts.fastener.stiffness_n_per_m / ts.fastener.spacing_m;
-    let kmat = ts.mat_zones.iter().map(|z| z.stiffness_n_per_m3).fold(f64::INFINITY, f64::min) * ts.slab_width_m;
+    let kmat = ts
+        .mat_zones
+        .iter()
+        .map(|z| z.stiffness_n_per_m3)
+        .fold(f64::INFINITY, f64::min)
+        * ts.slab_width_m;
     let a = vcr(kf, ts.rail.ei, ts.rail.mass_per_m);
-    let b = vcr(kmat, ts.slab.ei + ts.rail.ei, ts.slab.mass_per_m + ts.rail.mass_per_m);
-    let c = vcr(ts.foundation.stiffness_n_per_m2, ts.tunnel.ei + ts.slab.ei + ts.rail.ei, ts.tunnel.mass_per_m + ts.slab.mass_per_m + ts.rail.mass_per_m);
+    let b = vcr(
+        kmat,
+        ts.slab.ei + ts.rail.ei,
+        ts.slab.mass_per_m + ts.rail.mass_per_m,
+    );
+    let c = vcr(
+        ts.foundation.stiffness_n_per_m2,
+        ts.tunnel.ei + ts.slab.ei + ts.rail.ei,
+        ts.tunnel.mass_per_m + ts.slab.mass_per_m + ts.rail.mass_per_m,
+    );
     a.min(b).min(c)
 }
 
@@ -83,10 +106,18 @@ pub fn shortest_wavelength_m(sc: &Scenario) -> Option<f64> {
         IrregularitySection::Random { spectra, .. } => spectra
             .iter()
             .map(|s| match s {
-                SpectrumSection::GermanLow { min_wavelength_m, .. }
-                | SpectrumSection::GermanHigh { min_wavelength_m, .. }
-                | SpectrumSection::Sato { min_wavelength_m, .. }
-                | SpectrumSection::Table { min_wavelength_m, .. } => *min_wavelength_m,
+                SpectrumSection::GermanLow {
+                    min_wavelength_m, ..
+                }
+                | SpectrumSection::GermanHigh {
+                    min_wavelength_m, ..
+                }
+                | SpectrumSection::Sato {
+                    min_wavelength_m, ..
+                }
+                | SpectrumSection::Table {
+                    min_wavelength_m, ..
+                } => *min_wavelength_m,
             })
             .reduce(f64::min),
     }
@@ -101,28 +132,65 @@ pub fn validate(sc: &Scenario) -> Vec<Finding> {
     let ve = &sc.vehicle;
     for (k, x) in [
         ("vehicle.car_body_mass_kg", ve.car_body_mass_kg),
-        ("vehicle.car_body_pitch_inertia_kg_m2", ve.car_body_pitch_inertia_kg_m2),
+        (
+            "vehicle.car_body_pitch_inertia_kg_m2",
+            ve.car_body_pitch_inertia_kg_m2,
+        ),
         ("vehicle.bogie_mass_kg", ve.bogie_mass_kg),
-        ("vehicle.bogie_pitch_inertia_kg_m2", ve.bogie_pitch_inertia_kg_m2),
+        (
+            "vehicle.bogie_pitch_inertia_kg_m2",
+            ve.bogie_pitch_inertia_kg_m2,
+        ),
         ("vehicle.wheelset_mass_kg", ve.wheelset_mass_kg),
-        ("vehicle.primary_stiffness_n_per_m", ve.primary_stiffness_n_per_m),
-        ("vehicle.secondary_stiffness_n_per_m", ve.secondary_stiffness_n_per_m),
+        (
+            "vehicle.primary_stiffness_n_per_m",
+            ve.primary_stiffness_n_per_m,
+        ),
+        (
+            "vehicle.secondary_stiffness_n_per_m",
+            ve.secondary_stiffness_n_per_m,
+        ),
         ("vehicle.wheelbase_m", ve.wheelbase_m),
-        ("vehicle.bogie_centre_distance_m", ve.bogie_centre_distance_m),
+        (
+            "vehicle.bogie_centre_distance_m",
+            ve.bogie_centre_distance_m,
+        ),
     ] {
         v.pos(k, x);
     }
-    v.nonneg("vehicle.primary_damping_n_s_per_m", ve.primary_damping_n_s_per_m);
-    v.nonneg("vehicle.secondary_damping_n_s_per_m", ve.secondary_damping_n_s_per_m);
-    if ve.bogie_centre_distance_m.is_finite() && ve.wheelbase_m.is_finite() && ve.bogie_centre_distance_m <= ve.wheelbase_m {
-        v.err("vehicle.bogie_centre_distance_m", ve.bogie_centre_distance_m, format!("must exceed vehicle.wheelbase_m = {}", ve.wheelbase_m));
+    v.nonneg(
+        "vehicle.primary_damping_n_s_per_m",
+        ve.primary_damping_n_s_per_m,
+    );
+    v.nonneg(
+        "vehicle.secondary_damping_n_s_per_m",
+        ve.secondary_damping_n_s_per_m,
+    );
+    if ve.bogie_centre_distance_m.is_finite()
+        && ve.wheelbase_m.is_finite()
+        && ve.bogie_centre_distance_m <= ve.wheelbase_m
+    {
+        v.err(
+            "vehicle.bogie_centre_distance_m",
+            ve.bogie_centre_distance_m,
+            format!("must exceed vehicle.wheelbase_m = {}", ve.wheelbase_m),
+        );
     }
     if sc.consist.vehicles == 0 || sc.consist.vehicles > 16 {
         v.err("consist.vehicles", sc.consist.vehicles, "must be 1 to 16");
     }
     v.pos("consist.car_length_m", sc.consist.car_length_m);
-    if sc.consist.vehicles > 1 && sc.consist.car_length_m < ve.bogie_centre_distance_m + ve.wheelbase_m {
-        v.err("consist.car_length_m", sc.consist.car_length_m, format!("must be at least the wheel spread of one car ({} m)", ve.bogie_centre_distance_m + ve.wheelbase_m));
+    if sc.consist.vehicles > 1
+        && sc.consist.car_length_m < ve.bogie_centre_distance_m + ve.wheelbase_m
+    {
+        v.err(
+            "consist.car_length_m",
+            sc.consist.car_length_m,
+            format!(
+                "must be at least the wheel spread of one car ({} m)",
+                ve.bogie_centre_distance_m + ve.wheelbase_m
+            ),
+        );
     }
     let t = &sc.track;
     v.pos("track.length_m", t.length_m);
@@ -133,30 +201,62 @@ pub fn validate(sc: &Scenario) -> Vec<Finding> {
         ("track.rail.youngs_modulus_gpa", t.rail.youngs_modulus_gpa),
         ("track.rail.density_kg_m3", t.rail.density_kg_m3),
         ("track.fastener.spacing_m", t.fastener.spacing_m),
-        ("track.fastener.stiffness_kn_per_mm", t.fastener.stiffness_kn_per_mm),
+        (
+            "track.fastener.stiffness_kn_per_mm",
+            t.fastener.stiffness_kn_per_mm,
+        ),
         ("track.slab.width_m", t.slab.width_m),
         ("track.slab.thickness_m", t.slab.thickness_m),
         ("track.slab.youngs_modulus_gpa", t.slab.youngs_modulus_gpa),
         ("track.slab.density_kg_m3", t.slab.density_kg_m3),
         ("track.tunnel.area_m2", t.tunnel.area_m2),
         ("track.tunnel.second_moment_m4", t.tunnel.second_moment_m4),
-        ("track.tunnel.youngs_modulus_gpa", t.tunnel.youngs_modulus_gpa),
+        (
+            "track.tunnel.youngs_modulus_gpa",
+            t.tunnel.youngs_modulus_gpa,
+        ),
         ("track.tunnel.density_kg_m3", t.tunnel.density_kg_m3),
-        ("track.foundation.stiffness_n_per_m2", t.foundation.stiffness_n_per_m2),
+        (
+            "track.foundation.stiffness_n_per_m2",
+            t.foundation.stiffness_n_per_m2,
+        ),
     ] {
         v.pos(k, x);
     }
-    v.nonneg("track.fastener.damping_kn_s_per_m", t.fastener.damping_kn_s_per_m);
-    v.nonneg("track.fastener.first_position_m", t.fastener.first_position_m);
+    v.nonneg(
+        "track.fastener.damping_kn_s_per_m",
+        t.fastener.damping_kn_s_per_m,
+    );
+    v.nonneg(
+        "track.fastener.first_position_m",
+        t.fastener.first_position_m,
+    );
     v.nonneg("track.mat.damping_n_s_per_m3", t.mat.damping_n_s_per_m3);
-    v.nonneg("track.foundation.damping_n_s_per_m2", t.foundation.damping_n_s_per_m2);
-    let geom_ok = t.length_m.is_finite() && t.length_m > 0.0 && t.element_size_m.is_finite() && t.element_size_m > 0.0;
+    v.nonneg(
+        "track.foundation.damping_n_s_per_m2",
+        t.foundation.damping_n_s_per_m2,
+    );
+    let geom_ok = t.length_m.is_finite()
+        && t.length_m > 0.0
+        && t.element_size_m.is_finite()
+        && t.element_size_m > 0.0;
     if geom_ok {
         let ne = t.length_m / t.element_size_m;
         if (ne - ne.round()).abs() > 1e-6 {
-            v.err("track.element_size_m", t.element_size_m, format!("must divide track.length_m = {} into a whole number of elements", t.length_m));
+            v.err(
+                "track.element_size_m",
+                t.element_size_m,
+                format!(
+                    "must divide track.length_m = {} into a whole number of elements",
+                    t.length_m
+                ),
+            );
         } else if ne.round() > 2.0e5 {
-            v.err("track.element_size_m", t.element_size_m, format!("gives {} elements; at most 200000 are allowed", ne.round()));
+            v.err(
+                "track.element_size_m",
+                t.element_size_m,
+                format!("gives {} elements; at most 200000 are allowed", ne.round()),
+            );
         }
         let per = t.fastener.spacing_m / t.element_size_m;
         if t.fastener.spacing_m.is_finite() && t.fastener.spacing_m > 0.0 {
@@ -169,7 +269,11 @@ pub fn validate(sc: &Scenario) -> Vec<Finding> {
             }
             let off = t.fastener.first_position_m / t.element_size_m;
             if (off - off.round()).abs() > 1e-6 {
-                v.err("track.fastener.first_position_m", t.fastener.first_position_m, "must be at a mesh node (a multiple of track.element_size_m)");
+                v.err(
+                    "track.fastener.first_position_m",
+                    t.fastener.first_position_m,
+                    "must be at a mesh node (a multiple of track.element_size_m)",
+                );
             }
         }
     }
@@ -186,18 +290,28 @@ pub fn validate(sc: &Scenario) -> Vec<Finding> {
             v.nonneg(&format!("{key}.damping_n_s_per_m3"), d);
         }
         let end = z.end_m.unwrap_or(t.length_m);
-        if !v.finite(&format!("{key}.start_m"), z.start_m) || !v.finite(&format!("{key}.end_m"), end) {
+        if !v.finite(&format!("{key}.start_m"), z.start_m)
+            || !v.finite(&format!("{key}.end_m"), end)
+        {
             continue;
         }
         if (z.start_m - expect).abs() > 1e-6 {
             if z.start_m > expect {
                 v.err(&format!("{key}.start_m"), z.start_m, format!("leaves a gap: the previous zone ends at {expect} m; zones must cover the track without gaps"));
             } else {
-                v.err(&format!("{key}.start_m"), z.start_m, format!("overlaps the previous zone, which ends at {expect} m"));
+                v.err(
+                    &format!("{key}.start_m"),
+                    z.start_m,
+                    format!("overlaps the previous zone, which ends at {expect} m"),
+                );
             }
         }
         if end <= z.start_m {
-            v.err(&format!("{key}.end_m"), end, format!("must be greater than start_m = {}", z.start_m));
+            v.err(
+                &format!("{key}.end_m"),
+                end,
+                format!("must be greater than start_m = {}", z.start_m),
+            );
         }
         if geom_ok {
             for (k2, x) in [("start_m", z.start_m), ("end_m", end)] {
@@ -208,7 +322,11 @@ pub fn validate(sc: &Scenario) -> Vec<Finding> {
             }
         }
         if i + 1 == zones.len() && (end - t.length_m).abs() > 1e-6 {
-            v.err(&format!("{key}.end_m"), end, format!("the last zone must end at track.length_m = {}", t.length_m));
+            v.err(
+                &format!("{key}.end_m"),
+                end,
+                format!("the last zone must end at track.length_m = {}", t.length_m),
+            );
         }
         expect = end;
     }
@@ -224,19 +342,35 @@ pub fn validate(sc: &Scenario) -> Vec<Finding> {
     v.pos("run.run_distance_m", r.run_distance_m);
     v.finite("run.start_position_m", r.start_position_m);
     if !(r.contact_tolerance > 0.0 && r.contact_tolerance <= 1e-8) {
-        v.err("run.contact_tolerance", r.contact_tolerance, "must be > 0 and at most 1e-8");
+        v.err(
+            "run.contact_tolerance",
+            r.contact_tolerance,
+            "must be > 0 and at most 1e-8",
+        );
     }
     if !(r.static_tolerance > 0.0 && r.static_tolerance <= 1e-6) {
-        v.err("run.static_tolerance", r.static_tolerance, "must be > 0 and at most 1e-6");
+        v.err(
+            "run.static_tolerance",
+            r.static_tolerance,
+            "must be > 0 and at most 1e-6",
+        );
     }
     if r.contact_max_iterations == 0 || r.contact_max_iterations > 1000 {
-        v.err("run.contact_max_iterations", r.contact_max_iterations, "must be 1 to 1000");
+        v.err(
+            "run.contact_max_iterations",
+            r.contact_max_iterations,
+            "must be 1 to 1000",
+        );
     }
     let speed_ok = r.speed_km_h.is_finite() && r.speed_km_h > 0.0;
     if speed_ok && r.time_step_s > 0.0 && r.run_distance_m > 0.0 {
         let steps = r.run_distance_m / (r.speed_km_h / 3.6) / r.time_step_s;
         if steps > 5.0e7 {
-            v.err("run.time_step_s", r.time_step_s, format!("gives {steps:.0} steps; at most 5e7 are allowed"));
+            v.err(
+                "run.time_step_s",
+                r.time_step_s,
+                format!("gives {steps:.0} steps; at most 5e7 are allowed"),
+            );
         }
     }
     let (rear, front) = sc.wheel_extent();
@@ -255,22 +389,44 @@ pub fn validate(sc: &Scenario) -> Vec<Finding> {
     }
     // Evaluation window and observation points.
     let e = &sc.evaluation;
-    if v.finite("evaluation.window_start_m", e.window_start_m) && v.finite("evaluation.window_end_m", e.window_end_m) && geom_ok {
+    if v.finite("evaluation.window_start_m", e.window_start_m)
+        && v.finite("evaluation.window_end_m", e.window_end_m)
+        && geom_ok
+    {
         if e.window_start_m < 0.0 || e.window_start_m >= t.length_m {
-            v.err("evaluation.window_start_m", e.window_start_m, format!("must lie on the track, 0 to {} m", t.length_m));
+            v.err(
+                "evaluation.window_start_m",
+                e.window_start_m,
+                format!("must lie on the track, 0 to {} m", t.length_m),
+            );
         }
         if e.window_end_m <= e.window_start_m || e.window_end_m > t.length_m {
-            v.err("evaluation.window_end_m", e.window_end_m, format!("must be greater than window_start_m = {} and at most track.length_m = {}", e.window_start_m, t.length_m));
+            v.err(
+                "evaluation.window_end_m",
+                e.window_end_m,
+                format!(
+                    "must be greater than window_start_m = {} and at most track.length_m = {}",
+                    e.window_start_m, t.length_m
+                ),
+            );
         }
     }
     for (i, &x) in sc.output.observation_points_m.iter().enumerate() {
         let key = format!("output.observation_points_m[{i}]");
         if v.finite(&key, x) && geom_ok && (x < 0.0 || x > t.length_m) {
-            v.err(&key, x, format!("must lie on the track, 0 to {} m", t.length_m));
+            v.err(
+                &key,
+                x,
+                format!("must lie on the track, 0 to {} m", t.length_m),
+            );
         }
     }
     if sc.output.observation_points_m.len() > 64 {
-        v.err("output.observation_points_m", sc.output.observation_points_m.len(), "at most 64 points");
+        v.err(
+            "output.observation_points_m",
+            sc.output.observation_points_m.len(),
+            "at most 64 points",
+        );
     }
     if sc.output.timeseries_every_steps == 0 {
         v.err("output.timeseries_every_steps", 0, "must be >= 1");
@@ -278,53 +434,103 @@ pub fn validate(sc: &Scenario) -> Vec<Finding> {
     // Irregularity.
     match &sc.irregularity {
         IrregularitySection::None => {}
-        IrregularitySection::Harmonic { amplitude_mm, wavelength_m } => {
+        IrregularitySection::Harmonic {
+            amplitude_mm,
+            wavelength_m,
+        } => {
             v.finite("irregularity.amplitude_mm", *amplitude_mm);
             v.pos("irregularity.wavelength_m", *wavelength_m);
         }
         IrregularitySection::Profile { file } => {
             if file.is_empty() {
-                v.err("irregularity.file", "\"\"", "must name a CSV file with columns x_m,z_m");
+                v.err(
+                    "irregularity.file",
+                    "\"\"",
+                    "must name a CSV file with columns x_m,z_m",
+                );
             }
         }
-        IrregularitySection::Random { spectra, sample_spacing_m, taper_m, .. } => {
+        IrregularitySection::Random {
+            spectra,
+            sample_spacing_m,
+            taper_m,
+            ..
+        } => {
             v.pos("irregularity.sample_spacing_m", *sample_spacing_m);
             v.nonneg("irregularity.taper_m", *taper_m);
             if spectra.is_empty() {
-                v.err("irregularity.spectra", "[]", "list at least one spectrum (or use kind = \"none\")");
+                v.err(
+                    "irregularity.spectra",
+                    "[]",
+                    "list at least one spectrum (or use kind = \"none\")",
+                );
             }
             let mut shortest = f64::INFINITY;
             for (i, s) in spectra.iter().enumerate() {
                 let key = format!("irregularity.spectra[{i}]");
                 let (lo, hi) = match s {
-                    SpectrumSection::GermanLow { min_wavelength_m, max_wavelength_m } | SpectrumSection::GermanHigh { min_wavelength_m, max_wavelength_m } => (*min_wavelength_m, *max_wavelength_m),
-                    SpectrumSection::Sato { a, min_wavelength_m, max_wavelength_m } => {
+                    SpectrumSection::GermanLow {
+                        min_wavelength_m,
+                        max_wavelength_m,
+                    }
+                    | SpectrumSection::GermanHigh {
+                        min_wavelength_m,
+                        max_wavelength_m,
+                    } => (*min_wavelength_m, *max_wavelength_m),
+                    SpectrumSection::Sato {
+                        a,
+                        min_wavelength_m,
+                        max_wavelength_m,
+                    } => {
                         if v.finite(&format!("{key}.a"), *a) {
                             if *a <= 0.0 {
                                 v.err(&format!("{key}.a"), a, "must be > 0");
                             } else if !(4.15e-8..=5.0e-7).contains(a) {
-                                v.warn(&format!("{key}.a"), a, "outside the published range 4.15e-8 to 5.0e-7 m rad");
+                                v.warn(
+                                    &format!("{key}.a"),
+                                    a,
+                                    "outside the published range 4.15e-8 to 5.0e-7 m rad",
+                                );
                             }
                         }
                         (*min_wavelength_m, *max_wavelength_m)
                     }
-                    SpectrumSection::Table { file, min_wavelength_m, max_wavelength_m } => {
+                    SpectrumSection::Table {
+                        file,
+                        min_wavelength_m,
+                        max_wavelength_m,
+                    } => {
                         if file.is_empty() {
-                            v.err(&format!("{key}.file"), "\"\"", "must name a spectrum table file");
+                            v.err(
+                                &format!("{key}.file"),
+                                "\"\"",
+                                "must name a spectrum table file",
+                            );
                         }
                         (*min_wavelength_m, *max_wavelength_m)
                     }
                 };
                 v.pos(&format!("{key}.min_wavelength_m"), lo);
                 if v.finite(&format!("{key}.max_wavelength_m"), hi) && hi <= lo {
-                    v.err(&format!("{key}.max_wavelength_m"), hi, format!("must exceed min_wavelength_m = {lo}"));
+                    v.err(
+                        &format!("{key}.max_wavelength_m"),
+                        hi,
+                        format!("must exceed min_wavelength_m = {lo}"),
+                    );
                 }
                 if lo > 0.0 {
                     shortest = shortest.min(lo);
                 }
             }
             if shortest.is_finite() && *sample_spacing_m > shortest / 8.0 {
-                v.err("irregularity.sample_spacing_m", sample_spacing_m, format!("must be at most the shortest wavelength / 8 = {} m", shortest / 8.0));
+                v.err(
+                    "irregularity.sample_spacing_m",
+                    sample_spacing_m,
+                    format!(
+                        "must be at most the shortest wavelength / 8 = {} m",
+                        shortest / 8.0
+                    ),
+                );
             }
         }
     }
@@ -351,9 +557,19 @@ pub fn validate(sc: &Scenario) -> Vec<Finding> {
     if speed_ok && v.out.iter().all(|f| f.severity != Severity::Error) {
         let vcr = critical_speed_estimate(sc) * 3.6;
         if r.speed_km_h >= vcr {
-            v.err("run.speed_km_h", r.speed_km_h, format!("is at or above the estimated critical speed of the track, {vcr:.0} km/h"));
+            v.err(
+                "run.speed_km_h",
+                r.speed_km_h,
+                format!("is at or above the estimated critical speed of the track, {vcr:.0} km/h"),
+            );
         } else if r.speed_km_h >= 0.8 * vcr {
-            v.warn("run.speed_km_h", r.speed_km_h, format!("is within 20 % of the estimated critical speed of the track, {vcr:.0} km/h"));
+            v.warn(
+                "run.speed_km_h",
+                r.speed_km_h,
+                format!(
+                    "is within 20 % of the estimated critical speed of the track, {vcr:.0} km/h"
+                ),
+            );
         }
     }
     v.out

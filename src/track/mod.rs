@@ -104,9 +104,13 @@ pub struct TrackModel {
 pub enum TrackError {
     #[error("track.element_size_m = {h}: must divide track.length_m = {l} into a whole number of elements")]
     Length { h: f64, l: f64 },
-    #[error("track.fastener.spacing_m = {s}: must be a whole number (>= 2) of rail elements of {h} m")]
+    #[error(
+        "track.fastener.spacing_m = {s}: must be a whole number (>= 2) of rail elements of {h} m"
+    )]
     Spacing { s: f64, h: f64 },
-    #[error("track.mat.zones: no zone covers x = {x} m (zones must cover the whole track without gaps)")]
+    #[error(
+        "track.mat.zones: no zone covers x = {x} m (zones must cover the whole track without gaps)"
+    )]
     ZoneGap { x: f64 },
 }
 
@@ -123,12 +127,18 @@ fn whole(a: f64, b: f64) -> Option<usize> {
 impl TrackModel {
     pub fn build(spec: &TrackSpec) -> Result<TrackModel, TrackError> {
         let h = spec.element_size_m;
-        let ne = whole(spec.length_m, h).ok_or(TrackError::Length { h, l: spec.length_m })?;
+        let ne = whole(spec.length_m, h).ok_or(TrackError::Length {
+            h,
+            l: spec.length_m,
+        })?;
         let n_nodes = ne + 1;
         let node_x: Vec<f64> = (0..n_nodes).map(|i| i as f64 * h).collect();
         let per_bay = whole(spec.fastener.spacing_m, h)
             .filter(|&n| n >= 2 || spec.fastener.model == FastenerModel::Smeared)
-            .ok_or(TrackError::Spacing { s: spec.fastener.spacing_m, h })?;
+            .ok_or(TrackError::Spacing {
+                s: spec.fastener.spacing_m,
+                h,
+            })?;
         let first = (spec.fastener.first_m / h).round() as usize;
         let mut fastener_nodes = Vec::new();
         if spec.fastener.model == FastenerModel::Discrete {
@@ -151,10 +161,20 @@ impl TrackModel {
 
         let n = n_nodes * DOF_PER_NODE;
         let mut entries: Vec<Entry> = Vec::with_capacity(ne * 200);
-        let add4 = |entries: &mut Vec<Entry>, dofs: [usize; 4], k: &[[f64; 4]; 4], m: &[[f64; 4]; 4], c: &[[f64; 4]; 4]| {
+        let add4 = |entries: &mut Vec<Entry>,
+                    dofs: [usize; 4],
+                    k: &[[f64; 4]; 4],
+                    m: &[[f64; 4]; 4],
+                    c: &[[f64; 4]; 4]| {
             for a in 0..4 {
                 for b in 0..4 {
-                    entries.push(Entry { row: dofs[a], col: dofs[b], k: k[a][b], m: m[a][b], c: c[a][b] });
+                    entries.push(Entry {
+                        row: dofs[a],
+                        col: dofs[b],
+                        k: k[a][b],
+                        m: m[a][b],
+                        c: c[a][b],
+                    });
                 }
             }
         };
@@ -164,26 +184,51 @@ impl TrackModel {
             [i, i + 1, i + DOF_PER_NODE, i + DOF_PER_NODE + 1]
         };
         // Continuous layer between beam `top` and beam `bot` (bot = None: to ground).
-        let layer = |entries: &mut Vec<Entry>, e: usize, top: usize, bot: Option<usize>, k: f64, c: f64| {
-            let kk = beam::consistent(k, h);
-            let cc = beam::consistent(c, h);
-            let dt = beam_dofs(e, top);
-            for a in 0..4 {
-                for b in 0..4 {
-                    entries.push(Entry { row: dt[a], col: dt[b], k: kk[a][b], m: 0.0, c: cc[a][b] });
-                }
-            }
-            if let Some(bot) = bot {
-                let db = beam_dofs(e, bot);
+        let layer =
+            |entries: &mut Vec<Entry>, e: usize, top: usize, bot: Option<usize>, k: f64, c: f64| {
+                let kk = beam::consistent(k, h);
+                let cc = beam::consistent(c, h);
+                let dt = beam_dofs(e, top);
                 for a in 0..4 {
                     for b in 0..4 {
-                        entries.push(Entry { row: db[a], col: db[b], k: kk[a][b], m: 0.0, c: cc[a][b] });
-                        entries.push(Entry { row: dt[a], col: db[b], k: -kk[a][b], m: 0.0, c: -cc[a][b] });
-                        entries.push(Entry { row: db[a], col: dt[b], k: -kk[a][b], m: 0.0, c: -cc[a][b] });
+                        entries.push(Entry {
+                            row: dt[a],
+                            col: dt[b],
+                            k: kk[a][b],
+                            m: 0.0,
+                            c: cc[a][b],
+                        });
                     }
                 }
-            }
-        };
+                if let Some(bot) = bot {
+                    let db = beam_dofs(e, bot);
+                    for a in 0..4 {
+                        for b in 0..4 {
+                            entries.push(Entry {
+                                row: db[a],
+                                col: db[b],
+                                k: kk[a][b],
+                                m: 0.0,
+                                c: cc[a][b],
+                            });
+                            entries.push(Entry {
+                                row: dt[a],
+                                col: db[b],
+                                k: -kk[a][b],
+                                m: 0.0,
+                                c: -cc[a][b],
+                            });
+                            entries.push(Entry {
+                                row: db[a],
+                                col: dt[b],
+                                k: -kk[a][b],
+                                m: 0.0,
+                                c: -cc[a][b],
+                            });
+                        }
+                    }
+                }
+            };
         for e in 0..ne {
             for (off, sec) in [(RAIL, spec.rail), (SLAB, spec.slab), (TUNNEL, spec.tunnel)] {
                 let k = beam::stiffness(sec.ei, h);
@@ -192,12 +237,33 @@ impl TrackModel {
             }
             if spec.fastener.model == FastenerModel::Smeared {
                 let s = spec.fastener.spacing_m;
-                layer(&mut entries, e, RAIL, Some(SLAB), spec.fastener.stiffness_n_per_m / s, spec.fastener.damping_n_s_per_m / s);
+                layer(
+                    &mut entries,
+                    e,
+                    RAIL,
+                    Some(SLAB),
+                    spec.fastener.stiffness_n_per_m / s,
+                    spec.fastener.damping_n_s_per_m / s,
+                );
             }
             let z = &spec.mat_zones[element_zone[e]];
             let w = spec.slab_width_m;
-            layer(&mut entries, e, SLAB, Some(TUNNEL), z.stiffness_n_per_m3 * w, z.damping_n_s_per_m3 * w);
-            layer(&mut entries, e, TUNNEL, None, spec.foundation.stiffness_n_per_m2, spec.foundation.damping_n_s_per_m2);
+            layer(
+                &mut entries,
+                e,
+                SLAB,
+                Some(TUNNEL),
+                z.stiffness_n_per_m3 * w,
+                z.damping_n_s_per_m3 * w,
+            );
+            layer(
+                &mut entries,
+                e,
+                TUNNEL,
+                None,
+                spec.foundation.stiffness_n_per_m2,
+                spec.foundation.damping_n_s_per_m2,
+            );
         }
         if spec.tunnel_ends == TunnelEnds::SemiInfinite {
             // [F; M] = [[4 EI b^3, s 2 EI b^2], [s 2 EI b^2, 2 EI b]] [w; theta], with
@@ -211,19 +277,38 @@ impl TrackModel {
                 let kwt = sg * 2.0 * ei * b * b;
                 let ktt = 2.0 * ei * b;
                 for (a, c, v) in [(w, w, kww), (w, t, kwt), (t, w, kwt), (t, t, ktt)] {
-                    entries.push(Entry { row: a, col: c, k: v, m: 0.0, c: 0.0 });
+                    entries.push(Entry {
+                        row: a,
+                        col: c,
+                        k: v,
+                        m: 0.0,
+                        c: 0.0,
+                    });
                 }
             }
         }
         for &i in &fastener_nodes {
             let r = i * DOF_PER_NODE + RAIL;
             let s = i * DOF_PER_NODE + SLAB;
-            let (k, c) = (spec.fastener.stiffness_n_per_m, spec.fastener.damping_n_s_per_m);
+            let (k, c) = (
+                spec.fastener.stiffness_n_per_m,
+                spec.fastener.damping_n_s_per_m,
+            );
             for (a, b, sg) in [(r, r, 1.0), (s, s, 1.0), (r, s, -1.0), (s, r, -1.0)] {
-                entries.push(Entry { row: a, col: b, k: sg * k, m: 0.0, c: sg * c });
+                entries.push(Entry {
+                    row: a,
+                    col: b,
+                    k: sg * k,
+                    m: 0.0,
+                    c: sg * c,
+                });
             }
         }
-        let mut constrained: Vec<usize> = spec.constraints.iter().map(|&(i, d)| i * DOF_PER_NODE + d).collect();
+        let mut constrained: Vec<usize> = spec
+            .constraints
+            .iter()
+            .map(|&(i, d)| i * DOF_PER_NODE + d)
+            .collect();
         if spec.rigid_base {
             for i in 0..n_nodes {
                 for d in [SLAB, SLAB + 1, TUNNEL, TUNNEL + 1] {
@@ -239,10 +324,25 @@ impl TrackModel {
         }
         entries.retain(|e| !(is_fixed[e.row] || is_fixed[e.col]));
         for &d in &constrained {
-            entries.push(Entry { row: d, col: d, k: 1.0, m: 0.0, c: 0.0 });
+            entries.push(Entry {
+                row: d,
+                col: d,
+                k: 1.0,
+                m: 0.0,
+                c: 0.0,
+            });
         }
         let matrices = SymPattern::from_entries(n, &entries);
-        Ok(TrackModel { spec: spec.clone(), n_nodes, h, node_x, fastener_nodes, element_zone, matrices, constrained })
+        Ok(TrackModel {
+            spec: spec.clone(),
+            n_nodes,
+            h,
+            node_x,
+            fastener_nodes,
+            element_zone,
+            matrices,
+            constrained,
+        })
     }
 
     pub fn ndof(&self) -> usize {
@@ -328,20 +428,37 @@ impl TrackModel {
         let s = &self.spec;
         let n0 = beam::consistent(1.0, h);
         let smeared = s.fastener.model == FastenerModel::Smeared;
-        let cfs = if smeared { s.fastener.damping_n_s_per_m / s.fastener.spacing_m } else { 0.0 };
+        let cfs = if smeared {
+            s.fastener.damping_n_s_per_m / s.fastener.spacing_m
+        } else {
+            0.0
+        };
         let (mr, ms, mt) = (s.rail.mass_per_m, s.slab.mass_per_m, s.tunnel.mass_per_m);
         let cf = s.foundation.damping_n_s_per_m2;
         y.fill(0.0);
-        let zone_c: Vec<f64> = s.mat_zones.iter().map(|z| z.damping_n_s_per_m3 * s.slab_width_m).collect();
+        let zone_c: Vec<f64> = s
+            .mat_zones
+            .iter()
+            .map(|z| z.damping_n_s_per_m3 * s.slab_width_m)
+            .collect();
         #[inline(always)]
         fn gather(x: &[f64], b: usize, off: usize) -> [f64; 4] {
-            [x[b + off], x[b + off + 1], x[b + DOF_PER_NODE + off], x[b + DOF_PER_NODE + off + 1]]
+            [
+                x[b + off],
+                x[b + off + 1],
+                x[b + DOF_PER_NODE + off],
+                x[b + DOF_PER_NODE + off + 1],
+            ]
         }
         #[inline(always)]
         fn scatter(y: &mut [f64], b: usize, off: usize, n0: &[[f64; 4]; 4], v: &[f64; 4]) {
             for a in 0..4 {
                 let t = n0[a][0] * v[0] + n0[a][1] * v[1] + n0[a][2] * v[2] + n0[a][3] * v[3];
-                let idx = if a < 2 { b + off + a } else { b + DOF_PER_NODE + off + a - 2 };
+                let idx = if a < 2 {
+                    b + off + a
+                } else {
+                    b + DOF_PER_NODE + off + a - 2
+                };
                 y[idx] += t;
             }
         }
@@ -387,9 +504,17 @@ impl TrackModel {
         let h = self.h;
         let s = &self.spec;
         let g2 = [0.5 - 0.5 / 3f64.sqrt(), 0.5 + 0.5 / 3f64.sqrt()];
-        let (a, b) = ((3.0 / 7.0 - 2.0 / 7.0 * (6.0f64 / 5.0).sqrt()).sqrt(), (3.0 / 7.0 + 2.0 / 7.0 * (6.0f64 / 5.0).sqrt()).sqrt());
+        let (a, b) = (
+            (3.0 / 7.0 - 2.0 / 7.0 * (6.0f64 / 5.0).sqrt()).sqrt(),
+            (3.0 / 7.0 + 2.0 / 7.0 * (6.0f64 / 5.0).sqrt()).sqrt(),
+        );
         let (wa, wb) = ((18.0 + 30f64.sqrt()) / 36.0, (18.0 - 30f64.sqrt()) / 36.0);
-        let g4 = [(0.5 - 0.5 * b, wb), (0.5 - 0.5 * a, wa), (0.5 + 0.5 * a, wa), (0.5 + 0.5 * b, wb)];
+        let g4 = [
+            (0.5 - 0.5 * b, wb),
+            (0.5 - 0.5 * a, wa),
+            (0.5 + 0.5 * a, wa),
+            (0.5 + 0.5 * b, wb),
+        ];
         let interp = |d: &[f64; 4], xi: f64| -> f64 {
             let n = beam::shape(xi, h);
             n[0] * d[0] + n[1] * d[1] + n[2] * d[2] + n[3] * d[3]
@@ -405,14 +530,25 @@ impl TrackModel {
                     e += 0.5 * ei * c * c * 0.5 * h;
                 }
             }
-            let (dr, ds, dt) = (self.beam_values(u, el, RAIL), self.beam_values(u, el, SLAB), self.beam_values(u, el, TUNNEL));
+            let (dr, ds, dt) = (
+                self.beam_values(u, el, RAIL),
+                self.beam_values(u, el, SLAB),
+                self.beam_values(u, el, TUNNEL),
+            );
             let km = s.mat_zones[self.element_zone[el]].stiffness_n_per_m3 * s.slab_width_m;
             let kf = s.foundation.stiffness_n_per_m2;
-            let kfs = if smeared { s.fastener.stiffness_n_per_m / s.fastener.spacing_m } else { 0.0 };
+            let kfs = if smeared {
+                s.fastener.stiffness_n_per_m / s.fastener.spacing_m
+            } else {
+                0.0
+            };
             for &(xi, w) in &g4 {
                 let (wr, ws, wt) = (interp(&dr, xi), interp(&ds, xi), interp(&dt, xi));
                 // 1/2 (energy) x h/2 (Jacobian of the Gauss rule on [-1, 1]) x weight
-                e += 0.25 * h * w * (km * (ws - wt).powi(2) + kf * wt * wt + kfs * (wr - ws).powi(2));
+                e += 0.25
+                    * h
+                    * w
+                    * (km * (ws - wt).powi(2) + kf * wt * wt + kfs * (wr - ws).powi(2));
             }
         }
         for &i in &self.fastener_nodes {
@@ -424,7 +560,10 @@ impl TrackModel {
             let b = (s.foundation.stiffness_n_per_m2 / (4.0 * ei)).powf(0.25);
             for (node, sg) in [(0usize, -1.0), (self.n_nodes - 1, 1.0)] {
                 let (w, t) = (u[self.dof(node, TUNNEL)], u[self.dof(node, TUNNEL + 1)]);
-                e += 0.5 * (4.0 * ei * b * b * b * w * w + 2.0 * sg * 2.0 * ei * b * b * w * t + 2.0 * ei * b * t * t);
+                e += 0.5
+                    * (4.0 * ei * b * b * b * w * w
+                        + 2.0 * sg * 2.0 * ei * b * b * w * t
+                        + 2.0 * ei * b * t * t);
             }
         }
         e

@@ -74,7 +74,11 @@ pub struct SpringSet {
 
 impl SpringSet {
     pub fn new(n: usize) -> Self {
-        SpringSet { n, k: DMatrix::zeros(n, n), c: DMatrix::zeros(n, n) }
+        SpringSet {
+            n,
+            k: DMatrix::zeros(n, n),
+            c: DMatrix::zeros(n, n),
+        }
     }
     /// Spring-damper between point `a` and point `b`, each a list of (dof, coefficient).
     pub fn connect(&mut self, a: &[(usize, f64)], b: &[(usize, f64)], k: f64, c: f64) {
@@ -102,8 +106,18 @@ pub fn ten_dof(p: &TenDofParams, g: f64) -> VehicleModel {
     let lt = p.wheelbase_m / 2.0;
     let mut s = SpringSet::new(n);
     // Secondary: car body point over bogie centre -> bogie centre.
-    s.connect(&[(0, 1.0), (1, lc)], &[(2, 1.0)], p.secondary_stiffness_n_per_m, p.secondary_damping_n_s_per_m);
-    s.connect(&[(0, 1.0), (1, -lc)], &[(4, 1.0)], p.secondary_stiffness_n_per_m, p.secondary_damping_n_s_per_m);
+    s.connect(
+        &[(0, 1.0), (1, lc)],
+        &[(2, 1.0)],
+        p.secondary_stiffness_n_per_m,
+        p.secondary_damping_n_s_per_m,
+    );
+    s.connect(
+        &[(0, 1.0), (1, -lc)],
+        &[(4, 1.0)],
+        p.secondary_stiffness_n_per_m,
+        p.secondary_damping_n_s_per_m,
+    );
     // Primary: bogie point over each axle -> wheelset.
     let (kp, cp) = (p.primary_stiffness_n_per_m, p.primary_damping_n_s_per_m);
     s.connect(&[(2, 1.0), (3, lt)], &[(6, 1.0)], kp, cp);
@@ -123,17 +137,51 @@ pub fn ten_dof(p: &TenDofParams, g: f64) -> VehicleModel {
         p.wheelset_mass_kg,
     ];
     let mass = DMatrix::from_diagonal(&nalgebra::DVector::from_row_slice(&md));
-    let translational = [true, false, true, false, true, false, true, true, true, true];
-    let gravity = (0..n).map(|i| if translational[i] { md[i] * g } else { 0.0 }).collect();
+    let translational = [
+        true, false, true, false, true, false, true, true, true, true,
+    ];
+    let gravity = (0..n)
+        .map(|i| if translational[i] { md[i] * g } else { 0.0 })
+        .collect();
     let wheels = vec![
-        Wheel { dof: 6, offset_m: lc + lt },
-        Wheel { dof: 7, offset_m: lc - lt },
-        Wheel { dof: 8, offset_m: -lc + lt },
-        Wheel { dof: 9, offset_m: -lc - lt },
+        Wheel {
+            dof: 6,
+            offset_m: lc + lt,
+        },
+        Wheel {
+            dof: 7,
+            offset_m: lc - lt,
+        },
+        Wheel {
+            dof: 8,
+            offset_m: -lc + lt,
+        },
+        Wheel {
+            dof: 9,
+            offset_m: -lc - lt,
+        },
     ];
     use DofRole::*;
-    let roles = vec![CarBodyBounce, CarBodyPitch, BogieBounce, BogiePitch, BogieBounce, BogiePitch, Wheelset, Wheelset, Wheelset, Wheelset];
-    VehicleModel { mass, stiffness: s.k, damping: s.c, gravity, wheels, roles }
+    let roles = vec![
+        CarBodyBounce,
+        CarBodyPitch,
+        BogieBounce,
+        BogiePitch,
+        BogieBounce,
+        BogiePitch,
+        Wheelset,
+        Wheelset,
+        Wheelset,
+        Wheelset,
+    ];
+    VehicleModel {
+        mass,
+        stiffness: s.k,
+        damping: s.c,
+        gravity,
+        wheels,
+        roles,
+    }
 }
 
 /// A train: identical vehicles at a fixed spacing. `position_m` of vehicle v at time t
@@ -187,7 +235,12 @@ mod tests {
     fn matrices_are_symmetric_with_the_documented_terms() {
         let p = reference();
         let v = ten_dof(&p, 9.81);
-        let (ks, kp, lc, lt) = (p.secondary_stiffness_n_per_m, p.primary_stiffness_n_per_m, p.bogie_centre_distance_m / 2.0, p.wheelbase_m / 2.0);
+        let (ks, kp, lc, lt) = (
+            p.secondary_stiffness_n_per_m,
+            p.primary_stiffness_n_per_m,
+            p.bogie_centre_distance_m / 2.0,
+            p.wheelbase_m / 2.0,
+        );
         for i in 0..10 {
             for j in 0..10 {
                 assert_eq!(v.stiffness[(i, j)], v.stiffness[(j, i)]);
@@ -211,10 +264,21 @@ mod tests {
         let v = ten_dof(&reference(), 9.81);
         let (lc, lt) = (17.375 / 2.0, 1.25);
         // Bounce of everything by 1 mm, and a pitch of the whole vehicle by 1 mrad.
-        let bounce = nalgebra::DVector::from_row_slice(&[1e-3, 0.0, 1e-3, 0.0, 1e-3, 0.0, 1e-3, 1e-3, 1e-3, 1e-3]);
+        let bounce = nalgebra::DVector::from_row_slice(&[
+            1e-3, 0.0, 1e-3, 0.0, 1e-3, 0.0, 1e-3, 1e-3, 1e-3, 1e-3,
+        ]);
         let phi = 1e-3;
         let pitch = nalgebra::DVector::from_row_slice(&[
-            0.0, phi, lc * phi, phi, -lc * phi, phi, (lc + lt) * phi, (lc - lt) * phi, (-lc + lt) * phi, (-lc - lt) * phi,
+            0.0,
+            phi,
+            lc * phi,
+            phi,
+            -lc * phi,
+            phi,
+            (lc + lt) * phi,
+            (lc - lt) * phi,
+            (-lc + lt) * phi,
+            (-lc - lt) * phi,
         ]);
         for q in [bounce, pitch] {
             let f = &v.stiffness * &q;
