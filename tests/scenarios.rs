@@ -170,3 +170,71 @@ fn short_reference_run() {
     let (h, rows) = r.timeseries.as_ref().unwrap();
     assert_eq!(rows.len() % h.len(), 0);
 }
+
+/// A profile file (x_m,z_m) holding the same harmonic as `kind = "harmonic"` gives the
+/// same run: maxima within 0.5 % (126 samples a wavelength; Catmull–Rom error ~1e-6 of
+/// the amplitude, the rest is the peak sampling of accelerations). A malformed file is
+/// an input error naming the line and column.
+#[test]
+fn profile_file_equals_harmonic() {
+    let dir = std::env::temp_dir().join(format!("trackdyn-profile-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let (amp, lam, len) = (0.1e-3, 0.63, 100.0);
+    let mut s = String::from("x_m,z_m\n");
+    let dx = 0.005;
+    for i in 0..=((len / dx) as usize) {
+        let x = i as f64 * dx;
+        s.push_str(&format!(
+            "{x:.6},{:.12e}\n",
+            amp * (2.0 * std::f64::consts::PI * x / lam).cos()
+        ));
+    }
+    std::fs::write(dir.join("p.csv"), s).unwrap();
+    let common = [
+        "track.length_m=100".to_string(),
+        "run.run_distance_m=20".into(),
+        "evaluation.window_start_m=40".into(),
+        "evaluation.window_end_m=70".into(),
+        "run.time_step_s=4e-5".into(),
+        "output.timeseries=false".into(),
+    ];
+    let run = |irr: String| {
+        let mut sets = common.to_vec();
+        sets.push(irr);
+        let sc = scenario::parse(embedded::get("paper-case3").unwrap(), "x", &sets).unwrap();
+        trackdyn::run::execute(&sc, &dir, &AtomicBool::new(false), &mut |_, _| {})
+    };
+    let a = run(format!(
+        "irregularity={{kind=\"harmonic\", amplitude_mm=0.1, wavelength_m={lam}}}"
+    ))
+    .unwrap();
+    let b = run("irregularity={kind=\"profile\", file=\"p.csv\"}".into()).unwrap();
+    let (ja, jb) = (
+        serde_json::to_value(&a.maxima).unwrap(),
+        serde_json::to_value(&b.maxima).unwrap(),
+    );
+    for (k, va) in ja.as_object().unwrap() {
+        let (va, vb) = (va.as_f64().unwrap(), jb[k].as_f64().unwrap());
+        assert!(
+            (va - vb).abs() <= 0.005 * va.abs(),
+            "{k}: harmonic {va}, file {vb}"
+        );
+    }
+    std::fs::write(dir.join("bad.csv"), "x_m,z_m\n0.0,0.0\n0.005,abc\n").unwrap();
+    let e = run("irregularity={kind=\"profile\", file=\"bad.csv\"}".into())
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(
+        e.contains("irregularity.file") && e.contains("line 3") && e.contains("column 2"),
+        "{e}"
+    );
+    let e = run("irregularity={kind=\"profile\", file=\"missing.csv\"}".into())
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(
+        e.contains("irregularity.file") && e.contains("cannot read"),
+        "{e}"
+    );
+}
