@@ -5,29 +5,16 @@
 use std::sync::atomic::AtomicBool;
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use trackdyn::analysis::{CoupledModel, RunConfig, Simulation};
+use trackdyn::analysis::{RunConfig, Simulation};
 use trackdyn::scenario;
-use trackdyn::track::TrackModel;
 
 fn bench(c: &mut Criterion) {
     let (sc, base) = scenario::load(None, &[]).expect("default scenario");
-    let profile = trackdyn::run::build_profile(&sc, &base).expect("profile");
-    let track = TrackModel::build(&sc.track_spec()).expect("track");
-    let consist = trackdyn::run::consist(&sc);
-    let model = CoupledModel {
-        track: &track,
-        consist: &consist,
-        hertz: sc.hertz(),
-        profile: &profile,
-        speed_m_s: sc.speed_m_s(),
-        lead_start_m: sc.run.start_position_m,
-    };
+    let prep = trackdyn::run::Prepared::new(&sc, &base).expect("models");
+    let model = prep.model(&sc);
     let cfg = RunConfig {
-        dt: sc.run.time_step_s,
         steps: usize::MAX,
-        contact_tolerance: sc.run.contact_tolerance,
-        contact_max_iterations: sc.run.contact_max_iterations,
-        static_tolerance: sc.run.static_tolerance,
+        ..trackdyn::run::Prepared::config(&sc)
     };
     let st = model.static_state(cfg.static_tolerance).expect("static");
     let mut sim = Simulation::new(&model, cfg, &st).expect("sim");

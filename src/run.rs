@@ -340,6 +340,47 @@ pub fn consist(sc: &Scenario) -> Consist {
     }
 }
 
+/// The assembled models of a scenario: track, consist and irregularity profile. The
+/// coupled model and the run configuration borrow from it ([`Prepared::model`],
+/// [`Prepared::config`]); `execute`, the benchmarks and the tests all build through it.
+pub struct Prepared {
+    pub track: TrackModel,
+    pub consist: Consist,
+    pub profile: Profile,
+}
+
+impl Prepared {
+    /// Build the models (no validation: call [`check`] first for user input).
+    pub fn new(sc: &Scenario, base: &Path) -> Result<Self, RunError> {
+        Ok(Prepared {
+            profile: build_profile(sc, base)?,
+            track: TrackModel::build(&sc.track_spec())?,
+            consist: consist(sc),
+        })
+    }
+
+    pub fn model(&self, sc: &Scenario) -> CoupledModel<'_> {
+        CoupledModel {
+            track: &self.track,
+            consist: &self.consist,
+            hertz: sc.hertz(),
+            profile: &self.profile,
+            speed_m_s: sc.speed_m_s(),
+            lead_start_m: sc.run.start_position_m,
+        }
+    }
+
+    pub fn config(sc: &Scenario) -> RunConfig {
+        RunConfig {
+            dt: sc.run.time_step_s,
+            steps: sc.steps(),
+            contact_tolerance: sc.run.contact_tolerance,
+            contact_max_iterations: sc.run.contact_max_iterations,
+            static_tolerance: sc.run.static_tolerance,
+        }
+    }
+}
+
 /// Run a scenario. `stop` is polled every step; `progress(step, steps)` is called now
 /// and then.
 pub fn execute(
@@ -349,26 +390,12 @@ pub fn execute(
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<RunResult, RunError> {
     let warnings = check(sc)?;
-    let profile = build_profile(sc, base)?;
     let t0 = Instant::now();
-    let track = TrackModel::build(&sc.track_spec())?;
-    let consist = consist(sc);
-    let model = CoupledModel {
-        track: &track,
-        consist: &consist,
-        hertz: sc.hertz(),
-        profile: &profile,
-        speed_m_s: sc.speed_m_s(),
-        lead_start_m: sc.run.start_position_m,
-    };
-    let steps = sc.steps();
-    let cfg = RunConfig {
-        dt: sc.run.time_step_s,
-        steps,
-        contact_tolerance: sc.run.contact_tolerance,
-        contact_max_iterations: sc.run.contact_max_iterations,
-        static_tolerance: sc.run.static_tolerance,
-    };
+    let prep = Prepared::new(sc, base)?;
+    let (track, consist, profile) = (&prep.track, &prep.consist, &prep.profile);
+    let model = prep.model(sc);
+    let cfg = Prepared::config(sc);
+    let steps = cfg.steps;
     let st = model.static_state(cfg.static_tolerance)?;
     let mut sim = Simulation::new(&model, cfg, &st)?;
     let mut maxima = MaximaRecorder::new(

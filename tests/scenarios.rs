@@ -2,10 +2,8 @@
 
 use std::sync::atomic::AtomicBool;
 
-use trackdyn::analysis::CoupledModel;
 use trackdyn::irregularity::Profile;
 use trackdyn::scenario::{self, embedded, Severity};
-use trackdyn::track::TrackModel;
 
 #[test]
 fn every_embedded_scenario_is_valid() {
@@ -74,17 +72,9 @@ fn static_wheel_loads_sum_to_the_weight() {
             ],
         )
         .unwrap();
-        let profile = trackdyn::run::build_profile(&sc, std::path::Path::new(".")).unwrap();
-        let track = TrackModel::build(&sc.track_spec()).unwrap();
-        let consist = trackdyn::run::consist(&sc);
-        let model = CoupledModel {
-            track: &track,
-            consist: &consist,
-            hertz: sc.hertz(),
-            profile: &profile,
-            speed_m_s: sc.speed_m_s(),
-            lead_start_m: sc.run.start_position_m,
-        };
+        let prep = trackdyn::run::Prepared::new(&sc, std::path::Path::new(".")).unwrap();
+        let (consist, profile) = (&prep.consist, &prep.profile);
+        let model = prep.model(&sc);
         let st = model.static_state(1e-10).unwrap();
         let w = consist.total_weight_n();
         let sum: f64 = st.wheel_load_n.iter().sum();
