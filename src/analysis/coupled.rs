@@ -348,8 +348,6 @@ struct Workspace {
     u: Vec<f64>,
     v: Vec<f64>,
     a: Vec<f64>,
-    x1: Vec<f64>,
-    x2: Vec<f64>,
     r: Vec<f64>,
     fixed: Vec<bool>,
     cols: Vec<f64>, // nw * 4 * n: columns of K_eff^-1 per wheel
@@ -431,8 +429,6 @@ impl<'a> Simulation<'a> {
             u: st.u.clone(),
             v: vec![0.0; n],
             a: vec![0.0; n],
-            x1: vec![0.0; n],
-            x2: vec![0.0; n],
             r: vec![0.0; n],
             fixed,
             cols: vec![0.0; nw * 4 * n],
@@ -485,11 +481,9 @@ impl<'a> Simulation<'a> {
     /// The Newmark right-hand side product M x1 + C x2 alone (benchmark).
     pub fn bench_rhs_product(&mut self) {
         let ws = &mut self.ws;
-        self.nm
-            .predictors(&ws.u, &ws.v, &ws.a, &mut ws.x1, &mut ws.x2);
         self.model
             .track
-            .apply_mass_damping(&ws.x1, &ws.x2, &mut ws.r);
+            .newmark_rhs(&self.nm.predictor(), &ws.u, &ws.v, &ws.a, &mut ws.r);
     }
 
     pub fn half_bandwidth(&self) -> usize {
@@ -581,12 +575,8 @@ impl<'a> Simulation<'a> {
         }
         let ws = &mut self.ws;
         // 2. Track: u0 = K_eff^-1 (M x1 + C x2).
-        nm.predictors(&ws.u, &ws.v, &ws.a, &mut ws.x1, &mut ws.x2);
-        for &c in &tr.constrained {
-            ws.x1[c] = 0.0;
-            ws.x2[c] = 0.0;
-        }
-        tr.apply_mass_damping(&ws.x1, &ws.x2, &mut ws.r);
+        // Constrained DOFs stay exactly zero in u, v and a, so the predictors vanish there.
+        tr.newmark_rhs(&nm.predictor(), &ws.u, &ws.v, &ws.a, &mut ws.r);
         self.factor.solve_in_place(&mut ws.r);
         // 3. Vehicles: q0 = Kv_eff^-1 (F_g + M x1 + C x2).
         let veh = &model.consist.vehicle;

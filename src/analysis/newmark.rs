@@ -49,6 +49,13 @@ impl Newmark {
         }
         ok
     }
+    /// The predictor coefficients for `TrackModel::newmark_rhs`.
+    pub fn predictor(&self) -> crate::track::Predictor {
+        crate::track::Predictor {
+            m: [self.a0, self.a2, self.a3],
+            c: [self.a1, self.a4, self.a5],
+        }
+    }
     /// The predictor vectors x1 = a0 u + a2 v + a3 a and x2 = a1 u + a4 v + a5 a, whose
     /// products with M and C form the right-hand side.
     #[inline]

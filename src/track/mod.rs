@@ -24,6 +24,14 @@ pub const RAIL: usize = 0;
 pub const SLAB: usize = 2;
 pub const TUNNEL: usize = 4;
 
+/// Coefficients of the Newmark predictors over (u, v, a): x1 = m . (u, v, a) multiplies
+/// the mass matrix and x2 = c . (u, v, a) the damping matrix.
+#[derive(Clone, Copy, Debug)]
+pub struct Predictor {
+    pub m: [f64; 3],
+    pub c: [f64; 3],
+}
+
 /// Bending stiffness and mass per length of one beam.
 #[derive(Clone, Copy, Debug)]
 pub struct BeamSection {
@@ -94,6 +102,9 @@ pub struct TrackModel {
     pub fastener_nodes: Vec<usize>,
     /// Mat zone index of each element.
     pub element_zone: Vec<usize>,
+    /// Mat damping of each element per unit length of beam (N s/m^2), zone value times
+    /// the slab width; precomputed so the time loop allocates nothing.
+    pub element_mat_damping: Vec<f64>,
     pub matrices: SymPattern,
     /// Constrained global DOFs (rows and columns replaced by the identity in K).
     pub constrained: Vec<usize>,
@@ -333,7 +344,12 @@ impl TrackModel {
             });
         }
         let matrices = SymPattern::from_entries(n, &entries);
+        let element_mat_damping = element_zone
+            .iter()
+            .map(|&z| spec.mat_zones[z].damping_n_s_per_m3 * spec.slab_width_m)
+            .collect();
         Ok(TrackModel {
+            element_mat_damping,
             spec: spec.clone(),
             n_nodes,
             h,
@@ -422,70 +438,125 @@ impl TrackModel {
     /// matrices, without reading the assembled matrices: the Newmark right-hand side.
     /// Equal to the assembled product (tested); about three times fewer operations.
     pub fn apply_mass_damping(&self, x1: &[f64], x2: &[f64], y: &mut [f64]) {
+        let d = DOF_PER_NODE;
+        self.mass_damping_kernel(
+            |i| {
+                let a: [f64; 6] = x1[i * d..i * d + 6].try_into().unwrap();
+                let b: [f64; 6] = x2[i * d..i * d + 6].try_into().unwrap();
+                (a, b)
+            },
+            y,
+        );
+    }
+
+    /// The Newmark right-hand side M x1 + C x2 with the predictors x1 = p.m . (u, v, a)
+    /// and x2 = p.c . (u, v, a) formed on the fly: one streaming pass over the nodes, no
+    /// intermediate vectors (docs/performance.md).
+    pub fn newmark_rhs(&self, p: &Predictor, u: &[f64], v: &[f64], a: &[f64], y: &mut [f64]) {
+        let d = DOF_PER_NODE;
+        self.mass_damping_kernel(
+            |i| {
+                let uu: &[f64; 6] = u[i * d..i * d + 6].try_into().unwrap();
+                let vv: &[f64; 6] = v[i * d..i * d + 6].try_into().unwrap();
+                let aa: &[f64; 6] = a[i * d..i * d + 6].try_into().unwrap();
+                let mut x1 = [0.0; 6];
+                let mut x2 = [0.0; 6];
+                for k in 0..6 {
+                    x1[k] = p.m[0] * uu[k] + p.m[1] * vv[k] + p.m[2] * aa[k];
+                    x2[k] = p.c[0] * uu[k] + p.c[1] * vv[k] + p.c[2] * aa[k];
+                }
+                (x1, x2)
+            },
+            y,
+        );
+    }
+
+    /// y = M x1 + C x2, element by element from the uniform-mesh element matrices.
+    /// `x(i)` gives (x1, x2) at the six DOFs of node i. Every element matrix of M and of
+    /// the distributed C is a multiple of the unit consistent matrix N0, so per node the
+    /// multipliers are combined first and each element costs three 4x4 products.
+    #[inline(always)]
+    fn mass_damping_kernel<F: Fn(usize) -> ([f64; 6], [f64; 6])>(&self, x: F, y: &mut [f64]) {
         let h = self.h;
         let ne = self.n_nodes - 1;
         let d = DOF_PER_NODE;
         let s = &self.spec;
         let n0 = beam::consistent(1.0, h);
-        let smeared = s.fastener.model == FastenerModel::Smeared;
-        let cfs = if smeared {
+        let cfs = if s.fastener.model == FastenerModel::Smeared {
             s.fastener.damping_n_s_per_m / s.fastener.spacing_m
         } else {
             0.0
         };
         let (mr, ms, mt) = (s.rail.mass_per_m, s.slab.mass_per_m, s.tunnel.mass_per_m);
         let cf = s.foundation.damping_n_s_per_m2;
-        y.fill(0.0);
-        let zone_c: Vec<f64> = s
-            .mat_zones
-            .iter()
-            .map(|z| z.damping_n_s_per_m3 * s.slab_width_m)
-            .collect();
+        let y = &mut y[..self.n_nodes * d];
+        // Per node and rotational/translational DOF k: rail, slab and tunnel multipliers
+        // without the mat term, and the slab-minus-tunnel velocity the mat damps.
+        let node = |i: usize| -> [[f64; 2]; 4] {
+            let (x1, x2) = x(i);
+            let mut q = [[0.0; 2]; 4];
+            for k in 0..2 {
+                let (r1, r2) = (x1[RAIL + k], x2[RAIL + k]);
+                let (s1, s2) = (x1[SLAB + k], x2[SLAB + k]);
+                let (t1, t2) = (x1[TUNNEL + k], x2[TUNNEL + k]);
+                let drs = r2 - s2;
+                q[0][k] = mr * r1 + cfs * drs;
+                q[1][k] = ms * s1 - cfs * drs;
+                q[2][k] = mt * t1 + cf * t2;
+                q[3][k] = s2 - t2;
+            }
+            q
+        };
         #[inline(always)]
-        fn gather(x: &[f64], b: usize, off: usize) -> [f64; 4] {
-            [
-                x[b + off],
-                x[b + off + 1],
-                x[b + DOF_PER_NODE + off],
-                x[b + DOF_PER_NODE + off + 1],
-            ]
-        }
-        #[inline(always)]
-        fn scatter(y: &mut [f64], b: usize, off: usize, n0: &[[f64; 4]; 4], v: &[f64; 4]) {
+        fn mul(n0: &[[f64; 4]; 4], v: [f64; 4]) -> [f64; 4] {
+            let mut o = [0.0; 4];
             for a in 0..4 {
-                let t = n0[a][0] * v[0] + n0[a][1] * v[1] + n0[a][2] * v[2] + n0[a][3] * v[3];
-                let idx = if a < 2 {
-                    b + off + a
-                } else {
-                    b + DOF_PER_NODE + off + a - 2
-                };
-                y[idx] += t;
+                o[a] = n0[a][0] * v[0] + n0[a][1] * v[1] + n0[a][2] * v[2] + n0[a][3] * v[3];
             }
+            o
         }
+        let mut prev = node(0);
+        // Contributions of element e-1 to node e: rail, slab, tunnel (two DOFs each).
+        let mut carry = [0.0f64; 6];
         for e in 0..ne {
-            let b = e * d;
-            let ce = zone_c[self.element_zone[e]];
-            let (r1, r2) = (gather(x1, b, RAIL), gather(x2, b, RAIL));
-            let (s1, s2) = (gather(x1, b, SLAB), gather(x2, b, SLAB));
-            let (t1, t2) = (gather(x1, b, TUNNEL), gather(x2, b, TUNNEL));
-            let mut vr = [0.0; 4];
-            let mut vs = [0.0; 4];
-            let mut vt = [0.0; 4];
-            for k in 0..4 {
-                let dst = s2[k] - t2[k];
-                let drs = r2[k] - s2[k];
-                vr[k] = mr * r1[k] + cfs * drs;
-                vs[k] = ms * s1[k] + ce * dst - cfs * drs;
-                vt[k] = mt * t1[k] + cf * t2[k] - ce * dst;
-            }
-            scatter(y, b, RAIL, &n0, &vr);
-            scatter(y, b, SLAB, &n0, &vs);
-            scatter(y, b, TUNNEL, &n0, &vt);
+            let next = node(e + 1);
+            let ce = self.element_mat_damping[e];
+            let vr = [prev[0][0], prev[0][1], next[0][0], next[0][1]];
+            let vs = [
+                prev[1][0] + ce * prev[3][0],
+                prev[1][1] + ce * prev[3][1],
+                next[1][0] + ce * next[3][0],
+                next[1][1] + ce * next[3][1],
+            ];
+            let vt = [
+                prev[2][0] - ce * prev[3][0],
+                prev[2][1] - ce * prev[3][1],
+                next[2][0] - ce * next[3][0],
+                next[2][1] - ce * next[3][1],
+            ];
+            let (yr, ys, yt) = (mul(&n0, vr), mul(&n0, vs), mul(&n0, vt));
+            let out: &mut [f64; 6] = (&mut y[e * d..e * d + 6]).try_into().unwrap();
+            out[RAIL] = carry[0] + yr[0];
+            out[RAIL + 1] = carry[1] + yr[1];
+            out[SLAB] = carry[2] + ys[0];
+            out[SLAB + 1] = carry[3] + ys[1];
+            out[TUNNEL] = carry[4] + yt[0];
+            out[TUNNEL + 1] = carry[5] + yt[1];
+            carry = [yr[2], yr[3], ys[2], ys[3], yt[2], yt[3]];
+            prev = next;
         }
+        let last = ne * d;
+        y[last + RAIL] = carry[0];
+        y[last + RAIL + 1] = carry[1];
+        y[last + SLAB] = carry[2];
+        y[last + SLAB + 1] = carry[3];
+        y[last + TUNNEL] = carry[4];
+        y[last + TUNNEL + 1] = carry[5];
         let cd = s.fastener.damping_n_s_per_m;
         for &i in &self.fastener_nodes {
             let (r, sl) = (i * d + RAIL, i * d + SLAB);
-            let f = cd * (x2[r] - x2[sl]);
+            let x2 = x(i).1;
+            let f = cd * (x2[RAIL] - x2[SLAB]);
             y[r] += f;
             y[sl] -= f;
         }
