@@ -4,9 +4,11 @@
 //! matrices) -> [`analysis`] (static state, time integration, contact) -> [`record`]
 //! (maxima, time series, summaries).
 pub mod analysis;
+pub mod commands;
 pub mod contact;
 pub mod irregularity;
 pub mod output;
+pub mod plot;
 pub mod record;
 pub mod run;
 pub mod scenario;

@@ -58,6 +58,45 @@ enum Cmd {
     },
     /// List the embedded reference scenarios.
     Scenarios,
+    /// Draw a random irregularity sample; write it, its PSD against the target and plots.
+    Irregularity {
+        /// Spectra to sum, each optionally with its wavelength band in m:
+        /// german-low, german-high, sato, table=FILE:MIN-MAX (e.g. german-low:1-80,sato:0.01-1).
+        #[arg(long, value_delimiter = ',', default_value = "german-low,sato")]
+        spectrum: Vec<String>,
+        /// Sato roughness constant A, m rad.
+        #[arg(long, default_value_t = 3.15e-7)]
+        sato_a: f64,
+        /// Sample length, m.
+        #[arg(long, default_value_t = 200.0)]
+        length: f64,
+        /// Sample spacing, m (at most the shortest wavelength / 8).
+        #[arg(long, default_value_t = 0.00125)]
+        dx: f64,
+        /// Random seed.
+        #[arg(long, default_value_t = 2014)]
+        seed: u64,
+        /// Synthesis method.
+        #[arg(long, value_enum, default_value = "series")]
+        method: MethodArg,
+        /// Cosine taper at each end, m.
+        #[arg(long, default_value_t = 0.0)]
+        taper: f64,
+        /// Output directory.
+        #[arg(long, default_value = "irregularity")]
+        out: PathBuf,
+        /// Overwrite an existing output directory.
+        #[arg(long)]
+        force: bool,
+    },
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum MethodArg {
+    /// Trigonometric series: deterministic amplitudes, random phases.
+    Series,
+    /// Inverse FFT of Gaussian spectral coefficients.
+    Ifft,
 }
 
 fn fail(code: u8, msg: &str) -> ExitCode {
@@ -106,6 +145,80 @@ fn main() -> ExitCode {
                     ExitCode::SUCCESS
                 }
                 Err(e) => fail(1, &format!("cannot write {}: {e}", path.display())),
+            }
+        }
+        Cmd::Irregularity {
+            spectrum,
+            sato_a,
+            length,
+            dx,
+            seed,
+            method,
+            taper,
+            out,
+            force,
+        } => {
+            use trackdyn::commands::irregularity as ic;
+            if out.join("summary.json").exists() && !force {
+                return fail(
+                    2,
+                    &format!(
+                        "{} holds results already; pass --force to overwrite",
+                        out.display()
+                    ),
+                );
+            }
+            let o = ic::Options {
+                spectra: spectrum,
+                sato_a,
+                length_m: length,
+                dx_m: dx,
+                seed,
+                method: match method {
+                    MethodArg::Series => trackdyn::irregularity::Method::Series,
+                    MethodArg::Ifft => trackdyn::irregularity::Method::Ifft,
+                },
+                taper_m: taper,
+                out: out.clone(),
+            };
+            match ic::execute(&o) {
+                Ok(r) => {
+                    for w in &r.warnings {
+                        eprintln!("{w}");
+                    }
+                    println!(
+                        "{} points at {} m, generated in {:.3} s (seed {seed})",
+                        r.points, dx, r.generation_s
+                    );
+                    println!(
+                        "{:<12} {:>18} {:>16} {:>16} {:>8}",
+                        "band", "wavelengths (m)", "target sd (mm)", "sample sd (mm)", "ratio"
+                    );
+                    for b in &r.bands {
+                        println!(
+                            "{:<12} {:>18} {:>16.4} {:>16.4} {:>8.3}",
+                            b.label,
+                            format!("{} - {}", b.min_wavelength_m, b.max_wavelength_m),
+                            b.target_sd_mm,
+                            b.sample_sd_mm,
+                            b.sample_sd_mm / b.target_sd_mm
+                        );
+                    }
+                    let worst = r
+                        .third_octaves
+                        .iter()
+                        .map(|t| t.difference_db.abs())
+                        .fold(0.0, f64::max);
+                    println!(
+                        "PSD estimate against target: {} third-octave bands, largest difference {:.2} dB",
+                        r.third_octaves.len(),
+                        worst
+                    );
+                    println!("wrote {}", out.display());
+                    ExitCode::SUCCESS
+                }
+                Err(ic::CommandError::Invalid(m)) => fail(2, &m),
+                Err(ic::CommandError::Io(m)) => fail(1, &m),
             }
         }
         Cmd::Run {

@@ -1,4 +1,5 @@
 //! Track irregularity: spectra (German, Sato, tables), random samples, profiles.
+pub mod check;
 pub mod profile;
 pub mod spectra;
 pub mod synthesis;

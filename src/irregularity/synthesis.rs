@@ -1,13 +1,15 @@
 //! Random profile samples from a sum of band-limited spectra.
 //!
 //! Both methods place the components on a uniform wavenumber grid
-//! Omega_k = k dOmega with dOmega = 2 pi / (N dx) and N >= 2 L / dx, so the sample
-//! repeats only after N dx >= 2 L: never within the sampled length L. The sum over the
+//! Omega_k = k dOmega with dOmega = 2 pi / (N dx) and N >= 2 L / dx (rounded up to a
+//! 2^a 3^b 5^c length), so the sample repeats only after N dx >= 2 L: never within the
+//! sampled length L. The sum over the
 //! grid is evaluated exactly by one inverse real FFT of length N (the trigonometric
 //! series and its FFT evaluation are the same sum):
-//! - `Series`: deterministic amplitudes sqrt(2 S dOmega), phases uniform on [0, 2 pi);
-//! - `Ifft`: complex Gaussian coefficients with E|c|^2 = 2 S dOmega (Rayleigh amplitudes),
-//!   the spectral representation of a Gaussian process.
+//! - `Series`: deterministic amplitudes sqrt(2 P_k), phases uniform on [0, 2 pi);
+//! - `Ifft`: complex Gaussian coefficients with E|c|^2 = 2 P_k (Rayleigh amplitudes),
+//!   the spectral representation of a Gaussian process;
+//! where P_k is the integral of S over bin k clipped to the band (`bin_power`).
 //! Random numbers come from ChaCha8 seeded with the scenario's seed, drawn bin by bin
 //! in increasing wavenumber: the same seed gives the same profile on every machine.
 
@@ -45,10 +47,7 @@ pub struct Sample {
 
 pub fn generate(bands: &[Band], spec: &SampleSpec) -> Sample {
     let n_pts = (spec.length_m / spec.dx_m).round() as usize + 1;
-    let mut nfft = 2 * n_pts;
-    if nfft % 2 == 1 {
-        nfft += 1;
-    }
+    let nfft = fft_length(n_pts);
     let domega = 2.0 * std::f64::consts::PI / (nfft as f64 * spec.dx_m);
     let nbins = nfft / 2 + 1;
     let mut rng = ChaCha8Rng::seed_from_u64(spec.seed);
@@ -68,8 +67,9 @@ pub fn generate(bands: &[Band], spec: &SampleSpec) -> Sample {
             Method::Ifft => (rng.sample(StandardNormal), rng.sample(StandardNormal)),
         };
         for (b, band) in bands.iter().enumerate() {
-            if band.contains(w) {
-                let a = (band.spectrum.psd(w) * domega).sqrt();
+            let power = bin_power(band, w.0, domega);
+            if power > 0.0 {
+                let a = power.sqrt();
                 // x[n] = 2 Re sum X_k e^{i 2 pi k n / N} for the c2r transform: X = c/2.
                 specs[b][k] = realfft::num_complex::Complex::new(0.5 * a * re, 0.5 * a * im);
             }
@@ -98,6 +98,44 @@ pub fn generate(bands: &[Band], spec: &SampleSpec) -> Sample {
         z_m: z,
         parts,
     }
+}
+
+/// The power one grid component carries: the integral of S over its bin
+/// [Omega - dOmega/2, Omega + dOmega/2] clipped to the band (Simpson's rule on the
+/// overlap). With S(Omega) dOmega instead, a steep spectrum on a coarse grid would gain
+/// S(Omega_lo) dOmega / 2 at its lower edge: 11 % of the German variance on a 200 m
+/// track. With the bin integral the components' powers sum to the band's integral.
+pub fn bin_power(band: &Band, omega: f64, domega: f64) -> f64 {
+    let (lo, hi) = band.omega_range();
+    let a = (omega - 0.5 * domega).max(lo.0);
+    let b = (omega + 0.5 * domega).min(hi.0);
+    if b <= a {
+        return 0.0;
+    }
+    let f = |o: f64| band.spectrum.psd(Wavenumber(o));
+    (b - a) / 6.0 * (f(a) + 4.0 * f(0.5 * (a + b)) + f(b))
+}
+
+/// The FFT length for a sample of `n_pts` points: the smallest even 2^a 3^b 5^c at
+/// least 2 n_pts, so the period N dx is at least twice the sampled length (the sample
+/// never repeats within it) and the transform stays fast for any length.
+pub fn fft_length(n_pts: usize) -> usize {
+    let min = (2 * n_pts).max(2);
+    let mut best = usize::MAX;
+    let mut p2 = 2usize;
+    while p2 < 2 * min {
+        let mut p3 = p2;
+        while p3 < 2 * min {
+            let mut p5 = p3;
+            while p5 < min {
+                p5 *= 5;
+            }
+            best = best.min(p5);
+            p3 *= 3;
+        }
+        p2 *= 2;
+    }
+    best
 }
 
 /// Cosine taper over `taper_m` at each end.
@@ -152,4 +190,27 @@ pub fn welch_psd(z: &[f64], dx: f64, seg: usize) -> (Vec<Wavenumber>, Vec<f64>) 
         s.push(g / (2.0 * std::f64::consts::PI));
     }
     (w, s)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    #[test]
+    fn fft_length_is_smooth_and_long_enough() {
+        for n in [1usize, 2, 7, 100, 160_001, 200_001] {
+            let m = fft_length(n);
+            assert!(m >= 2 * n && m % 2 == 0, "{n} -> {m}");
+            let mut r = m;
+            for p in [2, 3, 5] {
+                while r % p == 0 {
+                    r /= p;
+                }
+            }
+            assert_eq!(r, 1, "{m} has a factor above 5");
+            assert!(
+                m as f64 <= 2.0 * n as f64 * 1.25 + 2.0,
+                "{n} -> {m} is wasteful"
+            );
+        }
+    }
 }

@@ -127,6 +127,20 @@ pub fn shortest_wavelength_m(sc: &Scenario) -> Option<f64> {
 /// at 8 steps a period Newmark's period error, (omega dt)^2 / 12, is 5 %.
 pub const STEPS_PER_WAVE: f64 = 8.0;
 
+/// Rail elements per bending wavelength below which the element size is too coarse for
+/// the highest passing frequency: at 3 the cubic Hermite element with consistent mass
+/// has a dispersion (frequency) error of 1.2 %, at 4 of 0.4 % (Bloch analysis of the
+/// periodic mesh, docs/irregularity.md); below 3 the error grows and is not monotone.
+pub const ELEMENTS_PER_BENDING_WAVE: f64 = 3.0;
+
+/// Wavelength of the free bending wave of a beam (EI in N m^2, mass in kg/m) at
+/// frequency `f_hz`: 2 pi (EI / (m omega^2))^(1/4). The fasteners and the layers below
+/// only lengthen it, so the rule built on it is conservative.
+pub fn rail_bending_wavelength_m(ei: f64, mass_per_m: f64, f_hz: f64) -> f64 {
+    let w = 2.0 * std::f64::consts::PI * f_hz;
+    2.0 * std::f64::consts::PI * (ei / (mass_per_m * w * w)).powf(0.25)
+}
+
 pub fn validate(sc: &Scenario) -> Vec<Finding> {
     let mut v = V { out: Vec::new() };
     let ve = &sc.vehicle;
@@ -550,6 +564,30 @@ pub fn validate(sc: &Scenario) -> Vec<Finding> {
                         lmin / (v_ms * STEPS_PER_WAVE)
                     ),
                 );
+            }
+        }
+    }
+    // Rail element size against the bending wave the shortest irregularity excites.
+    if let Some(lmin) = shortest_wavelength_m(sc) {
+        let t = &sc.track;
+        if speed_ok && lmin > 0.0 && t.element_size_m.is_finite() && t.element_size_m > 0.0 {
+            let rail = sc.track_spec().rail;
+            if rail.ei > 0.0 && rail.mass_per_m > 0.0 {
+                let v_ms = r.speed_km_h / 3.6;
+                let lb = rail_bending_wavelength_m(rail.ei, rail.mass_per_m, v_ms / lmin);
+                let per = lb / t.element_size_m;
+                if per < ELEMENTS_PER_BENDING_WAVE {
+                    v.warn(
+                        "track.element_size_m",
+                        t.element_size_m,
+                        format!(
+                            "gives {per:.1} rail elements a bending wavelength at {:.0} Hz (the passing frequency of the shortest irregularity wavelength, {lmin} m, at {} km/h; the free rail's bending wavelength there is {lb:.3} m); at least {ELEMENTS_PER_BENDING_WAVE} need element_size_m <= {:.4}",
+                            v_ms / lmin,
+                            r.speed_km_h,
+                            lb / ELEMENTS_PER_BENDING_WAVE
+                        ),
+                    );
+                }
             }
         }
     }

@@ -1,0 +1,413 @@
+//! `trackdyn irregularity`: draw a random profile from a sum of spectra, write it with
+//! its PSD estimate against the target, plot both, and compare the standard deviation of
+//! each band with the integral of its spectrum.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use crate::irregularity::check::{self, BandStat, ThirdOctave};
+use crate::irregularity::spectra::{Band, Spectrum};
+use crate::irregularity::{generate, Method, SampleSpec};
+use crate::output::write_atomic;
+use crate::plot::{self, Chart, Line};
+
+#[derive(Clone, Debug)]
+pub struct Options {
+    /// Items like `german-low`, `sato:0.01-1`, `table=FILE:0.5-50`.
+    pub spectra: Vec<String>,
+    pub sato_a: f64,
+    pub length_m: f64,
+    pub dx_m: f64,
+    pub seed: u64,
+    pub method: Method,
+    pub taper_m: f64,
+    pub out: PathBuf,
+}
+
+#[derive(Debug)]
+pub struct Report {
+    pub points: usize,
+    pub generation_s: f64,
+    pub bands: Vec<BandStat>,
+    pub third_octaves: Vec<ThirdOctave>,
+    pub files: Vec<PathBuf>,
+    pub warnings: Vec<String>,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum CommandError {
+    /// Bad options: exit code 2.
+    #[error("{0}")]
+    Invalid(String),
+    /// Writing failed: exit code 1.
+    #[error("{0}")]
+    Io(String),
+}
+
+fn invalid(key: &str, value: impl std::fmt::Display, allowed: &str) -> CommandError {
+    CommandError::Invalid(format!("error: {key} = {value}: {allowed}"))
+}
+
+/// Parse one `--spectrum` item into a band.
+pub fn parse_band(item: &str, sato_a: f64) -> Result<Band, CommandError> {
+    let (name, range) = match item.rsplit_once(':') {
+        Some((n, r)) if r.contains('-') && !n.is_empty() => (n, Some(r)),
+        _ => (item, None),
+    };
+    let (spectrum, lo, hi, label) = if let Some(file) = name.strip_prefix("table=") {
+        let s = crate::run::read_spectrum_table(Path::new(file), "--spectrum table")
+            .map_err(|e| CommandError::Invalid(e.to_string()))?;
+        if range.is_none() {
+            return Err(invalid(
+                "--spectrum",
+                item,
+                "a table needs its wavelength band, e.g. table=my.csv:0.5-50",
+            ));
+        }
+        (s, 0.0, 0.0, "table")
+    } else {
+        match name {
+            "german-low" => (Spectrum::german_low(), 1.0, 80.0, "german-low"),
+            "german-high" => (Spectrum::german_high(), 1.0, 80.0, "german-high"),
+            "sato" => (Spectrum::Sato { a: sato_a }, 0.01, 1.0, "sato"),
+            _ => {
+                return Err(invalid(
+                    "--spectrum",
+                    item,
+                    "allowed: german-low, german-high, sato, table=FILE:MIN-MAX, each optionally with :MIN-MAX wavelengths in m",
+                ))
+            }
+        }
+    };
+    let (lo, hi) = match range {
+        None => (lo, hi),
+        Some(r) => {
+            let (a, b) = r.split_once('-').unwrap_or((r, ""));
+            let pa = a.trim().parse::<f64>();
+            let pb = b.trim().parse::<f64>();
+            match (pa, pb) {
+                (Ok(a), Ok(b)) if a.is_finite() && b.is_finite() && a > 0.0 && b > a => (a, b),
+                _ => {
+                    return Err(invalid(
+                        "--spectrum",
+                        item,
+                        "the band must be MIN-MAX wavelengths in m with 0 < MIN < MAX, e.g. sato:0.01-1",
+                    ))
+                }
+            }
+        }
+    };
+    Ok(Band {
+        spectrum,
+        min_wavelength_m: lo,
+        max_wavelength_m: hi,
+        label: label.into(),
+    })
+}
+
+pub fn validate(o: &Options, bands: &[Band]) -> Result<Vec<String>, CommandError> {
+    let mut errs = Vec::new();
+    let mut warns = Vec::new();
+    if !(o.length_m.is_finite() && o.length_m > 0.0) {
+        errs.push(format!(
+            "error: --length = {}: must be a positive length in m",
+            o.length_m
+        ));
+    }
+    if !(o.dx_m.is_finite() && o.dx_m > 0.0) {
+        errs.push(format!(
+            "error: --dx = {}: must be a positive spacing in m",
+            o.dx_m
+        ));
+    }
+    if !(o.sato_a.is_finite() && o.sato_a > 0.0) {
+        errs.push(format!(
+            "error: --sato-a = {}: must be positive (m rad)",
+            o.sato_a
+        ));
+    } else if !(4.15e-8..=5.0e-7).contains(&o.sato_a) {
+        warns.push(format!(
+            "warning: --sato-a = {}: outside the published range 4.15e-8 to 5.0e-7 m rad",
+            o.sato_a
+        ));
+    }
+    if !(o.taper_m.is_finite() && o.taper_m >= 0.0) {
+        errs.push(format!(
+            "error: --taper = {}: must be a length >= 0 in m",
+            o.taper_m
+        ));
+    }
+    if bands.is_empty() {
+        errs.push("error: --spectrum = \"\": name at least one spectrum".into());
+    }
+    if errs.is_empty() {
+        let lmin = bands
+            .iter()
+            .map(|b| b.min_wavelength_m)
+            .fold(f64::INFINITY, f64::min);
+        let lmax = bands.iter().map(|b| b.max_wavelength_m).fold(0.0, f64::max);
+        if o.dx_m > lmin / 8.0 {
+            errs.push(format!(
+                "error: --dx = {}: must be at most the shortest wavelength / 8 = {} m (8 points a wavelength)",
+                o.dx_m,
+                lmin / 8.0
+            ));
+        }
+        if o.length_m < lmax {
+            warns.push(format!(
+                "warning: --length = {}: shorter than the longest wavelength ({lmax} m); that band is poorly sampled",
+                o.length_m
+            ));
+        }
+        let pts = o.length_m / o.dx_m;
+        if pts > 5.0e7 {
+            errs.push(format!(
+                "error: --length = {}: {pts:.0} points at --dx = {}; at most 5e7 are allowed",
+                o.length_m, o.dx_m
+            ));
+        }
+    }
+    if !errs.is_empty() {
+        return Err(CommandError::Invalid(errs.join("\n")));
+    }
+    Ok(warns)
+}
+
+pub fn execute(o: &Options) -> Result<Report, CommandError> {
+    let bands: Vec<Band> = o
+        .spectra
+        .iter()
+        .map(|s| parse_band(s.trim(), o.sato_a))
+        .collect::<Result<_, _>>()?;
+    let warnings = validate(o, &bands)?;
+    std::fs::create_dir_all(&o.out)
+        .map_err(|e| CommandError::Io(format!("error: cannot create {}: {e}", o.out.display())))?;
+    let spec = SampleSpec {
+        length_m: o.length_m,
+        dx_m: o.dx_m,
+        seed: o.seed,
+        method: o.method,
+        taper_m: o.taper_m,
+    };
+    let t0 = Instant::now();
+    let sample = generate(&bands, &spec);
+    let generation_s = t0.elapsed().as_secs_f64();
+    let stats = check::band_stats(&bands, &sample);
+    let seg = check::default_segment(sample.z_m.len());
+    let psd = check::psd_estimate(&bands, &sample.z_m, o.dx_m, seg);
+    let lo = bands
+        .iter()
+        .map(|b| b.omega_range().0 .0)
+        .fold(f64::INFINITY, f64::min);
+    let hi = bands
+        .iter()
+        .map(|b| b.omega_range().1 .0)
+        .fold(0.0, f64::max);
+    let thirds = check::third_octaves(
+        &psd,
+        crate::units::Wavenumber(lo),
+        crate::units::Wavenumber(hi),
+        3,
+    );
+    let io = |e: crate::output::OutputError| CommandError::Io(format!("error: {e}"));
+    let mut files = Vec::new();
+    // profile.csv is a valid profile file for a scenario ([irregularity] kind = "profile").
+    let mut s = String::with_capacity(sample.z_m.len() * 32);
+    s.push_str("x_m,z_m\n");
+    for (i, z) in sample.z_m.iter().enumerate() {
+        s.push_str(&format!("{:.6},{:.9e}\n", i as f64 * o.dx_m, z));
+    }
+    write_atomic(&o.out, "profile.csv", s.as_bytes()).map_err(io)?;
+    files.push(o.out.join("profile.csv"));
+    let mut s = String::from("x_m");
+    for b in &bands {
+        s.push_str(&format!(",{}_m", b.label));
+    }
+    s.push('\n');
+    for i in 0..sample.z_m.len() {
+        s.push_str(&format!("{:.6}", i as f64 * o.dx_m));
+        for p in &sample.parts {
+            s.push_str(&format!(",{:.9e}", p[i]));
+        }
+        s.push('\n');
+    }
+    write_atomic(&o.out, "bands.csv", s.as_bytes()).map_err(io)?;
+    files.push(o.out.join("bands.csv"));
+    let mut s = String::from(
+        "wavenumber_rad_per_m,wavelength_m,estimate_m2_per_rad_per_m,target_m2_per_rad_per_m\n",
+    );
+    for ((w, e), t) in psd
+        .wavenumber
+        .iter()
+        .zip(&psd.estimate)
+        .zip(&psd.target)
+        .skip(1)
+    {
+        s.push_str(&format!(
+            "{:.9e},{:.9e},{:.6e},{:.6e}\n",
+            w.0,
+            w.wavelength_m(),
+            e,
+            t
+        ));
+    }
+    write_atomic(&o.out, "psd.csv", s.as_bytes()).map_err(io)?;
+    files.push(o.out.join("psd.csv"));
+    let mut s = String::from(
+        "centre_rad_per_m,bins,estimate_m2_per_rad_per_m,target_m2_per_rad_per_m,difference_db\n",
+    );
+    for t in &thirds {
+        s.push_str(&format!(
+            "{:.6e},{},{:.6e},{:.6e},{:.3}\n",
+            t.centre_rad_per_m, t.bins, t.estimate, t.target, t.difference_db
+        ));
+    }
+    write_atomic(&o.out, "third_octaves.csv", s.as_bytes()).map_err(io)?;
+    files.push(o.out.join("third_octaves.csv"));
+    let summary = serde_json::json!({
+        "trackdyn_version": env!("CARGO_PKG_VERSION"),
+        "seed": o.seed,
+        "method": format!("{:?}", o.method).to_lowercase(),
+        "length_m": o.length_m,
+        "dx_m": o.dx_m,
+        "taper_m": o.taper_m,
+        "points": sample.z_m.len(),
+        "generation_s": generation_s,
+        "welch_segment_points": seg,
+        "bands": stats,
+        "third_octaves": thirds,
+        "warnings": warnings,
+    });
+    write_atomic(
+        &o.out,
+        "summary.json",
+        serde_json::to_string_pretty(&summary)
+            .expect("json")
+            .as_bytes(),
+    )
+    .map_err(io)?;
+    files.push(o.out.join("summary.json"));
+    // Plots.
+    let perr = |e: plot::PlotError| CommandError::Io(format!("error: {e}"));
+    let chart = psd_chart(&psd, &thirds);
+    files.extend(plot::save(&o.out.join("psd"), &[chart], 1000, 600).map_err(perr)?);
+    let charts = profile_charts(&bands, &sample, o.dx_m);
+    files.extend(plot::save(&o.out.join("profile"), &charts, 1100, 300).map_err(perr)?);
+    Ok(Report {
+        points: sample.z_m.len(),
+        generation_s,
+        bands: stats,
+        third_octaves: thirds,
+        files,
+        warnings,
+    })
+}
+
+pub fn psd_chart(psd: &check::PsdEstimate, thirds: &[ThirdOctave]) -> Chart {
+    // Draw the estimate over the target's wavenumber range widened by half a decade;
+    // beyond it the estimate is leakage and rounding, many decades down.
+    let (lo, hi) = psd
+        .wavenumber
+        .iter()
+        .zip(&psd.target)
+        .filter(|(_, t)| **t > 0.0)
+        .fold((f64::INFINITY, 0.0f64), |(a, b), (w, _)| {
+            (a.min(w.0), b.max(w.0))
+        });
+    let floor = psd
+        .target
+        .iter()
+        .cloned()
+        .filter(|t| *t > 0.0)
+        .fold(f64::INFINITY, f64::min)
+        * 1e-3;
+    let est: Vec<(f64, f64)> = psd
+        .wavenumber
+        .iter()
+        .zip(&psd.estimate)
+        .skip(1)
+        .filter(|(w, _)| w.0 >= lo / 3.0 && w.0 <= hi * 3.0)
+        .map(|(w, e)| (w.0, e.max(floor)))
+        .collect();
+    let tgt: Vec<(f64, f64)> = psd
+        .wavenumber
+        .iter()
+        .zip(&psd.target)
+        .skip(1)
+        .filter(|(_, t)| **t > 0.0)
+        .map(|(w, t)| (w.0, *t))
+        .collect();
+    Chart {
+        title: "Irregularity PSD: Welch estimate against the target".into(),
+        x_label: "wavenumber (rad/m)".into(),
+        y_label: "PSD (m^2/(rad/m))".into(),
+        x_log: true,
+        y_log: true,
+        lines: vec![
+            Line {
+                label: "Welch estimate".into(),
+                points: plot::decimate_log(&est, 4000),
+                color: 7,
+                markers: false,
+            },
+            Line {
+                label: "target".into(),
+                points: plot::decimate_log(&tgt, 4000),
+                color: 1,
+                markers: false,
+            },
+            Line {
+                label: "third-octave mean of the estimate".into(),
+                points: thirds
+                    .iter()
+                    .map(|t| (t.centre_rad_per_m, t.estimate))
+                    .collect(),
+                color: 0,
+                markers: true,
+            },
+        ],
+        ..Default::default()
+    }
+}
+
+/// Panels like the paper's Fig. 8: the combined sample, then each band.
+pub fn profile_charts(bands: &[Band], sample: &crate::irregularity::Sample, dx: f64) -> Vec<Chart> {
+    let series = |z: &[f64]| -> Vec<(f64, f64)> {
+        let pts: Vec<(f64, f64)> = z
+            .iter()
+            .enumerate()
+            .map(|(i, v)| (i as f64 * dx, v * 1e3))
+            .collect();
+        plot::decimate_minmax(&pts, 6000)
+    };
+    let mut charts = vec![Chart {
+        title: "Irregularity sample: all bands".into(),
+        x_label: "distance (m)".into(),
+        y_label: "irregularity (mm)".into(),
+        lines: vec![Line {
+            label: "sum".into(),
+            points: series(&sample.z_m),
+            color: 0,
+            markers: false,
+        }],
+        ..Default::default()
+    }];
+    for (i, (b, p)) in bands.iter().zip(&sample.parts).enumerate() {
+        charts.push(Chart {
+            title: format!(
+                "{} ({} m to {} m)",
+                b.label, b.min_wavelength_m, b.max_wavelength_m
+            ),
+            x_label: "distance (m)".into(),
+            y_label: "irregularity (mm)".into(),
+            lines: vec![Line {
+                label: b.label.clone(),
+                points: series(p),
+                color: i + 1,
+                markers: false,
+            }],
+            ..Default::default()
+        });
+    }
+    charts
+}
