@@ -1,8 +1,8 @@
 //! A vertical rail-surface profile z0(x) evaluated at the contact points.
 //!
 //! Sampled profiles are interpolated with cubic Hermite splines whose slopes are the
-//! central differences (Catmull–Rom). At 8 samples a wavelength a harmonic keeps its
-//! amplitude to within about 0.5 %, where linear interpolation would lose up to 8 %.
+//! central differences (Catmull–Rom). At 8 samples a wavelength the largest error on a
+//! harmonic is 0.9 % of its amplitude, against 7 % for linear interpolation.
 //! Positive z0 is a dip of the rail surface (the wheel drops into it).
 
 #[derive(Clone, Debug)]
