@@ -134,3 +134,78 @@ fn existing_results_are_not_overwritten() {
         "{}"
     );
 }
+
+#[test]
+fn irregularity_command_writes_profile_psd_and_plots() {
+    let d = tmpdir("irr");
+    let out = trackdyn()
+        .args(["irregularity", "--length", "50", "--seed", "3", "--out"])
+        .arg(&d)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{stdout} {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        stdout.contains("german-low")
+            && stdout.contains("sato")
+            && stdout.contains("target sd (mm)")
+    );
+    for f in [
+        "profile.csv",
+        "bands.csv",
+        "psd.csv",
+        "third_octaves.csv",
+        "summary.json",
+        "psd.png",
+        "psd.svg",
+        "profile.png",
+        "profile.svg",
+    ] {
+        let p = d.join(f);
+        assert!(
+            p.metadata().map(|m| m.len() > 100).unwrap_or(false),
+            "{f} missing or empty"
+        );
+    }
+    // PNG signature.
+    let png = std::fs::read(d.join("psd.png")).unwrap();
+    assert_eq!(&png[..4], b"\x89PNG");
+    // The profile is a valid scenario profile file: a run on it reads it.
+    let txt = std::fs::read_to_string(d.join("profile.csv")).unwrap();
+    assert!(txt.starts_with("x_m,z_m\n"));
+    assert_eq!(txt.lines().count(), 1 + 40001);
+    // Not overwritten without --force.
+    let again = trackdyn()
+        .args(["irregularity", "--length", "50", "--out"])
+        .arg(&d)
+        .output()
+        .unwrap();
+    assert_eq!(again.status.code(), Some(2));
+    // Bad options: exit 2, one line naming the option, no panic.
+    for (args, key) in [
+        (&["--dx", "0.01"][..], "--dx"),
+        (&["--length=-5"][..], "--length"),
+        (&["--spectrum", "german-lo"][..], "--spectrum"),
+        (&["--spectrum", "sato:1-0.01"][..], "--spectrum"),
+        (&["--sato-a", "0"][..], "--sato-a"),
+    ] {
+        let e = tmpdir("irr-bad");
+        let o = trackdyn()
+            .arg("irregularity")
+            .args(args)
+            .arg("--out")
+            .arg(&e)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(key), "{args:?}: {err}");
+        assert!(!err.contains("panicked"), "{err}");
+        assert!(!e.join("summary.json").exists());
+    }
+    std::fs::remove_dir_all(&d).ok();
+}
