@@ -12,6 +12,7 @@ pub mod plot;
 pub mod record;
 pub mod run;
 pub mod scenario;
+pub mod study;
 pub mod track;
 pub mod units;
 pub mod vehicle;

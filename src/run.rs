@@ -317,12 +317,39 @@ pub fn build_profile(sc: &Scenario, base: &Path) -> Result<Profile, RunError> {
 
 /// Validate: errors become one `RunError::Invalid` with every line; warnings are returned.
 pub fn check(sc: &Scenario) -> Result<Vec<String>, RunError> {
+    check_inputs(sc, None)
+}
+
+/// Validate the scenario and, with `base`, read the files it names (profile, spectrum
+/// tables) the way the run will, so that every problem, in the scenario or in its
+/// files, is reported at once and before anything is allocated or written.
+pub fn check_inputs(sc: &Scenario, base: Option<&Path>) -> Result<Vec<String>, RunError> {
     let f = scenario::validate(sc);
-    let errors: Vec<String> = f
+    let mut errors: Vec<String> = f
         .iter()
         .filter(|x| x.severity == Severity::Error)
         .map(|x| x.to_string())
         .collect();
+    if let Some(base) = base {
+        match &sc.irregularity {
+            IrregularitySection::Profile { file } if !file.is_empty() => {
+                if let Err(e) = read_profile(&base.join(file), "irregularity.file") {
+                    errors.push(e.to_string());
+                }
+            }
+            IrregularitySection::Random { spectra, .. } => {
+                for (i, s) in spectra.iter().enumerate() {
+                    if let SpectrumSection::Table { file, .. } = s {
+                        let key = format!("irregularity.spectra[{i}].file");
+                        if let Err(e) = read_spectrum_table(&base.join(file), &key) {
+                            errors.push(e.to_string());
+                        }
+                    }
+                }
+            }
+            _ => {}
+        }
+    }
     if !errors.is_empty() {
         return Err(RunError::Invalid(errors.join("\n")));
     }
@@ -403,7 +430,8 @@ pub fn execute(
         &consist,
         (sc.evaluation.window_start_m, sc.evaluation.window_end_m),
         cfg.dt,
-    );
+    )
+    .with_start_time(sc.evaluation.start_time_s);
     let mut ts = if sc.output.timeseries {
         Some(TimeseriesRecorder::new(
             &track,

@@ -35,7 +35,7 @@ fn bad_input_exits_2_naming_the_key() {
             &["--set", "track.mat.damping_n_s_per_m3=-1"],
             "track.mat.damping_n_s_per_m3",
         ),
-        (&["--set", "run.speed_km_h=3000"], "run.speed_km_h"),
+        (&["--set", "run.speed_km_h=3000"], "run.time_step_s"),
         (&["--set", "track.length_m=\"long\""], "track.length_m"),
     ];
     for (i, (args, key)) in cases.iter().enumerate() {

@@ -54,6 +54,7 @@ fn rail_on_rigid_base(
         },
         rigid_base: true,
         constraints: vec![],
+        absorbing_ends: None,
         tunnel_ends: TunnelEnds::Free,
     }
 }
@@ -368,6 +369,7 @@ fn energy_balance_of_undamped_track() {
     spec.length_m = 60.0;
     spec.fastener.damping_n_s_per_m = 0.0;
     spec.foundation.damping_n_s_per_m2 = 0.0;
+    spec.absorbing_ends = None;
     for z in spec.mat_zones.iter_mut() {
         z.end_m = 60.0;
         z.damping_n_s_per_m3 = 0.0;

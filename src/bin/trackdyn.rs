@@ -58,6 +58,29 @@ enum Cmd {
     },
     /// List the embedded reference scenarios.
     Scenarios,
+    /// Run a study: several cases (and seeds) side by side, condensed into Table 5.
+    Study {
+        /// Study file (TOML); default: the paper's cases 1-9 (`paper`).
+        study: Option<String>,
+        /// Output directory.
+        #[arg(long, default_value = "study")]
+        out: PathBuf,
+        /// Irregularity samples per random case (default: the study file's `seeds`, 1).
+        #[arg(long)]
+        seeds: Option<usize>,
+        /// Cases run in parallel (default: all cores). Results do not depend on it.
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// Finish an interrupted study: re-run only the runs without a complete result.
+        #[arg(long)]
+        resume: bool,
+        /// Run again over an existing study.
+        #[arg(long)]
+        force: bool,
+        /// Skip the plots.
+        #[arg(long)]
+        no_plots: bool,
+    },
     /// Draw a random irregularity sample; write it, its PSD against the target and plots.
     Irregularity {
         /// Spectra to sum, each optionally with its wavelength band in m:
@@ -147,6 +170,15 @@ fn main() -> ExitCode {
                 Err(e) => fail(1, &format!("cannot write {}: {e}", path.display())),
             }
         }
+        Cmd::Study {
+            study,
+            out,
+            seeds,
+            jobs,
+            resume,
+            force,
+            no_plots,
+        } => cmd_study(study.as_deref(), out, seeds, jobs, resume, force, !no_plots),
         Cmd::Irregularity {
             spectrum,
             sato_a,
@@ -231,6 +263,95 @@ fn main() -> ExitCode {
     }
 }
 
+fn cmd_study(
+    study: Option<&str>,
+    out: PathBuf,
+    seeds: Option<usize>,
+    jobs: Option<usize>,
+    resume: bool,
+    force: bool,
+    plots: bool,
+) -> ExitCode {
+    use trackdyn::study::{self, StudyError};
+    let (spec, dir) = match study::spec::load(study) {
+        Ok(x) => x,
+        Err(e) => return fail(2, &e.to_string()),
+    };
+    let stop = Arc::new(AtomicBool::new(false));
+    {
+        let s = stop.clone();
+        let _ = ctrlc::set_handler(move || s.store(true, Ordering::SeqCst));
+    }
+    let opts = study::Options {
+        out: out.clone(),
+        seeds,
+        jobs,
+        resume,
+        force,
+        plots,
+    };
+    eprintln!("study {}: {} cases", spec.name, spec.cases.len());
+    let res = study::execute(spec, &dir, &opts, &stop, &|l| eprintln!("{l}"));
+    match res {
+        Ok(r) if r.status == "complete" => {
+            println!(
+                "study {} ({} seeds per random case, {} threads, {:.1} s)",
+                r.spec.name, r.seeds, r.jobs, r.wall_time_s
+            );
+            print!("{}", study::table::terminal_table(&r));
+            if let Some(d) = &r.design_rule {
+                match d.min_stiffness_n_per_mm3 {
+                    Some(k) => println!(
+                        "design rule: rail displacement <= {} mm needs a mat stiffness of at least {:.4} N/mm^3 ({}); tunnel vibration level there {:.2} dB, {:.2} dB below {}",
+                        d.rail_displacement_limit_mm,
+                        k,
+                        d.basis,
+                        d.tunnel_vibration_level_db.unwrap_or(f64::NAN),
+                        d.vibration_reduction_db.unwrap_or(f64::NAN),
+                        r.spec.reference
+                    ),
+                    None => println!("design rule: {}", d.basis),
+                }
+            }
+            println!("results in {}", out.display());
+            ExitCode::SUCCESS
+        }
+        Ok(r) => {
+            let bad: Vec<String> = r
+                .runs
+                .iter()
+                .filter(|x| x.status != "complete")
+                .map(|x| {
+                    format!(
+                        "{} {}: {}",
+                        x.case,
+                        x.status,
+                        x.message.clone().unwrap_or_default()
+                    )
+                })
+                .collect();
+            for b in &bad {
+                eprintln!("error: {b}");
+            }
+            if r.status == "incomplete" {
+                eprintln!(
+                    "error: study interrupted; `trackdyn study --resume --out {}` finishes it",
+                    out.display()
+                );
+                ExitCode::from(130)
+            } else {
+                eprintln!(
+                    "error: study failed: {} runs failed (study.json lists them)",
+                    bad.len()
+                );
+                ExitCode::from(1)
+            }
+        }
+        Err(StudyError::Invalid(m)) => fail(2, &m),
+        Err(StudyError::Io(m)) => fail(1, &m),
+    }
+}
+
 fn cmd_run(
     spec: Option<&str>,
     out: &Path,
@@ -242,7 +363,7 @@ fn cmd_run(
         Ok(x) => x,
         Err(e) => return fail(2, &e.to_string()),
     };
-    let warnings = match run::check(&sc) {
+    let warnings = match run::check_inputs(&sc, Some(&base)) {
         Ok(w) => w,
         Err(e) => return fail(2, &e.to_string()),
     };

@@ -64,6 +64,8 @@ pub struct MaximaRecorder<'a> {
     nodes: std::ops::Range<usize>,
     window: (f64, f64),
     dt: f64,
+    /// Steps before this time enter no maximum (the start-up transient, docs/model.md).
+    start_time_s: f64,
     // SI running maxima
     m: [f64; 16],
     pub envelope: Envelope,
@@ -102,6 +104,7 @@ impl<'a> MaximaRecorder<'a> {
             nodes,
             window,
             dt,
+            start_time_s: 0.0,
             m: [0.0; 16],
             envelope: Envelope {
                 rail_displacement: vec![0.0; nn],
@@ -118,6 +121,13 @@ impl<'a> MaximaRecorder<'a> {
             loss_time: vec![0.0; nw],
             loss: ContactLoss::default(),
         }
+    }
+
+    /// Leave the steps before `t` out of the maxima and envelopes (contact loss is
+    /// still counted from the start).
+    pub fn with_start_time(mut self, t: f64) -> Self {
+        self.start_time_s = t;
+        self
     }
 
     fn inside(&self, x: f64) -> bool {
@@ -161,6 +171,19 @@ fn up(m: &mut f64, v: f64) {
 
 impl Observer for MaximaRecorder<'_> {
     fn observe(&mut self, s: &StepView<'_>) {
+        if s.time_s < self.start_time_s {
+            for j in 0..s.wheel_x_m.len() {
+                let c = s.contact_force_n[j] > 0.0;
+                if !c {
+                    self.loss_time[j] += self.dt;
+                    if self.in_contact[j] {
+                        self.loss.events += 1;
+                    }
+                }
+                self.in_contact[j] = c;
+            }
+            return;
+        }
         let tr = self.track;
         let (u, v, a) = (s.u, s.v, s.a);
         let d = crate::track::DOF_PER_NODE;

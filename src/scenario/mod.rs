@@ -261,6 +261,10 @@ pub enum TunnelEndsKey {
 pub struct FoundationSection {
     pub stiffness_n_per_m2: f64,
     pub damping_n_s_per_m2: f64,
+    /// Length of the absorbing buffer at each end (0: none).
+    pub absorbing_length_m: f64,
+    /// Foundation damping reached at the track ends inside the buffers.
+    pub absorbing_damping_n_s_per_m2: f64,
 }
 
 impl Default for FoundationSection {
@@ -268,6 +272,8 @@ impl Default for FoundationSection {
         FoundationSection {
             stiffness_n_per_m2: 6.0e6,
             damping_n_s_per_m2: 6.0e4,
+            absorbing_length_m: 30.0,
+            absorbing_damping_n_s_per_m2: 3.0e7,
         }
     }
 }
@@ -451,6 +457,9 @@ impl Default for RunSection {
 pub struct EvaluationSection {
     pub window_start_m: f64,
     pub window_end_m: f64,
+    /// Steps before this time enter no maximum: the start-up transient of the sudden
+    /// start from the static state (docs/model.md).
+    pub start_time_s: f64,
 }
 
 impl Default for EvaluationSection {
@@ -458,6 +467,7 @@ impl Default for EvaluationSection {
         EvaluationSection {
             window_start_m: 60.0,
             window_end_m: 140.0,
+            start_time_s: 0.1,
         }
     }
 }
@@ -648,6 +658,10 @@ impl Scenario {
                 TunnelEndsKey::SemiInfinite => TunnelEnds::SemiInfinite,
                 TunnelEndsKey::Free => TunnelEnds::Free,
             },
+            absorbing_ends: (t.foundation.absorbing_length_m > 0.0).then_some(AbsorbingEnds {
+                length_m: t.foundation.absorbing_length_m,
+                max_damping_n_s_per_m2: t.foundation.absorbing_damping_n_s_per_m2,
+            }),
         }
     }
     pub fn vehicle_params(&self) -> crate::vehicle::TenDofParams {

@@ -401,6 +401,60 @@ pub fn validate(sc: &Scenario) -> Vec<Finding> {
             );
         }
     }
+    // Absorbing buffers and the start-up time.
+    let fd = &t.foundation;
+    if v.finite("track.foundation.absorbing_length_m", fd.absorbing_length_m) {
+        if fd.absorbing_length_m < 0.0 {
+            v.err(
+                "track.foundation.absorbing_length_m",
+                fd.absorbing_length_m,
+                "must be >= 0 (0: no buffers)",
+            );
+        } else if geom_ok && fd.absorbing_length_m >= 0.5 * t.length_m {
+            v.err(
+                "track.foundation.absorbing_length_m",
+                fd.absorbing_length_m,
+                format!("must be less than half the track, {} m", 0.5 * t.length_m),
+            );
+        } else if geom_ok
+            && fd.absorbing_length_m > 0.0
+            && r.start_position_m.is_finite()
+            && r.run_distance_m.is_finite()
+        {
+            let lo = r.start_position_m + rear;
+            let hi = r.start_position_m + r.run_distance_m + front;
+            if lo < fd.absorbing_length_m - 1e-9 || hi > t.length_m - fd.absorbing_length_m + 1e-9 {
+                v.warn(
+                    "track.foundation.absorbing_length_m",
+                    fd.absorbing_length_m,
+                    format!(
+                        "the buffers (0 to {} m and {} to {} m) reach where the wheels run ({lo:.2} to {hi:.2} m); their damping is not physical",
+                        fd.absorbing_length_m,
+                        t.length_m - fd.absorbing_length_m,
+                        t.length_m
+                    ),
+                );
+            }
+        }
+    }
+    v.nonneg(
+        "track.foundation.absorbing_damping_n_s_per_m2",
+        fd.absorbing_damping_n_s_per_m2,
+    );
+    let dur = if speed_ok {
+        r.run_distance_m / (r.speed_km_h / 3.6)
+    } else {
+        f64::INFINITY
+    };
+    if v.finite("evaluation.start_time_s", sc.evaluation.start_time_s)
+        && (sc.evaluation.start_time_s < 0.0 || sc.evaluation.start_time_s >= dur)
+    {
+        v.err(
+            "evaluation.start_time_s",
+            sc.evaluation.start_time_s,
+            format!("must be >= 0 and less than the run's duration, {dur:.4} s"),
+        );
+    }
     // Evaluation window and observation points.
     let e = &sc.evaluation;
     if v.finite("evaluation.window_start_m", e.window_start_m)
@@ -553,7 +607,19 @@ pub fn validate(sc: &Scenario) -> Vec<Finding> {
         if speed_ok && r.time_step_s > 0.0 && lmin > 0.0 {
             let v_ms = r.speed_km_h / 3.6;
             let per = lmin / (v_ms * r.time_step_s);
-            if per < STEPS_PER_WAVE {
+            if per < 2.0 {
+                v.err(
+                    "run.time_step_s",
+                    r.time_step_s,
+                    format!(
+                        "gives {per:.1} steps a period of the shortest irregularity wavelength ({lmin} m, {:.0} Hz at {} km/h): below 2 the wave aliases; time_step_s must be <= {:.2e} (8 steps a period: {:.2e})",
+                        v_ms / lmin,
+                        r.speed_km_h,
+                        lmin / (v_ms * 2.0),
+                        lmin / (v_ms * STEPS_PER_WAVE)
+                    ),
+                );
+            } else if per < STEPS_PER_WAVE {
                 v.warn(
                     "run.time_step_s",
                     r.time_step_s,

@@ -77,6 +77,32 @@ pub struct TrackSpec {
     pub constraints: Vec<(usize, usize)>,
     /// End condition of the tunnel beam.
     pub tunnel_ends: TunnelEnds,
+    /// Graded extra foundation damping near both ends, to absorb the waves the tunnel
+    /// would otherwise reflect there (docs/model.md). None: uniform damping.
+    pub absorbing_ends: Option<AbsorbingEnds>,
+}
+
+/// Absorbing buffers at both track ends: over `length_m` from each end the foundation
+/// damping rises quadratically from its physical value to `max_damping_n_s_per_m2`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AbsorbingEnds {
+    pub length_m: f64,
+    pub max_damping_n_s_per_m2: f64,
+}
+
+impl TrackSpec {
+    /// Foundation damping per unit length (N s/m^2) at position x.
+    pub fn foundation_damping_at(&self, x: f64) -> f64 {
+        let c = self.foundation.damping_n_s_per_m2;
+        match self.absorbing_ends {
+            Some(a) if a.length_m > 0.0 => {
+                let d = x.min(self.length_m - x).max(0.0);
+                let s = ((a.length_m - d) / a.length_m).clamp(0.0, 1.0);
+                c + (a.max_damping_n_s_per_m2 - c).max(0.0) * s * s
+            }
+            _ => c,
+        }
+    }
 }
 
 /// End condition of the tunnel beam. Its characteristic length on the foundation,
@@ -105,6 +131,8 @@ pub struct TrackModel {
     /// Mat damping of each element per unit length of beam (N s/m^2), zone value times
     /// the slab width; precomputed so the time loop allocates nothing.
     pub element_mat_damping: Vec<f64>,
+    /// Foundation damping of each element per unit length (N s/m^2).
+    pub element_foundation_damping: Vec<f64>,
     pub matrices: SymPattern,
     /// Constrained global DOFs (rows and columns replaced by the identity in K).
     pub constrained: Vec<usize>,
@@ -273,7 +301,7 @@ impl TrackModel {
                 TUNNEL,
                 None,
                 spec.foundation.stiffness_n_per_m2,
-                spec.foundation.damping_n_s_per_m2,
+                spec.foundation_damping_at((e as f64 + 0.5) * h),
             );
         }
         if spec.tunnel_ends == TunnelEnds::SemiInfinite {
@@ -348,8 +376,12 @@ impl TrackModel {
             .iter()
             .map(|&z| spec.mat_zones[z].damping_n_s_per_m3 * spec.slab_width_m)
             .collect();
+        let element_foundation_damping = (0..ne)
+            .map(|e| spec.foundation_damping_at((e as f64 + 0.5) * h))
+            .collect();
         Ok(TrackModel {
             element_mat_damping,
+            element_foundation_damping,
             spec: spec.clone(),
             n_nodes,
             h,
@@ -488,13 +520,12 @@ impl TrackModel {
             0.0
         };
         let (mr, ms, mt) = (s.rail.mass_per_m, s.slab.mass_per_m, s.tunnel.mass_per_m);
-        let cf = s.foundation.damping_n_s_per_m2;
         let y = &mut y[..self.n_nodes * d];
         // Per node and rotational/translational DOF k: rail, slab and tunnel multipliers
         // without the mat term, and the slab-minus-tunnel velocity the mat damps.
-        let node = |i: usize| -> [[f64; 2]; 4] {
+        let node = |i: usize| -> [[f64; 2]; 5] {
             let (x1, x2) = x(i);
-            let mut q = [[0.0; 2]; 4];
+            let mut q = [[0.0; 2]; 5];
             for k in 0..2 {
                 let (r1, r2) = (x1[RAIL + k], x2[RAIL + k]);
                 let (s1, s2) = (x1[SLAB + k], x2[SLAB + k]);
@@ -502,8 +533,9 @@ impl TrackModel {
                 let drs = r2 - s2;
                 q[0][k] = mr * r1 + cfs * drs;
                 q[1][k] = ms * s1 - cfs * drs;
-                q[2][k] = mt * t1 + cf * t2;
+                q[2][k] = mt * t1;
                 q[3][k] = s2 - t2;
+                q[4][k] = t2;
             }
             q
         };
@@ -521,6 +553,7 @@ impl TrackModel {
         for e in 0..ne {
             let next = node(e + 1);
             let ce = self.element_mat_damping[e];
+            let cf = self.element_foundation_damping[e];
             let vr = [prev[0][0], prev[0][1], next[0][0], next[0][1]];
             let vs = [
                 prev[1][0] + ce * prev[3][0],
@@ -529,10 +562,10 @@ impl TrackModel {
                 next[1][1] + ce * next[3][1],
             ];
             let vt = [
-                prev[2][0] - ce * prev[3][0],
-                prev[2][1] - ce * prev[3][1],
-                next[2][0] - ce * next[3][0],
-                next[2][1] - ce * next[3][1],
+                prev[2][0] - ce * prev[3][0] + cf * prev[4][0],
+                prev[2][1] - ce * prev[3][1] + cf * prev[4][1],
+                next[2][0] - ce * next[3][0] + cf * next[4][0],
+                next[2][1] - ce * next[3][1] + cf * next[4][1],
             ];
             let (yr, ys, yt) = (mul(&n0, vr), mul(&n0, vs), mul(&n0, vt));
             let out: &mut [f64; 6] = (&mut y[e * d..e * d + 6]).try_into().unwrap();

@@ -1,0 +1,143 @@
+//! The study file (TOML): a list of cases, the reference case and the design rule.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use super::StudyError;
+
+/// The paper's study, shipped in the binary.
+pub const PAPER: &str = include_str!("../../studies/paper.toml");
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StudySpec {
+    pub name: String,
+    #[serde(default)]
+    pub description: String,
+    /// Case the vibration-suppression effect is measured against.
+    pub reference: String,
+    /// Seeds per random case unless `--seeds` is given.
+    #[serde(default = "one")]
+    pub seeds: usize,
+    #[serde(default)]
+    pub design_rule: Option<DesignRuleSpec>,
+    pub cases: Vec<CaseSpec>,
+}
+
+fn one() -> usize {
+    1
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CaseSpec {
+    pub name: String,
+    /// An embedded scenario name or a file path (relative to the study file).
+    pub scenario: String,
+    /// Overrides, as for `trackdyn run --set`.
+    #[serde(default)]
+    pub set: Vec<String>,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DesignRuleSpec {
+    #[serde(default = "two")]
+    pub rail_displacement_limit_mm: f64,
+    /// Uniform-mat cases to interpolate between (each must have a single mat stiffness).
+    pub cases: Vec<String>,
+}
+
+fn two() -> f64 {
+    2.0
+}
+
+/// Read a study: a file, or the name `paper` for the embedded paper study.
+pub fn load(spec: Option<&str>) -> Result<(StudySpec, PathBuf), StudyError> {
+    let (text, origin, dir) = match spec {
+        None | Some("paper") => (PAPER.to_string(), "paper".to_string(), PathBuf::from(".")),
+        Some(p) => {
+            let path = Path::new(p);
+            let text = std::fs::read_to_string(path).map_err(|e| {
+                StudyError::Invalid(format!("error: study {p:?}: cannot read: {e}"))
+            })?;
+            let dir = path.parent().map(|d| d.to_path_buf()).unwrap_or_default();
+            (text, p.to_string(), dir)
+        }
+    };
+    let de = toml::Deserializer::parse(&text).map_err(|e| {
+        StudyError::Invalid(format!(
+            "error: study {origin}: {}",
+            one_line(&e.to_string())
+        ))
+    })?;
+    let s: StudySpec = serde_path_to_error::deserialize(de).map_err(|e| {
+        let path = e.path().to_string();
+        StudyError::Invalid(format!(
+            "error: study {origin}: {path}: {}",
+            one_line(&e.into_inner().to_string())
+        ))
+    })?;
+    Ok((s, dir))
+}
+
+fn one_line(s: &str) -> String {
+    s.lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty() && !l.starts_with('|'))
+        .collect::<Vec<_>>()
+        .join("; ")
+}
+
+impl StudySpec {
+    pub fn validate(&self) -> Result<(), StudyError> {
+        let mut e = Vec::new();
+        if self.cases.is_empty() {
+            e.push("error: cases: the study lists no case".to_string());
+        }
+        for (i, c) in self.cases.iter().enumerate() {
+            if c.name.is_empty() || c.name.contains(['/', '\\']) || c.name.starts_with('.') {
+                e.push(format!(
+                    "error: cases[{i}].name = {:?}: must be a non-empty name without path separators",
+                    c.name
+                ));
+            }
+            if self.cases[..i].iter().any(|d| d.name == c.name) {
+                e.push(format!(
+                    "error: cases[{i}].name = {:?}: names must be unique",
+                    c.name
+                ));
+            }
+        }
+        if !self.cases.iter().any(|c| c.name == self.reference) {
+            e.push(format!(
+                "error: reference = {:?}: must name one of the cases",
+                self.reference
+            ));
+        }
+        if let Some(d) = &self.design_rule {
+            if !(d.rail_displacement_limit_mm.is_finite() && d.rail_displacement_limit_mm > 0.0) {
+                e.push(format!(
+                    "error: design_rule.rail_displacement_limit_mm = {}: must be positive",
+                    d.rail_displacement_limit_mm
+                ));
+            }
+            if d.cases.len() < 2 {
+                e.push("error: design_rule.cases: name at least two uniform cases".into());
+            }
+            for (i, n) in d.cases.iter().enumerate() {
+                if !self.cases.iter().any(|c| &c.name == n) {
+                    e.push(format!(
+                        "error: design_rule.cases[{i}] = {n:?}: must name one of the cases"
+                    ));
+                }
+            }
+        }
+        if e.is_empty() {
+            Ok(())
+        } else {
+            Err(StudyError::Invalid(e.join("\n")))
+        }
+    }
+}
