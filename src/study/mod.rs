@@ -160,22 +160,21 @@ pub fn plan(
         let n = if is_random(&sc0) { seeds } else { 1 };
         let seed0 = scenario_seed(&sc0);
         for k in 0..n {
-            let mut extra = Vec::new();
             let seed = seed0.map(|s| s + k as u64);
-            if let Some(s) = seed {
-                extra.push(format!("irregularity.seed={s}"));
-            }
-            if k > 0 {
-                extra.push("output.timeseries=false".into());
-                extra.push("output.envelopes=false".into());
-            }
-            let (sc, base) = match case_scenario(study_dir, c, &extra) {
+            let (mut sc, base) = match case_scenario(study_dir, c, &[]) {
                 Ok(x) => x,
                 Err(e) => {
                     errors.push(e.to_string());
                     break;
                 }
             };
+            if let (IrregularitySection::Random { seed: s, .. }, Some(v)) = (&mut sc.irregularity, seed) {
+                *s = v;
+            }
+            if k > 0 {
+                sc.output.timeseries = false;
+                sc.output.envelopes = false;
+            }
             if let Err(e) = run::check_inputs(&sc, Some(&base)) {
                 errors.push(
                     e.to_string()
