@@ -135,6 +135,8 @@ pub fn draw_all(r: &StudyResult, jobs: &[Job], out: &Path) -> Result<Vec<PathBuf
                         .cloned()
                         .zip(y.iter().cloned())
                         .filter(|p| p.0 >= w0 && p.0 <= w1)
+                        // Fastener forces exist only at fastener nodes.
+                        .filter(|p| !key.starts_with("fastener") || p.1 != 0.0)
                         .collect();
                     charts.push(Chart {
                         title: format!(
