@@ -50,7 +50,9 @@ fn run_study(file: &Path, out: &Path, extra: &[&str]) -> serde_json::Value {
 }
 
 fn q(v: &serde_json::Value, case: usize, key: &str) -> f64 {
-    v["cases"][case]["quantities"][key]["mean"].as_f64().unwrap()
+    v["cases"][case]["quantities"][key]["mean"]
+        .as_f64()
+        .unwrap()
 }
 
 #[test]
@@ -59,15 +61,32 @@ fn reduced_study_obeys_the_physics() {
     let _ = std::fs::remove_dir_all(&dir);
     let file = study_file(&dir);
     let v = run_study(&file, &dir.join("a"), &["--jobs", "2"]);
-    for f in ["table5.csv", "table5.md", "study.json", "plots/stiffness.png", "plots/stiffness.svg", "plots/soft-accelerations.png"] {
+    for f in [
+        "table5.csv",
+        "table5.md",
+        "study.json",
+        "plots/stiffness.png",
+        "plots/stiffness.svg",
+        "plots/soft-accelerations.png",
+    ] {
         assert!(dir.join("a").join(f).exists(), "{f} missing");
     }
-    let ta: Vec<f64> = (0..3).map(|c| q(&v, c, "tunnel_acceleration_m_s2")).collect();
+    let ta: Vec<f64> = (0..3)
+        .map(|c| q(&v, c, "tunnel_acceleration_m_s2"))
+        .collect();
     let rd: Vec<f64> = (0..3).map(|c| q(&v, c, "rail_displacement_mm")).collect();
-    assert!(ta[0] < ta[1] && ta[1] < ta[2], "tunnel acceleration against stiffness {STIFF:?}: {ta:?}");
-    assert!(rd[0] > rd[1] && rd[1] > rd[2], "rail displacement against stiffness {STIFF:?}: {rd:?}");
+    assert!(
+        ta[0] < ta[1] && ta[1] < ta[2],
+        "tunnel acceleration against stiffness {STIFF:?}: {ta:?}"
+    );
+    assert!(
+        rd[0] > rd[1] && rd[1] > rd[2],
+        "rail displacement against stiffness {STIFF:?}: {rd:?}"
+    );
     assert_eq!(q(&v, 2, "vibration_suppression_effect_db"), 0.0);
-    assert!(q(&v, 0, "vibration_suppression_effect_db") > q(&v, 1, "vibration_suppression_effect_db"));
+    assert!(
+        q(&v, 0, "vibration_suppression_effect_db") > q(&v, 1, "vibration_suppression_effect_db")
+    );
     // Mat stress against stiffness x compression (the scenario's mat damping, 3.5e4 N s/m^3).
     let c = 3.5e4;
     let m_slab = 2500.0 * 0.19; // kg per m^2 of slab
@@ -78,18 +97,30 @@ fn reduced_study_obeys_the_physics() {
         let wn = (kk / m_slab).sqrt();
         let bound = (1.0 + (c * wn / kk).powi(2)).sqrt();
         let r = sigma / (kk * delta);
-        assert!(r >= 1.0 - 1e-3 && r <= bound, "case {i}: sigma / (k delta) = {r}, allowed 1 to {bound}");
+        assert!(
+            r >= 1.0 - 1e-3 && r <= bound,
+            "case {i}: sigma / (k delta) = {r}, allowed 1 to {bound}"
+        );
     }
     // The design rule brackets or reports; the table has the paper's rows.
     let md = std::fs::read_to_string(dir.join("a/table5.md")).unwrap();
-    assert!(md.contains("Vibration level of tunnel") && md.contains("Effects on vibration suppression"));
+    assert!(
+        md.contains("Vibration level of tunnel") && md.contains("Effects on vibration suppression")
+    );
     assert!(v["design_rule"]["points"].as_array().unwrap().len() == 3);
     // One thread gives the same numbers, bit for bit.
     let w = run_study(&file, &dir.join("b"), &["--jobs", "1", "--no-plots"]);
-    assert_eq!(v["cases"], w["cases"], "results depend on the number of threads");
+    assert_eq!(
+        v["cases"], w["cases"],
+        "results depend on the number of threads"
+    );
     // --resume re-runs nothing when everything is complete, and gives the same table.
     let x = run_study(&file, &dir.join("b"), &["--resume", "--no-plots"]);
-    assert!(x["runs"].as_array().unwrap().iter().all(|r| r["reused"] == true));
+    assert!(x["runs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .all(|r| r["reused"] == true));
     assert_eq!(w["cases"], x["cases"]);
     // Without --resume or --force an existing study is not overwritten.
     let o = Command::new(env!("CARGO_BIN_EXE_trackdyn"))

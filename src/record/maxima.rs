@@ -70,6 +70,10 @@ pub struct MaximaRecorder<'a> {
     m: [f64; 16],
     pub envelope: Envelope,
     moments: Vec<f64>,
+    /// The nodal moment of an interior node as a linear stencil over the six DOFs
+    /// (w, theta of nodes i-1, i, i+1) of the rail and of the slab: the same average of
+    /// the two elements' end moments as `TrackModel::nodal_moment`, without its loops.
+    stencil: [[f64; 6]; 2],
     in_contact: Vec<bool>,
     loss_time: Vec<f64>,
     pub loss: ContactLoss,
@@ -117,6 +121,7 @@ impl<'a> MaximaRecorder<'a> {
                 tunnel_acceleration: vec![0.0; nn],
             },
             moments: vec![0.0; nn],
+            stencil: [moment_stencil(track, RAIL), moment_stencil(track, SLAB)],
             in_contact: vec![true; nw],
             loss_time: vec![0.0; nw],
             loss: ContactLoss::default(),
@@ -167,6 +172,42 @@ fn up(m: &mut f64, v: f64) {
     if v > *m {
         *m = v;
     }
+}
+
+/// `TrackModel::nodal_moment` through the stencil at interior nodes.
+#[inline]
+fn moment_at(tr: &TrackModel, stencil: &[[f64; 6]; 2], u: &[f64], i: usize, off: usize) -> f64 {
+    if i == 0 || i + 1 >= tr.n_nodes {
+        return tr.nodal_moment(u, i, off);
+    }
+    let st = &stencil[if off == RAIL { 0 } else { 1 }];
+    let d = crate::track::DOF_PER_NODE;
+    let b = (i - 1) * d + off;
+    let v: &[f64] = &u[b..b + 2 * d + 2];
+    st[0] * v[0]
+        + st[1] * v[1]
+        + st[2] * v[d]
+        + st[3] * v[d + 1]
+        + st[4] * v[2 * d]
+        + st[5] * v[2 * d + 1]
+}
+
+/// Coefficients of `TrackModel::nodal_moment` at an interior node over the beam's DOFs
+/// of nodes i-1, i, i+1 (it is linear in them), found by applying it to unit vectors.
+fn moment_stencil(track: &TrackModel, off: usize) -> [f64; 6] {
+    let mut st = [0.0; 6];
+    if track.n_nodes < 3 {
+        return st;
+    }
+    let d = crate::track::DOF_PER_NODE;
+    let mut u = vec![0.0; 3 * d];
+    for (k, s) in st.iter_mut().enumerate() {
+        let idx = (k / 2) * d + off + k % 2;
+        u[idx] = 1.0;
+        *s = track.nodal_moment(&u, 1, off);
+        u[idx] = 0.0;
+    }
+    st
 }
 
 impl Observer for MaximaRecorder<'_> {
@@ -230,7 +271,7 @@ impl Observer for MaximaRecorder<'_> {
         let lo = nodes.start.saturating_sub(1);
         let hi = (nodes.end + 1).min(tr.n_nodes);
         for i in lo..hi {
-            self.moments[i] = tr.nodal_moment(u, i, RAIL);
+            self.moments[i] = moment_at(tr, &self.stencil, u, i, RAIL);
         }
         let ne = tr.n_nodes - 1;
         for j in 0..s.wheel_x_m.len() {
@@ -275,7 +316,7 @@ impl Observer for MaximaRecorder<'_> {
             let at = a[b + TUNNEL].abs();
             up(&mut self.m[TA], at);
             up(&mut env.tunnel_acceleration[i], at);
-            let ms = tr.nodal_moment(u, i, SLAB);
+            let ms = moment_at(tr, &self.stencil, u, i, SLAB);
             up(&mut self.m[SMP], ms);
             up(&mut self.m[SMN], -ms);
             up(&mut env.slab_moment_max[i], ms);

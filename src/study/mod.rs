@@ -168,7 +168,9 @@ pub fn plan(
                     break;
                 }
             };
-            if let (IrregularitySection::Random { seed: s, .. }, Some(v)) = (&mut sc.irregularity, seed) {
+            if let (IrregularitySection::Random { seed: s, .. }, Some(v)) =
+                (&mut sc.irregularity, seed)
+            {
                 *s = v;
             }
             if k > 0 {
