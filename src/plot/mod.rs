@@ -263,23 +263,27 @@ fn draw_chart<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, c: &Chart) -> R
             .iter()
             .filter_map(|&(x, y)| Some((tf(x, xl)?, tf(y, yl)?)))
             .collect();
+        // A line without a label stays out of the legend.
         if l.markers {
-            chart
+            let a = chart
                 .draw_series(pts.iter().map(|&p| Circle::new(p, 3, col.filled())))
-                .map_err(e)?
-                .label(l.label.clone())
-                .legend(move |(x, y)| Circle::new((x + 10, y), 3, col.filled()));
+                .map_err(e)?;
+            if !l.label.is_empty() {
+                a.label(l.label.clone())
+                    .legend(move |(x, y)| Circle::new((x + 10, y), 3, col.filled()));
+            }
         } else {
-            chart
+            let a = chart
                 .draw_series(LineSeries::new(pts, col.stroke_width(1)))
-                .map_err(e)?
-                .label(l.label.clone())
-                .legend(move |(x, y)| {
+                .map_err(e)?;
+            if !l.label.is_empty() {
+                a.label(l.label.clone()).legend(move |(x, y)| {
                     PathElement::new(vec![(x, y), (x + 20, y)], col.stroke_width(2))
                 });
+            }
         }
     }
-    if c.lines.len() + c.hlines.len() > 1 {
+    if c.lines.iter().filter(|l| !l.label.is_empty()).count() + c.hlines.len() > 1 {
         chart
             .configure_series_labels()
             .background_style(WHITE.mix(0.85))
