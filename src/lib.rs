@@ -3,6 +3,10 @@
 //! Layers: [`scenario`] (plain data, validated) -> [`track`] and [`vehicle`] (models and
 //! matrices) -> [`analysis`] (static state, time integration, contact) -> [`record`]
 //! (maxima, time series, summaries).
+// Numeric kernels index several arrays in lockstep by the same DOF or node number;
+// index loops say that more plainly than zipped iterators.
+#![allow(clippy::needless_range_loop)]
+
 pub mod analysis;
 pub mod commands;
 pub mod contact;

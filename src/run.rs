@@ -426,16 +426,16 @@ pub fn execute(
     let st = model.static_state(cfg.static_tolerance)?;
     let mut sim = Simulation::new(&model, cfg, &st)?;
     let mut maxima = MaximaRecorder::new(
-        &track,
-        &consist,
+        track,
+        consist,
         (sc.evaluation.window_start_m, sc.evaluation.window_end_m),
         cfg.dt,
     )
     .with_start_time(sc.evaluation.start_time_s);
     let mut ts = if sc.output.timeseries {
         Some(TimeseriesRecorder::new(
-            &track,
-            &consist,
+            track,
+            consist,
             &sc.output.observation_points_m,
             sc.output.timeseries_every_steps,
         ))

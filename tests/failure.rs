@@ -15,7 +15,7 @@ fn summary(dir: &std::path::Path) -> serde_json::Value {
 fn interrupted_run_is_marked_incomplete_and_exits_130() {
     let dir = std::env::temp_dir().join(format!("trackdyn-sigint-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
-    let mut child = Command::new(env!("CARGO_BIN_EXE_trackdyn"))
+    let child = Command::new(env!("CARGO_BIN_EXE_trackdyn"))
         .args(["run", "--out"])
         .arg(&dir)
         .stdout(Stdio::null())

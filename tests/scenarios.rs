@@ -24,9 +24,11 @@ fn every_embedded_scenario_is_valid() {
 fn default_file_equals_built_in_defaults() {
     let from_file =
         scenario::parse(embedded::get("paper-case3").unwrap(), "paper-case3", &[]).unwrap();
-    let mut builtin = scenario::Scenario::default();
-    builtin.name = from_file.name.clone();
-    builtin.description = from_file.description.clone();
+    let builtin = scenario::Scenario {
+        name: from_file.name.clone(),
+        description: from_file.description.clone(),
+        ..Default::default()
+    };
     assert_eq!(
         serde_json::to_value(&from_file).unwrap(),
         serde_json::to_value(&builtin).unwrap()

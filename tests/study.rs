@@ -8,6 +8,7 @@
 //!   its damping adds: at the instant of maximum compression the compression rate is
 //!   zero, so sigma_max >= k delta_max; and for a response near the slab-on-mat
 //!   resonance omega_n the damping adds at most the factor sqrt(1 + (c omega_n / k)^2).
+//!
 //! It also checks that the study's numbers do not depend on the number of threads
 //! (bit-identical study.json cases with --jobs 1 and --jobs 2), and --resume.
 

@@ -68,7 +68,7 @@ impl BandCholesky {
                     s -= l[i * w + (k + b - i)] * l[j * w + (k + b - j)];
                 }
                 if j == i {
-                    if !(s > 0.0) || !s.is_finite() {
+                    if s.is_nan() || s <= 0.0 || !s.is_finite() {
                         return Err(FactorError {
                             what,
                             detail: format!("pivot {s:.3e} at DOF {i}"),

@@ -318,7 +318,7 @@ impl<'a> CoupledModel<'a> {
                 });
             }
         }
-        if !(last_change < tol) {
+        if last_change.is_nan() || last_change >= tol {
             return Err(AnalysisError::StaticNotConverged {
                 iterations,
                 change: last_change,

@@ -9,6 +9,7 @@
 //! - `Series`: deterministic amplitudes sqrt(2 P_k), phases uniform on [0, 2 pi);
 //! - `Ifft`: complex Gaussian coefficients with E|c|^2 = 2 P_k (Rayleigh amplitudes),
 //!   the spectral representation of a Gaussian process;
+//!
 //! where P_k is the integral of S over bin k clipped to the band (`bin_power`).
 //! Random numbers come from ChaCha8 seeded with the scenario's seed, drawn bin by bin
 //! in increasing wavenumber: the same seed gives the same profile on every machine.
