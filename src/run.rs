@@ -287,25 +287,8 @@ pub fn build_profile(sc: &Scenario, base: &Path) -> Result<Profile, RunError> {
         IrregularitySection::Profile { file } => {
             read_profile(&base.join(file), "irregularity.file")?
         }
-        IrregularitySection::Random {
-            spectra,
-            seed,
-            method,
-            sample_spacing_m,
-            taper_m,
-        } => {
-            let b = bands(spectra, base)?;
-            let spec = irregularity::SampleSpec {
-                length_m: sc.track.length_m,
-                dx_m: *sample_spacing_m,
-                seed: *seed,
-                method: match method {
-                    SynthesisMethod::Series => irregularity::Method::Series,
-                    SynthesisMethod::Ifft => irregularity::Method::Ifft,
-                },
-                taper_m: *taper_m,
-            };
-            let s = irregularity::generate(&b, &spec);
+        IrregularitySection::Random { .. } => {
+            let (_, s) = random_sample(sc, base)?.expect("a random irregularity");
             Profile::Sampled {
                 x0_m: 0.0,
                 dx_m: s.dx_m,
@@ -313,6 +296,37 @@ pub fn build_profile(sc: &Scenario, base: &Path) -> Result<Profile, RunError> {
             }
         }
     })
+}
+
+/// The bands and the sample of a scenario's random irregularity over its track (None
+/// for any other irregularity): what a run uses, and what the study plots redraw.
+pub fn random_sample(
+    sc: &Scenario,
+    base: &Path,
+) -> Result<Option<(Vec<Band>, irregularity::Sample)>, RunError> {
+    let IrregularitySection::Random {
+        spectra,
+        seed,
+        method,
+        sample_spacing_m,
+        taper_m,
+    } = &sc.irregularity
+    else {
+        return Ok(None);
+    };
+    let b = bands(spectra, base)?;
+    let spec = irregularity::SampleSpec {
+        length_m: sc.track.length_m,
+        dx_m: *sample_spacing_m,
+        seed: *seed,
+        method: match method {
+            SynthesisMethod::Series => irregularity::Method::Series,
+            SynthesisMethod::Ifft => irregularity::Method::Ifft,
+        },
+        taper_m: *taper_m,
+    };
+    let s = irregularity::generate(&b, &spec);
+    Ok(Some((b, s)))
 }
 
 /// Validate: errors become one `RunError::Invalid` with every line; warnings are returned.

@@ -174,32 +174,14 @@ pub fn draw_all(r: &StudyResult, jobs: &[Job], out: &Path) -> Result<Vec<PathBuf
         .iter()
         .find(|j| j.sample == 0 && super::is_random(&j.scenario))
     {
-        if let crate::scenario::IrregularitySection::Random {
-            spectra,
-            seed,
-            method,
-            sample_spacing_m,
-            taper_m,
-        } = &job.scenario.irregularity
-        {
-            let bands = crate::run::bands(spectra, &job.base)
-                .map_err(|e| StudyError::Invalid(e.to_string()))?;
-            let spec = crate::irregularity::SampleSpec {
-                length_m: job.scenario.track.length_m,
-                dx_m: *sample_spacing_m,
-                seed: *seed,
-                method: match method {
-                    crate::scenario::SynthesisMethod::Series => crate::irregularity::Method::Series,
-                    crate::scenario::SynthesisMethod::Ifft => crate::irregularity::Method::Ifft,
-                },
-                taper_m: *taper_m,
-            };
-            let s = crate::irregularity::generate(&bands, &spec);
-            let mut charts =
-                crate::commands::irregularity::profile_charts(&bands, &s, *sample_spacing_m);
+        let sample = crate::run::random_sample(&job.scenario, &job.base)
+            .map_err(|e| StudyError::Invalid(e.to_string()))?;
+        if let Some((bands, s)) = sample {
+            let mut charts = crate::commands::irregularity::profile_charts(&bands, &s, s.dx_m);
             charts[0].title = format!(
-                "Irregularity of {} (seed {seed}): all bands",
-                r.spec.cases[job.case].name
+                "Irregularity of {} (seed {}): all bands",
+                r.spec.cases[job.case].name,
+                job.seed.unwrap_or_default()
             );
             files.extend(plot::save(&dir.join("irregularity"), &charts, 1100, 280).map_err(perr)?);
         }
