@@ -396,6 +396,68 @@ fn energy_balance_of_undamped_track() {
     );
 }
 
+/// The absorbing buffers are passive: with them as the only damping, the track's
+/// energy never exceeds the work done on it (a conservation law: the difference is the
+/// energy the buffers dissipate, which must be positive and can only grow), and their
+/// damping follows the stated quadratic grading exactly.
+#[test]
+fn absorbing_buffers_only_dissipate() {
+    let sc = trackdyn::scenario::Scenario::default();
+    let mut spec = sc.track_spec();
+    spec.length_m = 60.0;
+    spec.fastener.damping_n_s_per_m = 0.0;
+    spec.foundation.damping_n_s_per_m2 = 0.0;
+    spec.absorbing_ends = Some(AbsorbingEnds {
+        length_m: 15.0,
+        max_damping_n_s_per_m2: 3.0e7,
+    });
+    for z in spec.mat_zones.iter_mut() {
+        z.end_m = 60.0;
+        z.damping_n_s_per_m3 = 0.0;
+    }
+    // Grading: c(x) = c0 + (cmax - c0) s^2, s = (L_b - d) / L_b, d the distance to the
+    // nearer end.
+    assert_eq!(spec.foundation_damping_at(0.0), 3.0e7);
+    assert_eq!(spec.foundation_damping_at(60.0), 3.0e7);
+    assert!((spec.foundation_damping_at(7.5) - 3.0e7 / 4.0).abs() < 1e-6);
+    assert!((spec.foundation_damping_at(52.5) - 3.0e7 / 4.0).abs() < 1e-6);
+    assert_eq!(spec.foundation_damping_at(15.0), 0.0);
+    assert_eq!(spec.foundation_damping_at(30.0), 0.0);
+    let tr = TrackModel::build(&spec).unwrap();
+    let dt = 5e-5;
+    let mut run = MovingLoadRun::new(&tr, dt).unwrap();
+    run.set_initial_loads(&[(20.0, 0.0)]);
+    let mut last_loss = 0.0;
+    for s in 1..=6000 {
+        let t = s as f64 * dt;
+        let p = 1e5 * (t / 0.01).min(1.0);
+        run.step(&[(20.0 + 83.33 * t, p)]);
+        if s % 100 == 0 {
+            let e = run.energy_j();
+            let loss = run.work_j - e;
+            // Round-off about the stiff tunnel is 2e-7 of the energy (the undamped test).
+            assert!(
+                loss >= -1e-6 * e,
+                "step {s}: energy {e:.6e} J exceeds work {:.6e} J",
+                run.work_j
+            );
+            assert!(
+                loss >= last_loss - 1e-6 * e,
+                "step {s}: dissipated energy fell"
+            );
+            last_loss = loss;
+        }
+    }
+    eprintln!(
+        "buffers dissipated {last_loss:.4e} J of {:.4e} J work",
+        run.work_j
+    );
+    assert!(
+        last_loss > 1e-6 * run.energy_j(),
+        "the buffers dissipated nothing: {last_loss:e} J"
+    );
+}
+
 /// The assembled matrices are symmetric; the element-by-element product M x1 + C x2
 /// used in the time loop equals the assembled one; the band Cholesky agrees with
 /// faer's sparse Cholesky.
