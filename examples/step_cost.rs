@@ -1,5 +1,5 @@
-//! Instruction-count companion of benches/step.rs: runs 200 back-substitutions and
-//! 200 coupled steps of the reference scenario, for `valgrind --tool=callgrind`
+//! Instruction-count companion of benches/step.rs: runs 200 back-substitutions, 200
+//! right-hand-side products and 200 coupled steps of the reference scenario, for `valgrind --tool=callgrind`
 //! (repeatable counts on a noisy machine). See docs/performance.md.
 use trackdyn::analysis::{RunConfig, Simulation};
 
@@ -15,6 +15,9 @@ fn main() {
     let mut sim = Simulation::new(&model, cfg, &st).expect("sim");
     for _ in 0..200 {
         sim.bench_back_substitution();
+    }
+    for _ in 0..200 {
+        sim.bench_rhs_product();
     }
     let mut it = 0;
     for _ in 0..200 {

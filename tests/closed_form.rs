@@ -516,6 +516,22 @@ fn matrices_symmetric_and_operators_agree() {
                 r2[i]
             );
         }
+        // The paired sweeps and the row-by-row ones, and the right-hand side streamed into
+        // the forward sweep and formed first: the same numbers, bit for bit (each is a
+        // re-arrangement of the same operations in the same order).
+        let mut r3 = x1.clone();
+        band.solve_rowwise(&mut r3);
+        assert!(r1.iter().zip(&r3).all(|(a, b)| a.to_bits() == b.to_bits()));
+        let p = trackdyn::track::Predictor {
+            m: [1e9, 2e5, 1.0],
+            c: [2e4, 1.0, 0.0],
+        };
+        let a3: Vec<f64> = x1.iter().zip(&x2).map(|(a, b)| a * b).collect();
+        let (mut s1, mut s2) = (vec![0.0; n], vec![0.0; n]);
+        tr.newmark_rhs(&p, &x1, &x2, &a3, &mut s1);
+        band.solve_in_place(&mut s1);
+        tr.newmark_rhs_solve(&p, &x1, &x2, &a3, &band, &mut s2);
+        assert!(s1.iter().zip(&s2).all(|(a, b)| a.to_bits() == b.to_bits()));
     }
 }
 

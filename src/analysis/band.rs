@@ -10,6 +10,7 @@
 //! tests.
 
 use super::linalg::{FactorError, SymPattern};
+use super::pair::{at, F2};
 
 pub struct BandCholesky {
     n: usize,
@@ -22,6 +23,10 @@ pub struct BandCholesky {
     u: Vec<f64>,
     /// 1 / D_i.
     inv_d: Vec<f64>,
+    /// For half-bandwidth 9: the rows of L1 and of L1^T regrouped in pairs that line up
+    /// with pairs of unknowns, 10 values a row (see `pair_rows`).
+    lp: Vec<f64>,
+    up: Vec<f64>,
 }
 
 impl BandCholesky {
@@ -105,7 +110,20 @@ impl BandCholesky {
                 }
             }
         }
-        BandCholesky { n, b, l, u, inv_d }
+        let (lp, up) = if b == 9 {
+            pair_rows(n, &l, &u)
+        } else {
+            (Vec::new(), Vec::new())
+        };
+        BandCholesky {
+            n,
+            b,
+            l,
+            u,
+            inv_d,
+            lp,
+            up,
+        }
     }
 
     pub fn n(&self) -> usize {
@@ -128,73 +146,240 @@ impl BandCholesky {
         }
     }
 
-    /// The sweeps of `solve_general` for a half-bandwidth known at compile time. The
-    /// first B rows, whose band is cut by the matrix edge, take the general form.
-    fn solve_fixed<const B: usize>(&self, r: &mut [f64]) {
+    /// The row-by-row sweeps that the paired ones replace, kept for the benchmark that
+    /// compares them (and the test that they agree bit for bit).
+    #[doc(hidden)]
+    pub fn solve_rowwise(&self, r: &mut [f64]) {
+        if !self.fixed_width_applies::<9>() {
+            return self.solve_in_place(r);
+        }
         let n = self.n;
-        if n <= 2 * B {
+        let mut st = ForwardState::default();
+        self.forward_rows::<9>(&mut r[..n], 0, n, &mut st);
+        self.backward_fixed::<9>(&mut r[..n]);
+    }
+
+    /// Whether `forward_rows::<B>` and `backward_fixed::<B>` apply to this factor.
+    #[inline]
+    pub fn fixed_width_applies<const B: usize>(&self) -> bool {
+        self.b == B && self.n > 2 * B
+    }
+
+    /// A solve whose right-hand side is produced block by block: `push(k, block)` writes
+    /// rows `k*BLOCK .. (k+1)*BLOCK`, in order, and the forward sweep runs over each block
+    /// as soon as it is written, while its inputs are still in registers and the
+    /// first-level cache (docs/performance.md); `finish` does the rest. The result is the
+    /// same, bit for bit, as writing the whole vector and calling `solve_in_place`.
+    pub fn streamed<'r, const BLOCK: usize>(&'r self, r: &'r mut [f64]) -> Streamed<'r, BLOCK> {
+        let n = self.n;
+        Streamed {
+            f: self,
+            fixed9: self.fixed_width_applies::<9>(),
+            r: &mut r[..n],
+            st: ForwardState::default(),
+        }
+    }
+
+    /// The sweeps of `solve_general` for a half-bandwidth known at compile time.
+    fn solve_fixed<const B: usize>(&self, r: &mut [f64]) {
+        if !self.fixed_width_applies::<B>() {
             return self.solve_general(r);
         }
-        let w = B + 1;
-        let l = &self.l[..n * w];
-        let inv_d = &self.inv_d[..n];
-        let r = &mut r[..n];
-        // Forward: L1 z = r. Only the last term of a row depends on the row just solved;
-        // it is kept in a register (`prev`) so the chain from row to row is one multiply
-        // and one subtract. Two partial sums break the add chain of the rest.
-        for i in 0..B {
-            let row = &l[i * w + (B - i)..i * w + B];
-            let s: f64 = row.iter().zip(&r[..i]).map(|(a, b)| a * b).sum();
-            r[i] -= s;
+        let n = self.n;
+        let mut st = ForwardState::default();
+        if B == 9 {
+            self.forward_pairs(&mut r[..n], 0, n, &mut st);
+            self.backward_pairs(&mut r[..n]);
+        } else {
+            self.forward_rows::<B>(&mut r[..n], 0, n, &mut st);
+            self.backward_fixed::<B>(&mut r[..n]);
         }
-        // The two most recent unknowns stay in registers: reloading a value stored one
-        // or two rows earlier, as part of a wide load, would stall on store forwarding.
-        let (mut p2, mut p1) = (r[B - 2], r[B - 1]);
-        for i in B..n {
-            let row: &[f64; B] = l[i * w..i * w + B].try_into().unwrap();
-            let old = &r[i - B..i - 2];
-            let (mut a0, mut a1) = (0.0, 0.0);
-            let mut k = 0;
-            while k + 1 < B - 2 {
-                a0 += row[k] * old[k];
-                a1 += row[k + 1] * old[k + 1];
-                k += 2;
+    }
+
+    /// `forward_rows::<9>` with the row products in packed pairs: rows i (even) and i+1
+    /// are solved together, and the ten most recent unknowns stay in five registers of
+    /// two, so nothing just stored is read back. Every product and sum is the one of
+    /// `forward_rows::<9>`, in the same order: the results are the same bit for bit.
+    /// `i0` must be even.
+    #[inline(always)]
+    fn forward_pairs(&self, r: &mut [f64], i0: usize, i1: usize, st: &mut ForwardState) {
+        debug_assert!(i0 % 2 == 0);
+        let mut i = i0;
+        // Rows before 10 (the band cut by the matrix edge) one at a time.
+        if i < 10 {
+            let e = i1.min(10);
+            self.forward_rows::<9>(r, i, e, st);
+            i = e;
+            if i < i1 {
+                st.win = [
+                    [r[0], r[1]],
+                    [r[2], r[3]],
+                    [r[4], r[5]],
+                    [r[6], r[7]],
+                    [r[8], r[9]],
+                ];
             }
-            if k < B - 2 {
-                a0 += row[k] * old[k];
+        }
+        if i >= i1 {
+            return;
+        }
+        let lp = &self.lp[..self.n * 10];
+        let [mut w5, mut w4, mut w3, mut w2, mut w1] = st.win.map(|p| F2::load(&p));
+        while i + 1 < i1 {
+            let ra = &lp[i * 10..i * 10 + 10];
+            let rb = &lp[i * 10 + 10..i * 10 + 20];
+            // Row i: pairs against (z[i-10], z[i-9]) .. (z[i-4], z[i-3]).
+            let a = w5.mul(at(ra, 0));
+            let a = a.add(w4.mul(at(ra, 2)));
+            let a = a.add(w3.mul(at(ra, 4)));
+            let a = a.add(w2.mul(at(ra, 6)));
+            // Row i+1: pairs against (z[i-8], z[i-7]) .. (z[i-2], z[i-1]).
+            let b = w4.mul(at(rb, 0));
+            let b = b.add(w3.mul(at(rb, 2)));
+            let b = b.add(w2.mul(at(rb, 4)));
+            let b = b.add(w1.mul(at(rb, 6)));
+            let za = ((r[i] - (a.hi() + a.lo())) - ra[8] * w1.lo()) - ra[9] * w1.hi();
+            let zb = ((r[i + 1] - (b.lo() + b.hi())) - rb[8] * w1.hi()) - rb[9] * za;
+            r[i] = za;
+            r[i + 1] = zb;
+            w5 = w4;
+            w4 = w3;
+            w3 = w2;
+            w2 = w1;
+            w1 = F2::new(za, zb);
+            i += 2;
+        }
+        for (k, w) in [w5, w4, w3, w2, w1].into_iter().enumerate() {
+            w.store(&mut st.win[k]);
+        }
+        st.p2 = w1.lo();
+        st.p1 = w1.hi();
+        if i < i1 {
+            // An odd end: the last row alone.
+            self.forward_rows::<9>(r, i, i1, st);
+        }
+    }
+
+    /// `backward_fixed::<9>` with the row products in packed pairs, rows i+1 and i (i
+    /// even) together; the same numbers bit for bit (see `forward_pairs`).
+    #[inline(always)]
+    fn backward_pairs(&self, r: &mut [f64]) {
+        let n = self.n;
+        let inv_d = &self.inv_d[..n];
+        let u = &self.u[..n * 9];
+        let up = &self.up[..n * 10];
+        // Rows from the end down to the first even pair whose window is inside the
+        // matrix (i + 11 <= n - 1) take the row-by-row form.
+        let top = (n - 12) & !1;
+        for i in (top + 2..n).rev() {
+            if i >= n - 9 {
+                let m = n - 1 - i;
+                let row = &u[i * 9..i * 9 + m];
+                let s: f64 = row.iter().zip(&r[i + 1..n]).map(|(a, b)| a * b).sum();
+                r[i] = r[i] * inv_d[i] - s;
+            } else {
+                let row: &[f64; 9] = u[i * 9..i * 9 + 9].try_into().unwrap();
+                let old = &r[i + 3..i + 10];
+                let [a0, a1] = lanes_dot(&row[2..], old);
+                r[i] = ((r[i] * inv_d[i] - (a0 + a1)) - row[1] * r[i + 2]) - row[0] * r[i + 1];
             }
-            let z = ((r[i] - (a0 + a1)) - row[B - 2] * p2) - row[B - 1] * p1;
+        }
+        let (mut q1, mut q2, mut q3, mut q4, mut q5) = (
+            at(r, top + 2),
+            at(r, top + 4),
+            at(r, top + 6),
+            at(r, top + 8),
+            at(r, top + 10),
+        );
+        let mut i = top;
+        loop {
+            let ra = &up[i * 10..i * 10 + 10];
+            let rb = &up[i * 10 + 10..i * 10 + 20];
+            // Row i+1: pairs against (x[i+4], x[i+5]) .. (x[i+10], x[i+11]).
+            let b = q2.mul(at(rb, 0));
+            let b = b.add(q3.mul(at(rb, 2)));
+            let b = b.add(q4.mul(at(rb, 4)));
+            let b = b.add(q5.mul(at(rb, 6)));
+            // Row i: pairs against (x[i+2], x[i+3]) .. (x[i+8], x[i+9]).
+            let a = q1.mul(at(ra, 0));
+            let a = a.add(q2.mul(at(ra, 2)));
+            let a = a.add(q3.mul(at(ra, 4)));
+            let a = a.add(q4.mul(at(ra, 6)));
+            let xb =
+                ((r[i + 1] * inv_d[i + 1] - (b.lo() + b.hi())) - rb[8] * q1.hi()) - rb[9] * q1.lo();
+            let xa = ((r[i] * inv_d[i] - (a.hi() + a.lo())) - ra[8] * q1.lo()) - ra[9] * xb;
+            r[i] = xa;
+            r[i + 1] = xb;
+            q5 = q4;
+            q4 = q3;
+            q3 = q2;
+            q2 = q1;
+            q1 = F2::new(xa, xb);
+            if i == 0 {
+                break;
+            }
+            i -= 2;
+        }
+    }
+
+    /// Forward sweep L1 z = r over rows `i0..i1`, the rows before `i0` already solved
+    /// (with `st` carried from them). The first B rows, whose band is cut by the matrix
+    /// edge, take the general form. Only the last term of a row depends on the row just
+    /// solved; the two most recent unknowns are kept in registers (`st`), so the chain
+    /// from row to row is one multiply and one subtract: reloading a value stored one or
+    /// two rows earlier, as part of a wide load, would stall on store forwarding. The
+    /// rest of the row product runs in two lanes (even and odd columns), which the
+    /// compiler maps to packed SSE2 operations.
+    #[inline(always)]
+    fn forward_rows<const B: usize>(
+        &self,
+        r: &mut [f64],
+        i0: usize,
+        i1: usize,
+        st: &mut ForwardState,
+    ) {
+        let w = B + 1;
+        let l = &self.l;
+        let (mut p2, mut p1) = (st.p2, st.p1);
+        for i in i0..i1 {
+            let z = if i < B {
+                let row = &l[i * w + (B - i)..i * w + B];
+                let s: f64 = row.iter().zip(&r[..i]).map(|(a, b)| a * b).sum();
+                r[i] - s
+            } else {
+                let row: &[f64; B] = l[i * w..i * w + B].try_into().unwrap();
+                let old = &r[i - B..i - 2];
+                let [a0, a1] = lanes_dot(&row[..B - 2], old);
+                ((r[i] - (a0 + a1)) - row[B - 2] * p2) - row[B - 1] * p1
+            };
             r[i] = z;
             p2 = p1;
             p1 = z;
         }
-        // Diagonal: w = D^-1 z.
-        for (ri, di) in r.iter_mut().zip(inv_d) {
-            *ri *= di;
-        }
-        // Backward: L1^T x = w, row-oriented on the stored transpose, the same way.
+        st.p2 = p2;
+        st.p1 = p1;
+    }
+
+    /// Diagonal w = D^-1 z and backward sweep L1^T x = w, row-oriented on the stored
+    /// transpose, the same way as the forward sweep. The diagonal is applied as each row
+    /// is read, off the chain from row to row.
+    #[inline(always)]
+    fn backward_fixed<const B: usize>(&self, r: &mut [f64]) {
+        let n = self.n;
+        let inv_d = &self.inv_d[..n];
         let u = &self.u[..n * B];
         for i in (n - B..n).rev() {
             let m = n - 1 - i;
             let row = &u[i * B..i * B + m];
             let s: f64 = row.iter().zip(&r[i + 1..n]).map(|(a, b)| a * b).sum();
-            r[i] -= s;
+            r[i] = r[i] * inv_d[i] - s;
         }
         let (mut p2, mut p1) = (r[n - B + 1], r[n - B]);
         for i in (0..n - B).rev() {
             let row: &[f64; B] = u[i * B..i * B + B].try_into().unwrap();
             let old = &r[i + 3..i + 1 + B];
-            let (mut a0, mut a1) = (0.0, 0.0);
-            let mut k = 0;
-            while k + 1 < B - 2 {
-                a0 += row[k + 2] * old[k];
-                a1 += row[k + 3] * old[k + 1];
-                k += 2;
-            }
-            if k < B - 2 {
-                a0 += row[k + 2] * old[k];
-            }
-            let x = ((r[i] - (a0 + a1)) - row[1] * p2) - row[0] * p1;
+            let [a0, a1] = lanes_dot(&row[2..], old);
+            let x = ((r[i] * inv_d[i] - (a0 + a1)) - row[1] * p2) - row[0] * p1;
             r[i] = x;
             p2 = p1;
             p1 = x;
@@ -223,6 +408,99 @@ impl BandCholesky {
             }
         }
     }
+}
+
+/// A solve in progress; see `BandCholesky::streamed`.
+pub struct Streamed<'r, const BLOCK: usize> {
+    f: &'r BandCholesky,
+    fixed9: bool,
+    r: &'r mut [f64],
+    st: ForwardState,
+}
+
+impl<const BLOCK: usize> Streamed<'_, BLOCK> {
+    /// Rows `k*BLOCK .. (k+1)*BLOCK` of the right-hand side; blocks come in order.
+    #[inline(always)]
+    pub fn push(&mut self, k: usize, block: &[f64; BLOCK]) {
+        let i0 = k * BLOCK;
+        self.r[i0..i0 + BLOCK].copy_from_slice(block);
+        if self.fixed9 {
+            if BLOCK % 2 == 0 {
+                self.f.forward_pairs(self.r, i0, i0 + BLOCK, &mut self.st);
+            } else {
+                self.f
+                    .forward_rows::<9>(self.r, i0, i0 + BLOCK, &mut self.st);
+            }
+        }
+    }
+
+    /// Complete the solve once every block has been pushed.
+    pub fn finish(self) {
+        if self.fixed9 {
+            self.f.backward_pairs(self.r);
+        } else {
+            self.f.solve_in_place(self.r);
+        }
+    }
+}
+
+/// The two most recently solved unknowns of a forward sweep.
+#[derive(Default)]
+struct ForwardState {
+    p2: f64,
+    p1: f64,
+    /// The ten most recent unknowns in pairs, oldest first (`forward_pairs`).
+    win: [[f64; 2]; 5],
+}
+
+/// The rows of L1 (`l`, width 10) and of L1^T (`u`, width 9) of a half-bandwidth-9
+/// factor regrouped for the paired sweeps, 10 values a row: four coefficient pairs that
+/// line up with pairs of unknowns (even, odd), then the two coefficients of the chain.
+/// With Lj = L1[i][i-j] and Uj = L1[i+j][i]:
+/// - forward, even row:  (0, L9) (L8, L7) (L6, L5) (L4, L3) | L2 L1
+/// - forward, odd row:   (L9, L8) (L7, L6) (L5, L4) (L3, 0) | L2 L1
+/// - backward, even row: (0, U3) (U4, U5) (U6, U7) (U8, U9) | U2 U1
+/// - backward, odd row:  (U3, U4) (U5, U6) (U7, U8) (U9, 0) | U2 U1
+fn pair_rows(n: usize, l: &[f64], u: &[f64]) -> (Vec<f64>, Vec<f64>) {
+    let mut lp = vec![0.0; n * 10];
+    let mut up = vec![0.0; n * 10];
+    for i in 0..n {
+        let lj = |j: usize| if i >= j { l[i * 10 + (9 - j)] } else { 0.0 };
+        let uj = |j: usize| if i + j < n { u[i * 9 + (j - 1)] } else { 0.0 };
+        let f = &mut lp[i * 10..i * 10 + 10];
+        let g = &mut up[i * 10..i * 10 + 10];
+        if i % 2 == 0 {
+            f[..8].copy_from_slice(&[0.0, lj(9), lj(8), lj(7), lj(6), lj(5), lj(4), lj(3)]);
+            g[..8].copy_from_slice(&[0.0, uj(3), uj(4), uj(5), uj(6), uj(7), uj(8), uj(9)]);
+        } else {
+            f[..8].copy_from_slice(&[lj(9), lj(8), lj(7), lj(6), lj(5), lj(4), lj(3), 0.0]);
+            g[..8].copy_from_slice(&[uj(3), uj(4), uj(5), uj(6), uj(7), uj(8), uj(9), 0.0]);
+        }
+        f[8] = lj(2);
+        f[9] = lj(1);
+        g[8] = uj(2);
+        g[9] = uj(1);
+    }
+    (lp, up)
+}
+
+/// Two-lane dot product: lane 0 sums the even terms, lane 1 the odd ones, each in
+/// order. Written on `[f64; 2]` so the compiler emits packed operations; the result is
+/// the same on every machine because the order of every addition is fixed.
+#[inline(always)]
+fn lanes_dot(a: &[f64], b: &[f64]) -> [f64; 2] {
+    let m = a.len().min(b.len());
+    let mut acc = [0.0f64; 2];
+    let mut k = 0;
+    while k + 1 < m {
+        acc[0] += a[k] * b[k];
+        acc[1] += a[k + 1] * b[k + 1];
+        k += 2;
+    }
+    if k < m {
+        acc[0] += a[k] * b[k];
+    }
+    acc
 }
 
 #[cfg(test)]

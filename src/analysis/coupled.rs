@@ -342,13 +342,50 @@ impl<'a> CoupledModel<'a> {
     }
 }
 
+/// A vector whose data starts at a chosen address modulo 4096 bytes. The step streams
+/// u, v and a while it writes r, node by node: if two of them started at nearly the same
+/// address modulo 4 KiB, each load would look to the processor as if it depended on the
+/// store just before it ("4K aliasing") and wait for it. Where the allocator puts them is
+/// a matter of chance (it made one build of the same code 40 % slower in the time loop
+/// than another); staggering them by a quarter of 4 KiB takes chance out of it.
+struct Staggered {
+    data: Vec<f64>,
+    off: usize,
+    n: usize,
+}
+
+impl Staggered {
+    fn new(init: &[f64], quarter: usize) -> Self {
+        let n = init.len();
+        let mut data = vec![0.0; n + 512];
+        let addr = data.as_ptr() as usize;
+        let want = (quarter % 4) * 1024;
+        let off = ((want + 4096 - addr % 4096) % 4096) / std::mem::size_of::<f64>();
+        data[off..off + n].copy_from_slice(init);
+        Staggered { data, off, n }
+    }
+}
+
+impl std::ops::Deref for Staggered {
+    type Target = [f64];
+    fn deref(&self) -> &[f64] {
+        &self.data[self.off..self.off + self.n]
+    }
+}
+
+impl std::ops::DerefMut for Staggered {
+    fn deref_mut(&mut self) -> &mut [f64] {
+        &mut self.data[self.off..self.off + self.n]
+    }
+}
+
 /// All memory the time loop needs, sized before the loop.
 struct Workspace {
     // track
-    u: Vec<f64>,
-    v: Vec<f64>,
-    a: Vec<f64>,
-    r: Vec<f64>,
+    u: Staggered,
+    v: Staggered,
+    a: Staggered,
+    r: Staggered,
     fixed: Vec<bool>,
     cols: Vec<f64>, // nw * 4 * n: columns of K_eff^-1 per wheel
     col_elem: Vec<usize>,
@@ -426,10 +463,10 @@ impl<'a> Simulation<'a> {
             fixed[d] = true;
         }
         let ws = Workspace {
-            u: st.u.clone(),
-            v: vec![0.0; n],
-            a: vec![0.0; n],
-            r: vec![0.0; n],
+            u: Staggered::new(&st.u, 0),
+            v: Staggered::new(&vec![0.0; n], 1),
+            a: Staggered::new(&vec![0.0; n], 2),
+            r: Staggered::new(&vec![0.0; n], 3),
             fixed,
             cols: vec![0.0; nw * 4 * n],
             col_elem: vec![usize::MAX; nw],
@@ -478,12 +515,33 @@ impl<'a> Simulation<'a> {
         self.factor.solve_in_place(&mut self.ws.r);
     }
 
+    /// The same with the row-by-row sweeps (benchmark of the paired ones).
+    #[doc(hidden)]
+    pub fn bench_back_substitution_rowwise(&mut self) {
+        self.factor.solve_rowwise(&mut self.ws.r);
+    }
+
     /// The Newmark right-hand side product M x1 + C x2 alone (benchmark).
     pub fn bench_rhs_product(&mut self) {
         let ws = &mut self.ws;
         self.model
             .track
             .newmark_rhs(&self.nm.predictor(), &ws.u, &ws.v, &ws.a, &mut ws.r);
+    }
+
+    /// The right-hand side and its solve, fused (`fused`) as in the step or one after
+    /// the other (benchmark).
+    #[doc(hidden)]
+    pub fn bench_rhs_solve(&mut self, fused: bool) {
+        let ws = &mut self.ws;
+        let tr = self.model.track;
+        let p = self.nm.predictor();
+        if fused {
+            tr.newmark_rhs_solve(&p, &ws.u, &ws.v, &ws.a, &self.factor, &mut ws.r);
+        } else {
+            tr.newmark_rhs(&p, &ws.u, &ws.v, &ws.a, &mut ws.r);
+            self.factor.solve_in_place(&mut ws.r);
+        }
     }
 
     pub fn half_bandwidth(&self) -> usize {
@@ -576,8 +634,15 @@ impl<'a> Simulation<'a> {
         let ws = &mut self.ws;
         // 2. Track: u0 = K_eff^-1 (M x1 + C x2).
         // Constrained DOFs stay exactly zero in u, v and a, so the predictors vanish there.
-        tr.newmark_rhs(&nm.predictor(), &ws.u, &ws.v, &ws.a, &mut ws.r);
-        self.factor.solve_in_place(&mut ws.r);
+        // The right-hand side is streamed into the forward sweep node by node.
+        tr.newmark_rhs_solve(
+            &nm.predictor(),
+            &ws.u,
+            &ws.v,
+            &ws.a,
+            &self.factor,
+            &mut ws.r,
+        );
         // 3. Vehicles: q0 = Kv_eff^-1 (F_g + M x1 + C x2).
         let veh = &model.consist.vehicle;
         let nvd = veh.ndof();

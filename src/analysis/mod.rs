@@ -4,6 +4,7 @@ pub mod coupled;
 pub mod linalg;
 pub mod moving_load;
 pub mod newmark;
+pub(crate) mod pair;
 pub use coupled::{
     AnalysisError, CoupledModel, Observer, RunConfig, Simulation, StaticState, StepView,
 };

@@ -41,6 +41,7 @@ pub fn vibration_level_db(a_max: f64) -> f64 {
 pub struct Envelope {
     pub rail_displacement: Vec<f64>,
     pub rail_acceleration: Vec<f64>,
+    pub slab_acceleration: Vec<f64>,
     pub slab_moment_max: Vec<f64>,
     pub slab_moment_min: Vec<f64>,
     pub fastener_compression: Vec<f64>,
@@ -113,6 +114,7 @@ impl<'a> MaximaRecorder<'a> {
             envelope: Envelope {
                 rail_displacement: vec![0.0; nn],
                 rail_acceleration: vec![0.0; nn],
+                slab_acceleration: vec![0.0; nn],
                 slab_moment_max: vec![0.0; nn],
                 slab_moment_min: vec![0.0; nn],
                 fastener_compression: vec![0.0; nn],
@@ -312,7 +314,9 @@ impl Observer for MaximaRecorder<'_> {
             let ar = a[b + RAIL].abs();
             up(&mut self.m[RA], ar);
             up(&mut env.rail_acceleration[i], ar);
-            up(&mut self.m[SA], a[b + SLAB].abs());
+            let asl = a[b + SLAB].abs();
+            up(&mut self.m[SA], asl);
+            up(&mut env.slab_acceleration[i], asl);
             let at = a[b + TUNNEL].abs();
             up(&mut self.m[TA], at);
             up(&mut env.tunnel_acceleration[i], at);

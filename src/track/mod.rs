@@ -32,6 +32,59 @@ pub struct Predictor {
     pub c: [f64; 3],
 }
 
+use crate::analysis::pair::{at, F2};
+
+/// Where the mass–damping product reads the two vectors it multiplies, node by node.
+pub(crate) trait NodeInput {
+    /// (x1, x2) at node i as (w, theta) pairs of the rail, slab and tunnel: x1
+    /// multiplies M, x2 multiplies C.
+    fn predictors(&self, i: usize) -> ([F2; 3], [F2; 3]);
+}
+
+/// x1 and x2 given as vectors.
+struct GivenInput<'a> {
+    x1: &'a [f64],
+    x2: &'a [f64],
+}
+
+impl NodeInput for GivenInput<'_> {
+    #[inline(always)]
+    fn predictors(&self, i: usize) -> ([F2; 3], [F2; 3]) {
+        let o = i * DOF_PER_NODE;
+        let p = |x: &[f64]| [at(x, o + RAIL), at(x, o + SLAB), at(x, o + TUNNEL)];
+        (p(self.x1), p(self.x2))
+    }
+}
+
+/// The Newmark predictors x1 = p.m . (u, v, a) and x2 = p.c . (u, v, a), formed as
+/// each node is read.
+struct NewmarkInput<'a> {
+    p: &'a Predictor,
+    u: &'a [f64],
+    v: &'a [f64],
+    a: &'a [f64],
+}
+
+impl NodeInput for NewmarkInput<'_> {
+    #[inline(always)]
+    fn predictors(&self, i: usize) -> ([F2; 3], [F2; 3]) {
+        let o = i * DOF_PER_NODE;
+        let (m, c) = (self.p.m.map(F2::splat), self.p.c.map(F2::splat));
+        let mut x1 = [F2::splat(0.0); 3];
+        let mut x2 = [F2::splat(0.0); 3];
+        for (k, off) in [RAIL, SLAB, TUNNEL].into_iter().enumerate() {
+            let (u, v, a) = (
+                at(self.u, o + off),
+                at(self.v, o + off),
+                at(self.a, o + off),
+            );
+            x1[k] = m[0].mul(u).add(m[1].mul(v)).add(m[2].mul(a));
+            x2[k] = c[0].mul(u).add(c[1].mul(v)).add(c[2].mul(a));
+        }
+        (x1, x2)
+    }
+}
+
 /// Bending stiffness and mass per length of one beam.
 #[derive(Clone, Copy, Debug)]
 pub struct BeamSection {
@@ -470,132 +523,154 @@ impl TrackModel {
     /// matrices, without reading the assembled matrices: the Newmark right-hand side.
     /// Equal to the assembled product (tested); about three times fewer operations.
     pub fn apply_mass_damping(&self, x1: &[f64], x2: &[f64], y: &mut [f64]) {
-        let d = DOF_PER_NODE;
-        self.mass_damping_kernel(
-            |i| {
-                let a: [f64; 6] = x1[i * d..i * d + 6].try_into().unwrap();
-                let b: [f64; 6] = x2[i * d..i * d + 6].try_into().unwrap();
-                (a, b)
-            },
-            y,
-        );
+        self.mass_damping_kernel(&GivenInput { x1, x2 }, y);
     }
 
     /// The Newmark right-hand side M x1 + C x2 with the predictors x1 = p.m . (u, v, a)
     /// and x2 = p.c . (u, v, a) formed on the fly: one streaming pass over the nodes, no
     /// intermediate vectors (docs/performance.md).
     pub fn newmark_rhs(&self, p: &Predictor, u: &[f64], v: &[f64], a: &[f64], y: &mut [f64]) {
-        let d = DOF_PER_NODE;
-        self.mass_damping_kernel(
-            |i| {
-                let uu: &[f64; 6] = u[i * d..i * d + 6].try_into().unwrap();
-                let vv: &[f64; 6] = v[i * d..i * d + 6].try_into().unwrap();
-                let aa: &[f64; 6] = a[i * d..i * d + 6].try_into().unwrap();
-                let mut x1 = [0.0; 6];
-                let mut x2 = [0.0; 6];
-                for k in 0..6 {
-                    x1[k] = p.m[0] * uu[k] + p.m[1] * vv[k] + p.m[2] * aa[k];
-                    x2[k] = p.c[0] * uu[k] + p.c[1] * vv[k] + p.c[2] * aa[k];
-                }
-                (x1, x2)
-            },
-            y,
-        );
+        self.mass_damping_kernel(&NewmarkInput { p, u, v, a }, y);
     }
 
     /// y = M x1 + C x2, element by element from the uniform-mesh element matrices.
-    /// `x(i)` gives (x1, x2) at the six DOFs of node i. Every element matrix of M and of
-    /// the distributed C is a multiple of the unit consistent matrix N0, so per node the
-    /// multipliers are combined first and each element costs three 4x4 products.
     #[inline(always)]
-    fn mass_damping_kernel<F: Fn(usize) -> ([f64; 6], [f64; 6])>(&self, x: F, y: &mut [f64]) {
+    fn mass_damping_kernel<X: NodeInput>(&self, x: &X, y: &mut [f64]) {
+        let d = DOF_PER_NODE;
+        let y = &mut y[..self.n_nodes * d];
+        self.mass_damping_stream(x, |i, out| y[i * d..i * d + d].copy_from_slice(out));
+    }
+
+    /// The product M x1 + C x2 streamed node by node: `sink(i, y_i)` receives the six
+    /// finished entries of node i, nodes in increasing order. Every element matrix of M
+    /// and of the distributed C is a multiple of the unit consistent matrix N0, so per
+    /// node the multipliers are combined first and each element costs three 4x4
+    /// products. The fastener damping and the constrained DOFs are applied to a node
+    /// before it is handed on.
+    ///
+    /// The arithmetic runs on (w, theta) pairs, the two DOFs of one beam at one node,
+    /// which the compiler maps to packed SSE2 operations; each lane does the operations
+    /// of the scalar formula in the same order, so the numbers do not depend on it.
+    #[inline(always)]
+    pub(crate) fn mass_damping_stream<X, S>(&self, x: &X, mut sink: S)
+    where
+        X: NodeInput,
+        S: FnMut(usize, &[f64; 6]),
+    {
         let h = self.h;
         let ne = self.n_nodes - 1;
         let d = DOF_PER_NODE;
         let s = &self.spec;
         let n0 = beam::consistent(1.0, h);
+        // Columns of N0 split in two pairs of rows: top[c] = (N0[0][c], N0[1][c]) gives
+        // the first two rows of a product, bot[c] = (N0[2][c], N0[3][c]) the last two.
+        let top: [F2; 4] = std::array::from_fn(|c| F2::new(n0[0][c], n0[1][c]));
+        let bot: [F2; 4] = std::array::from_fn(|c| F2::new(n0[2][c], n0[3][c]));
         let cfs = if s.fastener.model == FastenerModel::Smeared {
             s.fastener.damping_n_s_per_m / s.fastener.spacing_m
         } else {
             0.0
         };
-        let (mr, ms, mt) = (s.rail.mass_per_m, s.slab.mass_per_m, s.tunnel.mass_per_m);
-        let y = &mut y[..self.n_nodes * d];
-        // Per node and rotational/translational DOF k: rail, slab and tunnel multipliers
-        // without the mat term, and the slab-minus-tunnel velocity the mat damps.
-        let node = |i: usize| -> [[f64; 2]; 5] {
-            let (x1, x2) = x(i);
-            let mut q = [[0.0; 2]; 5];
-            for k in 0..2 {
-                let (r1, r2) = (x1[RAIL + k], x2[RAIL + k]);
-                let (s1, s2) = (x1[SLAB + k], x2[SLAB + k]);
-                let (t1, t2) = (x1[TUNNEL + k], x2[TUNNEL + k]);
-                let drs = r2 - s2;
-                q[0][k] = mr * r1 + cfs * drs;
-                q[1][k] = ms * s1 - cfs * drs;
-                q[2][k] = mt * t1;
-                q[3][k] = s2 - t2;
-                q[4][k] = t2;
-            }
-            q
-        };
-        #[inline(always)]
-        fn mul(n0: &[[f64; 4]; 4], v: [f64; 4]) -> [f64; 4] {
-            let mut o = [0.0; 4];
-            for a in 0..4 {
-                o[a] = n0[a][0] * v[0] + n0[a][1] * v[1] + n0[a][2] * v[2] + n0[a][3] * v[3];
-            }
-            o
-        }
-        let mut prev = node(0);
-        // Contributions of element e-1 to node e: rail, slab, tunnel (two DOFs each).
-        let mut carry = [0.0f64; 6];
-        for e in 0..ne {
-            let next = node(e + 1);
-            let ce = self.element_mat_damping[e];
-            let cf = self.element_foundation_damping[e];
-            let vr = [prev[0][0], prev[0][1], next[0][0], next[0][1]];
-            let vs = [
-                prev[1][0] + ce * prev[3][0],
-                prev[1][1] + ce * prev[3][1],
-                next[1][0] + ce * next[3][0],
-                next[1][1] + ce * next[3][1],
-            ];
-            let vt = [
-                prev[2][0] - ce * prev[3][0] + cf * prev[4][0],
-                prev[2][1] - ce * prev[3][1] + cf * prev[4][1],
-                next[2][0] - ce * next[3][0] + cf * next[4][0],
-                next[2][1] - ce * next[3][1] + cf * next[4][1],
-            ];
-            let (yr, ys, yt) = (mul(&n0, vr), mul(&n0, vs), mul(&n0, vt));
-            let out: &mut [f64; 6] = (&mut y[e * d..e * d + 6]).try_into().unwrap();
-            out[RAIL] = carry[0] + yr[0];
-            out[RAIL + 1] = carry[1] + yr[1];
-            out[SLAB] = carry[2] + ys[0];
-            out[SLAB + 1] = carry[3] + ys[1];
-            out[TUNNEL] = carry[4] + yt[0];
-            out[TUNNEL + 1] = carry[5] + yt[1];
-            carry = [yr[2], yr[3], ys[2], ys[3], yt[2], yt[3]];
-            prev = next;
-        }
-        let last = ne * d;
-        y[last + RAIL] = carry[0];
-        y[last + RAIL + 1] = carry[1];
-        y[last + SLAB] = carry[2];
-        y[last + SLAB + 1] = carry[3];
-        y[last + TUNNEL] = carry[4];
-        y[last + TUNNEL + 1] = carry[5];
         let cd = s.fastener.damping_n_s_per_m;
-        for &i in &self.fastener_nodes {
-            let (r, sl) = (i * d + RAIL, i * d + SLAB);
-            let x2 = x(i).1;
-            let f = cd * (x2[RAIL] - x2[SLAB]);
-            y[r] += f;
-            y[sl] -= f;
+        let (mr, ms, mt) = (
+            F2::splat(s.rail.mass_per_m),
+            F2::splat(s.slab.mass_per_m),
+            F2::splat(s.tunnel.mass_per_m),
+        );
+        let cfs = F2::splat(cfs);
+        // Per node, as (w, theta) pairs: the rail, slab and tunnel multipliers without the
+        // mat term, the slab-minus-tunnel velocity the mat damps, the tunnel velocity the
+        // foundation damps; and the rail-minus-slab velocity of w for the fastener.
+        let node = |i: usize| -> ([F2; 5], f64) {
+            let ([r1, s1, t1], [r2, s2, t2]) = x.predictors(i);
+            let drs = r2.sub(s2);
+            let q = [
+                mr.mul(r1).add(cfs.mul(drs)),
+                ms.mul(s1).sub(cfs.mul(drs)),
+                mt.mul(t1),
+                s2.sub(t2),
+                t2,
+            ];
+            (q, drs.lo())
+        };
+        // N0 [p; n] for the (w, theta) pairs p and n of an element's two nodes, as the
+        // pairs of its first and last two rows; each row summed in column order.
+        #[inline(always)]
+        fn mul(top: &[F2; 4], bot: &[F2; 4], p: F2, n: F2) -> (F2, F2) {
+            let (p0, p1, n0, n1) = (p.dup_lo(), p.dup_hi(), n.dup_lo(), n.dup_hi());
+            let rows = |c: &[F2; 4]| {
+                p0.mul(c[0])
+                    .add(p1.mul(c[1]))
+                    .add(n0.mul(c[2]))
+                    .add(n1.mul(c[3]))
+            };
+            (rows(top), rows(bot))
         }
-        for &c in &self.constrained {
-            y[c] = 0.0;
+        // Discrete fastener dampers and constrained DOFs, both sorted: cursors.
+        let fast = &self.fastener_nodes;
+        let cons = &self.constrained;
+        let (mut fi, mut ci) = (0usize, 0usize);
+        let (mut prev, mut prev_drs) = node(0);
+        // Contributions of element e-1 to node e: rail, slab, tunnel pairs.
+        let mut carry = [F2::splat(0.0); 3];
+        for e in 0..=ne {
+            let drs_e = prev_drs;
+            let out = if e < ne {
+                let (next, next_drs) = node(e + 1);
+                let ce = F2::splat(self.element_mat_damping[e]);
+                let cf = F2::splat(self.element_foundation_damping[e]);
+                let [pr, ps, pt, pst, ptv] = prev;
+                let [nr, ns, nt, nst, ntv] = next;
+                let vs = (ps.add(ce.mul(pst)), ns.add(ce.mul(nst)));
+                let vt = (
+                    pt.sub(ce.mul(pst)).add(cf.mul(ptv)),
+                    nt.sub(ce.mul(nst)).add(cf.mul(ntv)),
+                );
+                let yr = mul(&top, &bot, pr, nr);
+                let ys = mul(&top, &bot, vs.0, vs.1);
+                let yt = mul(&top, &bot, vt.0, vt.1);
+                let o = [carry[0].add(yr.0), carry[1].add(ys.0), carry[2].add(yt.0)];
+                carry = [yr.1, ys.1, yt.1];
+                prev = next;
+                prev_drs = next_drs;
+                o
+            } else {
+                carry
+            };
+            let mut flat = [0.0f64; 6];
+            for (k, o) in out.into_iter().enumerate() {
+                o.store((&mut flat[2 * k..2 * k + 2]).try_into().unwrap());
+            }
+            while fi < fast.len() && fast[fi] == e {
+                let f = cd * drs_e;
+                flat[RAIL] += f;
+                flat[SLAB] -= f;
+                fi += 1;
+            }
+            while ci < cons.len() && cons[ci] / d == e {
+                flat[cons[ci] % d] = 0.0;
+                ci += 1;
+            }
+            sink(e, &flat);
         }
+        debug_assert!(fi == fast.len() && ci == cons.len());
+    }
+
+    /// Solve `K_eff y = M x1 + C x2` for the Newmark predictors of (u, v, a), with the
+    /// right-hand side streamed into the forward sweep of `factor` node by node: the same
+    /// numbers as `newmark_rhs` followed by `factor.solve_in_place`, in one pass less.
+    pub fn newmark_rhs_solve(
+        &self,
+        p: &Predictor,
+        u: &[f64],
+        v: &[f64],
+        a: &[f64],
+        factor: &crate::analysis::band::BandCholesky,
+        y: &mut [f64],
+    ) {
+        let mut sol = factor.streamed::<DOF_PER_NODE>(y);
+        self.mass_damping_stream(&NewmarkInput { p, u, v, a }, |i, out| sol.push(i, out));
+        sol.finish();
     }
 }
 
