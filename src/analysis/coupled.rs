@@ -346,8 +346,9 @@ impl<'a> CoupledModel<'a> {
 /// u, v and a while it writes r, node by node: if two of them started at nearly the same
 /// address modulo 4 KiB, each load would look to the processor as if it depended on the
 /// store just before it ("4K aliasing") and wait for it. Where the allocator puts them is
-/// a matter of chance (it made one build of the same code 40 % slower in the time loop
-/// than another); staggering them by a quarter of 4 KiB takes chance out of it.
+/// a matter of chance (in one build it made the run 8 % slower while the benchmark, with
+/// another layout, was faster); staggering them by a quarter of 4 KiB takes chance out
+/// of it (docs/performance.md).
 struct Staggered {
     data: Vec<f64>,
     off: usize,
@@ -355,6 +356,7 @@ struct Staggered {
 }
 
 impl Staggered {
+    /// `init` placed `quarter` quarters of 4 KiB from a 4 KiB boundary.
     fn new(init: &[f64], quarter: usize) -> Self {
         let n = init.len();
         let mut data = vec![0.0; n + 512];
@@ -363,6 +365,10 @@ impl Staggered {
         let off = ((want + 4096 - addr % 4096) % 4096) / std::mem::size_of::<f64>();
         data[off..off + n].copy_from_slice(init);
         Staggered { data, off, n }
+    }
+
+    fn zeros(n: usize, quarter: usize) -> Self {
+        Self::new(&vec![0.0; n], quarter)
     }
 }
 
@@ -464,9 +470,9 @@ impl<'a> Simulation<'a> {
         }
         let ws = Workspace {
             u: Staggered::new(&st.u, 0),
-            v: Staggered::new(&vec![0.0; n], 1),
-            a: Staggered::new(&vec![0.0; n], 2),
-            r: Staggered::new(&vec![0.0; n], 3),
+            v: Staggered::zeros(n, 1),
+            a: Staggered::zeros(n, 2),
+            r: Staggered::zeros(n, 3),
             fixed,
             cols: vec![0.0; nw * 4 * n],
             col_elem: vec![usize::MAX; nw],

@@ -2,7 +2,7 @@
 //! shared nodes, discrete fasteners between rail and slab, a zoned continuous mat
 //! between slab and tunnel, and a Winkler foundation under the tunnel.
 //!
-//! DOF layout (node-interleaved, so the matrices are banded with half-bandwidth 11):
+//! DOF layout (node-interleaved, so the matrices are banded with half-bandwidth 9):
 //! node i carries `[rail w, rail theta, slab w, slab theta, tunnel w, tunnel theta]` at
 //! `6 i + 0 .. 6 i + 5`. Displacements are positive downward, theta = dw/dx.
 //!
