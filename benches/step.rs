@@ -29,6 +29,11 @@ fn bench(c: &mut Criterion) {
         b.iter(|| sim.bench_back_substitution())
     });
     g.bench_function("rhs_product_m_c", |b| b.iter(|| sim.bench_rhs_product()));
+    // The right-hand side streamed into the forward sweep, then the backward sweep:
+    // what the step does in place of the two above.
+    g.bench_function("rhs_and_solve_fused", |b| {
+        b.iter(|| sim.bench_rhs_solve(true))
+    });
     // Steps advance the train; a few thousand steps stay well within the track.
     g.bench_function("coupled_step", |b| b.iter(|| sim.step().expect("step")));
     g.finish();
