@@ -2,41 +2,29 @@
 //! effective matrix, on the default reference scenario (paper case 3), measured in the
 //! same benchmark. Run: `cargo bench --bench step`.
 
-use std::sync::atomic::AtomicBool;
-
 use criterion::{criterion_group, criterion_main, Criterion};
-use trackdyn::analysis::{RunConfig, Simulation};
-use trackdyn::scenario;
 
 fn bench(c: &mut Criterion) {
-    let (sc, base) = scenario::load(None, &[]).expect("default scenario");
-    let prep = trackdyn::run::Prepared::new(&sc, &base).expect("models");
-    let model = prep.model(&sc);
-    let cfg = RunConfig {
-        steps: usize::MAX,
-        ..trackdyn::run::Prepared::config(&sc)
-    };
-    let st = model.static_state(cfg.static_tolerance).expect("static");
-    let mut sim = Simulation::new(&model, cfg, &st).expect("sim");
-    eprintln!(
-        "DOF {}, half-bandwidth {}",
-        sim.ndof(),
-        sim.half_bandwidth()
-    );
-    let _ = AtomicBool::new(false);
-    let mut g = c.benchmark_group("paper-case3");
-    g.bench_function("back_substitution", |b| {
-        b.iter(|| sim.bench_back_substitution())
+    trackdyn::run::with_reference_simulation(|sim| {
+        eprintln!(
+            "DOF {}, half-bandwidth {}",
+            sim.ndof(),
+            sim.half_bandwidth()
+        );
+        let mut g = c.benchmark_group("paper-case3");
+        g.bench_function("back_substitution", |b| {
+            b.iter(|| sim.bench_back_substitution())
+        });
+        g.bench_function("rhs_product_m_c", |b| b.iter(|| sim.bench_rhs_product()));
+        // The right-hand side streamed into the forward sweep, then the backward sweep:
+        // what the step does in place of the two above.
+        g.bench_function("rhs_and_solve_fused", |b| {
+            b.iter(|| sim.bench_rhs_solve(true))
+        });
+        // Steps advance the train; a few thousand steps stay well within the track.
+        g.bench_function("coupled_step", |b| b.iter(|| sim.step().expect("step")));
+        g.finish();
     });
-    g.bench_function("rhs_product_m_c", |b| b.iter(|| sim.bench_rhs_product()));
-    // The right-hand side streamed into the forward sweep, then the backward sweep:
-    // what the step does in place of the two above.
-    g.bench_function("rhs_and_solve_fused", |b| {
-        b.iter(|| sim.bench_rhs_solve(true))
-    });
-    // Steps advance the train; a few thousand steps stay well within the track.
-    g.bench_function("coupled_step", |b| b.iter(|| sim.step().expect("step")));
-    g.finish();
 }
 
 criterion_group! {

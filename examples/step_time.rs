@@ -3,7 +3,6 @@
 //! one coupled step (the minimum filters out the interference of other jobs).
 //! `cargo run --release --example step_time`. See docs/performance.md.
 use std::time::Instant;
-use trackdyn::analysis::{RunConfig, Simulation};
 
 fn min_time(mut f: impl FnMut()) -> f64 {
     let mut best = f64::INFINITY;
@@ -18,53 +17,46 @@ fn min_time(mut f: impl FnMut()) -> f64 {
 }
 
 fn main() {
-    let (sc, base) = trackdyn::scenario::load(None, &[]).expect("default scenario");
-    let prep = trackdyn::run::Prepared::new(&sc, &base).expect("models");
-    let model = prep.model(&sc);
-    let cfg = RunConfig {
-        steps: usize::MAX,
-        ..trackdyn::run::Prepared::config(&sc)
-    };
-    let st = model.static_state(cfg.static_tolerance).expect("static");
-    let mut sim = Simulation::new(&model, cfg, &st).expect("sim");
-    // The paired and the row-by-row sweeps, interleaved batch by batch.
-    let (mut bp, mut br) = (f64::INFINITY, f64::INFINITY);
-    for _ in 0..20 {
-        bp = bp.min(min_time(|| sim.bench_back_substitution()));
-        br = br.min(min_time(|| sim.bench_back_substitution_rowwise()));
-    }
-    println!(
-        "back-substitution: paired sweeps {:.1} us, row by row {:.1} us",
-        bp * 1e6,
-        br * 1e6
-    );
-    let bs = bp;
-    let (mut ff, mut fs) = (f64::INFINITY, f64::INFINITY);
-    for _ in 0..20 {
-        ff = ff.min(min_time(|| sim.bench_rhs_solve(true)));
-        fs = fs.min(min_time(|| sim.bench_rhs_solve(false)));
-    }
-    println!(
-        "right-hand side and solve: fused {:.1} us, one after the other {:.1} us",
-        ff * 1e6,
-        fs * 1e6
-    );
-    let rhs = min_time(|| sim.bench_rhs_product());
-    let step = min_time(|| {
-        sim.step().expect("step");
-    });
-    let t = Instant::now();
-    let extra = 20000;
-    for _ in 0..extra {
-        sim.step().expect("step");
-    }
-    let long = t.elapsed().as_secs_f64() / extra as f64;
-    println!("{} steps in a row: {:.1} us a step", extra, long * 1e6);
-    println!(
+    trackdyn::run::with_reference_simulation(|sim| {
+        // The paired and the row-by-row sweeps, interleaved batch by batch.
+        let (mut bp, mut br) = (f64::INFINITY, f64::INFINITY);
+        for _ in 0..20 {
+            bp = bp.min(min_time(|| sim.bench_back_substitution()));
+            br = br.min(min_time(|| sim.bench_back_substitution_rowwise()));
+        }
+        println!(
+            "back-substitution: paired sweeps {:.1} us, row by row {:.1} us",
+            bp * 1e6,
+            br * 1e6
+        );
+        let bs = bp;
+        let (mut ff, mut fs) = (f64::INFINITY, f64::INFINITY);
+        for _ in 0..20 {
+            ff = ff.min(min_time(|| sim.bench_rhs_solve(true)));
+            fs = fs.min(min_time(|| sim.bench_rhs_solve(false)));
+        }
+        println!(
+            "right-hand side and solve: fused {:.1} us, one after the other {:.1} us",
+            ff * 1e6,
+            fs * 1e6
+        );
+        let rhs = min_time(|| sim.bench_rhs_product());
+        let step = min_time(|| {
+            sim.step().expect("step");
+        });
+        let t = Instant::now();
+        let extra = 20000;
+        for _ in 0..extra {
+            sim.step().expect("step");
+        }
+        let long = t.elapsed().as_secs_f64() / extra as f64;
+        println!("{} steps in a row: {:.1} us a step", extra, long * 1e6);
+        println!(
         "back-substitution {:.1} us, rhs {:.1} us, step {:.1} us, step / back-substitution {:.2}",
         bs * 1e6,
         rhs * 1e6,
         step * 1e6,
         step / bs
     );
+    });
 }

@@ -507,3 +507,20 @@ pub fn execute(
         warnings,
     })
 }
+
+/// The default reference scenario as a running simulation with no step limit, handed to
+/// `f`: the common set-up of the step benchmark and the cost examples. Panics on
+/// failure (benchmark use only).
+#[doc(hidden)]
+pub fn with_reference_simulation<R>(f: impl FnOnce(&mut Simulation<'_>) -> R) -> R {
+    let (sc, base) = crate::scenario::load(None, &[]).expect("default scenario");
+    let prep = Prepared::new(&sc, &base).expect("models");
+    let model = prep.model(&sc);
+    let cfg = RunConfig {
+        steps: usize::MAX,
+        ..Prepared::config(&sc)
+    };
+    let st = model.static_state(cfg.static_tolerance).expect("static");
+    let mut sim = Simulation::new(&model, cfg, &st).expect("sim");
+    f(&mut sim)
+}
