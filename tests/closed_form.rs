@@ -644,3 +644,43 @@ fn semi_infinite_tunnel_ends() {
     let (w_inf, _) = hetenyi(p, spec.foundation.stiffness_n_per_m2, spec.tunnel.ei, 0.0);
     assert!(r[trf.dof(32, TUNNEL)] > 1.5 * w_inf);
 }
+
+/// The track's Newmark update, done in two parts (in the backward sweep for the
+/// response to the known loads, then on the DOFs the contact forces reach), satisfies
+/// Newmark's relations between consecutive steps at every DOF:
+/// a1 = a0 (u1 - u0) - a2 v0 - a3 a0_old and v1 = v0 + dt ((1 - gamma) a0_old + gamma a1).
+/// 400 steps of the reference run cross rail elements, so the cached columns change
+/// (truncated column solves) inside the window checked. Tolerance: 1e-9 of the largest
+/// acceleration (or velocity); rounding of a0 (u1 - u0) is about 1e-16 of a0 |u|, some
+/// 1e-9 m/s^2 here, and a forgotten contact part would be of the order of the
+/// acceleration itself.
+#[test]
+fn newmark_relations_hold_across_coupled_steps() {
+    trackdyn::run::with_reference_simulation(|sim| {
+        let dt = {
+            sim.step().unwrap();
+            sim.time_s()
+        };
+        let nm = trackdyn::analysis::newmark::Newmark::average_acceleration(dt);
+        let (mut worst_a, mut worst_v) = (0.0f64, 0.0f64);
+        for _ in 0..400 {
+            let (u0, v0, a0) = {
+                let s = sim.view(0);
+                (s.u.to_vec(), s.v.to_vec(), s.a.to_vec())
+            };
+            sim.step().unwrap();
+            let s = sim.view(0);
+            let amax = s.a.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            let vmax = s.v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            for i in 0..u0.len() {
+                let a1 = nm.a0 * (s.u[i] - u0[i]) - nm.a2 * v0[i] - nm.a3 * a0[i];
+                let v1 = v0[i] + dt * ((1.0 - nm.gamma) * a0[i] + nm.gamma * s.a[i]);
+                worst_a = worst_a.max((a1 - s.a[i]).abs() / amax);
+                worst_v = worst_v.max((v1 - s.v[i]).abs() / vmax);
+            }
+        }
+        assert!(worst_a < 1e-9, "acceleration relation off by {worst_a:e}");
+        assert!(worst_v < 1e-9, "velocity relation off by {worst_v:e}");
+        eprintln!("Newmark relations: acceleration {worst_a:e}, velocity {worst_v:e}");
+    });
+}

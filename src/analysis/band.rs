@@ -146,6 +146,60 @@ impl BandCholesky {
         }
     }
 
+    /// Column `k` of A^-1, for a band matrix whose inverse decays away from the diagonal
+    /// (the effective matrix of a time step, mass-dominated): `col` must be zero on
+    /// entry. The forward sweep starts at row k (the rows before it stay exactly zero)
+    /// and stops once `b` consecutive entries are below `tol` times its largest; the
+    /// backward sweep stops the same way left of k. What is left out is of order `tol`
+    /// of the column's peak (tested against the full solve). Returns the rows written,
+    /// `lo..hi`.
+    pub fn solve_unit_column(&self, k: usize, col: &mut [f64], tol: f64) -> (usize, usize) {
+        let (n, b) = (self.n, self.b);
+        let w = b + 1;
+        let (l, u, inv_d) = (&self.l, &self.u, &self.inv_d);
+        let col = &mut col[..n];
+        debug_assert!(col.iter().all(|x| *x == 0.0));
+        // Forward: z = L1^-1 e_k, z_k = 1.
+        col[k] = 1.0;
+        let mut peak = 1.0f64;
+        let mut quiet = 0;
+        let mut hi = k + 1;
+        while hi < n && quiet < b {
+            let i = hi;
+            let j0 = i.saturating_sub(b).max(k);
+            let row = &l[i * w + (j0 + b - i)..i * w + b];
+            let s: f64 = row.iter().zip(&col[j0..i]).map(|(a, z)| a * z).sum();
+            let z = -s;
+            col[i] = z;
+            peak = peak.max(z.abs());
+            quiet = if z.abs() < tol * peak { quiet + 1 } else { 0 };
+            hi += 1;
+        }
+        for (x, d) in col[k..hi].iter_mut().zip(&inv_d[k..hi]) {
+            *x *= d;
+        }
+        // Backward: x = L1^-T w on rows hi-1 down to lo, entries from hi on taken as zero.
+        let mut peak = 0.0f64;
+        let mut quiet = 0;
+        let mut lo = hi;
+        while lo > 0 && (lo > k || quiet < b) {
+            let i = lo - 1;
+            let m = b.min(hi - 1 - i);
+            let row = &u[i * b..i * b + m];
+            let s: f64 = row
+                .iter()
+                .zip(&col[i + 1..i + 1 + m])
+                .map(|(a, x)| a * x)
+                .sum();
+            let x = col[i] - s;
+            col[i] = x;
+            peak = peak.max(x.abs());
+            quiet = if x.abs() < tol * peak { quiet + 1 } else { 0 };
+            lo -= 1;
+        }
+        (lo, hi)
+    }
+
     /// The row-by-row sweeps that the paired ones replace, kept for the benchmark that
     /// compares them (and the test that they agree bit for bit).
     #[doc(hidden)]
@@ -189,7 +243,7 @@ impl BandCholesky {
         let mut st = ForwardState::default();
         if B == 9 {
             self.forward_pairs(&mut r[..n], 0, n, &mut st);
-            self.backward_pairs(&mut r[..n]);
+            self.backward_pairs(&mut r[..n], &mut ());
         } else {
             self.forward_rows::<B>(&mut r[..n], 0, n, &mut st);
             self.backward_fixed::<B>(&mut r[..n]);
@@ -203,7 +257,7 @@ impl BandCholesky {
     /// `i0` must be even.
     #[inline(always)]
     fn forward_pairs(&self, r: &mut [f64], i0: usize, i1: usize, st: &mut ForwardState) {
-        debug_assert!(i0 % 2 == 0);
+        debug_assert!(i0.is_multiple_of(2));
         let mut i = i0;
         // Rows before 10 (the band cut by the matrix edge) one at a time.
         if i < 10 {
@@ -263,7 +317,7 @@ impl BandCholesky {
     /// `backward_fixed::<9>` with the row products in packed pairs, rows i+1 and i (i
     /// even) together; the same numbers bit for bit (see `forward_pairs`).
     #[inline(always)]
-    fn backward_pairs(&self, r: &mut [f64]) {
+    fn backward_pairs<S: SolvedRows>(&self, r: &mut [f64], sink: &mut S) {
         let n = self.n;
         let inv_d = &self.inv_d[..n];
         let u = &self.u[..n * 9];
@@ -283,6 +337,7 @@ impl BandCholesky {
                 let [a0, a1] = lanes_dot(&row[2..], old);
                 r[i] = ((r[i] * inv_d[i] - (a0 + a1)) - row[1] * r[i + 2]) - row[0] * r[i + 1];
             }
+            sink.row(i, r[i]);
         }
         let (mut q1, mut q2, mut q3, mut q4, mut q5) = (
             at(r, top + 2),
@@ -315,6 +370,7 @@ impl BandCholesky {
             q3 = q2;
             q2 = q1;
             q1 = F2::new(xa, xb);
+            sink.pair(i, q1);
             if i == 0 {
                 break;
             }
@@ -425,7 +481,7 @@ impl<const BLOCK: usize> Streamed<'_, BLOCK> {
         let i0 = k * BLOCK;
         self.r[i0..i0 + BLOCK].copy_from_slice(block);
         if self.fixed9 {
-            if BLOCK % 2 == 0 {
+            if BLOCK.is_multiple_of(2) {
                 self.f.forward_pairs(self.r, i0, i0 + BLOCK, &mut self.st);
             } else {
                 self.f
@@ -436,12 +492,37 @@ impl<const BLOCK: usize> Streamed<'_, BLOCK> {
 
     /// Complete the solve once every block has been pushed.
     pub fn finish(self) {
+        self.finish_with(&mut ());
+    }
+
+    /// Complete the solve, handing each unknown to `sink` as soon as it is final, from
+    /// the last row to the first, while it is still in a register.
+    #[inline(always)]
+    pub(crate) fn finish_with<S: SolvedRows>(self, sink: &mut S) {
         if self.fixed9 {
-            self.f.backward_pairs(self.r);
+            self.f.backward_pairs(self.r, sink);
         } else {
             self.f.solve_in_place(self.r);
+            for (i, x) in self.r.iter().enumerate().rev() {
+                sink.row(i, *x);
+            }
         }
     }
+}
+
+/// Receives the unknowns of a backward sweep as they become final, in decreasing row
+/// order: `pair(i, x)` for rows i (even) and i + 1, `row(i, x)` for a row alone.
+pub(crate) trait SolvedRows {
+    fn pair(&mut self, i: usize, x: F2);
+    fn row(&mut self, i: usize, x: f64);
+}
+
+/// No sink: a plain solve.
+impl SolvedRows for () {
+    #[inline(always)]
+    fn pair(&mut self, _: usize, _: F2) {}
+    #[inline(always)]
+    fn row(&mut self, _: usize, _: f64) {}
 }
 
 /// The two most recently solved unknowns of a forward sweep.
@@ -506,6 +587,56 @@ fn lanes_dot(a: &[f64], b: &[f64]) -> [f64; 2] {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A truncated column of the inverse equals the full solve of a unit vector to
+    /// rounding (1e-15 of the peak; the sums run in another order, and what the cut at
+    /// 1e-24 leaves out is far smaller), and is truncated: for a
+    /// factor whose inverse decays (off-diagonal entries of L1 scaled by 0.02, as in a
+    /// mass-dominated effective matrix), the rows written are a small part of n.
+    #[test]
+    fn unit_column_matches_full_solve() {
+        let (n, b) = (1000usize, 9usize);
+        let w = b + 1;
+        let mut l = vec![0.0; n * w];
+        let mut inv_d = vec![0.0; n];
+        let mut seed = 777u64;
+        let mut rnd = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        for i in 0..n {
+            for j in i.saturating_sub(b)..i {
+                l[i * w + (j + b - i)] = 0.02 * rnd();
+            }
+            l[i * w + b] = 1.0;
+            inv_d[i] = 1.0 / (2.0 + rnd());
+        }
+        let f = BandCholesky::with_unit_factor(n, b, l, inv_d);
+        for k in [0usize, 1, 8, 9, 10, 501, 990, 998, 999] {
+            let mut full = vec![0.0; n];
+            full[k] = 1.0;
+            f.solve_in_place(&mut full);
+            let mut col = vec![0.0; n];
+            let (lo, hi) = f.solve_unit_column(k, &mut col, 1e-24);
+            assert!(lo <= k && k < hi && hi <= n);
+            let peak = full.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            for i in 0..n {
+                let d = (col[i] - full[i]).abs();
+                assert!(
+                    d <= 1e-15 * peak,
+                    "k {k} row {i}: {} vs {}",
+                    col[i],
+                    full[i]
+                );
+                if i < lo || i >= hi {
+                    assert_eq!(col[i], 0.0);
+                }
+            }
+            assert!(hi - lo < n / 4, "k {k}: rows {lo}..{hi} not truncated");
+        }
+    }
 
     /// The unrolled fixed-width sweeps equal the general ones, and both invert
     /// L1 D L1^T for a random unit band factor.

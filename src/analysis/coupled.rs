@@ -583,20 +583,17 @@ impl<'a> Simulation<'a> {
                 self.ws.col_range[j][a] = (0, 0);
                 continue;
             }
-            col[dofs[a]] = 1.0;
-            self.factor.solve_in_place(col);
-            self.column_solves += 1;
             // The column decays exponentially away from the wheel; entries below 1e-18
-            // of its peak are below double-precision rounding of any sum they enter.
+            // of its peak are below double-precision rounding of any sum they enter. The
+            // solve itself stops where the column has fallen below 1e-24 of its peak.
+            let (lo, hi) = self.factor.solve_unit_column(dofs[a], col, 1e-24);
+            self.column_solves += 1;
+            let col = &col[lo..hi];
             let peak = col.iter().fold(0.0f64, |m, v| m.max(v.abs()));
             let cut = peak * 1e-18;
-            let lo = col.iter().position(|v| v.abs() > cut).unwrap_or(0);
-            let hi = col
-                .iter()
-                .rposition(|v| v.abs() > cut)
-                .map(|i| i + 1)
-                .unwrap_or(0);
-            self.ws.col_range[j][a] = (lo, hi);
+            let first = col.iter().position(|v| v.abs() > cut).unwrap_or(0);
+            let last = col.iter().rposition(|v| v.abs() > cut).map_or(0, |i| i + 1);
+            self.ws.col_range[j][a] = (lo + first, lo + last);
         }
         self.ws.col_elem[j] = e;
     }
@@ -641,14 +638,10 @@ impl<'a> Simulation<'a> {
         // 2. Track: u0 = K_eff^-1 (M x1 + C x2).
         // Constrained DOFs stay exactly zero in u, v and a, so the predictors vanish there.
         // The right-hand side is streamed into the forward sweep node by node.
-        tr.newmark_rhs_solve(
-            &nm.predictor(),
-            &ws.u,
-            &ws.v,
-            &ws.a,
-            &self.factor,
-            &mut ws.r,
-        );
+        // The Newmark update of v and a for u0 is done in the same sweep; step 5 adds the
+        // part of the contact forces.
+        let ok_t =
+            tr.newmark_solve_update(&nm, &ws.u, &mut ws.v, &mut ws.a, &self.factor, &mut ws.r);
         // 3. Vehicles: q0 = Kv_eff^-1 (F_g + M x1 + C x2).
         let veh = &model.consist.vehicle;
         let nvd = veh.ndof();
@@ -769,8 +762,11 @@ impl<'a> Simulation<'a> {
             let c2 = &ws.cols[base + 2 * n + lo..base + 2 * n + hi];
             let c3 = &ws.cols[base + 3 * n + lo..base + 3 * n + hi];
             let (s0, s1, s2, s3) = (pk * nk[0], pk * nk[1], pk * nk[2], pk * nk[3]);
+            let (v, a) = (&mut ws.v[lo..hi], &mut ws.a[lo..hi]);
             for (i, ri) in ws.r[lo..hi].iter_mut().enumerate() {
-                *ri += s0 * c0[i] + s1 * c1[i] + s2 * c2[i] + s3 * c3[i];
+                let du = s0 * c0[i] + s1 * c1[i] + s2 * c2[i] + s3 * c3[i];
+                *ri += du;
+                nm.add_displacement(du, &mut v[i], &mut a[i]);
             }
         }
         for j in 0..nw {
@@ -787,8 +783,7 @@ impl<'a> Simulation<'a> {
                 ws.q[o + i] -= self.veh_inv[(i, col)] * ws.p[j];
             }
         }
-        // 6. Newmark update (u_old in u, u_new in r), then swap.
-        let ok_t = nm.update(&ws.r, &ws.u, &mut ws.v, &mut ws.a);
+        // 6. The track's Newmark update is complete (steps 2 and 5): u_new in r, swap.
         std::mem::swap(&mut ws.u, &mut ws.r);
         let ok_v = nm.update(&ws.q, &ws.qold, &mut ws.qd, &mut ws.qdd);
         if !ok_t {
@@ -846,7 +841,7 @@ impl<'a> Simulation<'a> {
             }
             let it = self.step()?;
             obs.observe(&self.view(it));
-            if self.step % 256 == 0 {
+            if self.step.is_multiple_of(256) {
                 progress(self.step);
             }
         }

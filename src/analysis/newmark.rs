@@ -4,6 +4,9 @@
 //! tests use as a check of assembly and integration. Its period error, about
 //! (omega dt)^2/12, sets the time step (docs/convergence.md).
 
+use super::band::SolvedRows;
+use super::pair::F2;
+
 #[derive(Clone, Copy, Debug)]
 pub struct Newmark {
     pub dt: f64,
@@ -49,6 +52,46 @@ impl Newmark {
         }
         ok
     }
+    /// The Newmark update done in the backward sweep of the track solve, before the
+    /// wheel–rail forces are known: with the response `u0` to the known loads, it sets
+    /// `a = a0 (u0 - u) - a2 v - a3 a` and `v += dt (1 - gamma) a_old + dt gamma a`. The
+    /// update is linear in the new displacement, so once the contact forces add `du` to
+    /// `u0` it is completed by `add_displacement` on the few DOFs that `du` reaches
+    /// (docs/performance.md).
+    pub(crate) fn provisional_update<'a>(
+        &self,
+        u_old: &'a [f64],
+        v: &'a mut [f64],
+        a: &'a mut [f64],
+    ) -> ProvisionalUpdate<'a> {
+        // As pairs (w, theta) of one beam at one node: one bounds check a pair.
+        let (u, _) = u_old.as_chunks::<2>();
+        let (v, _) = v.as_chunks_mut::<2>();
+        let (a, _) = a.as_chunks_mut::<2>();
+        let m = u.len().min(v.len()).min(a.len());
+        let (u, v, a) = (&u[..m], &mut v[..m], &mut a[..m]);
+        ProvisionalUpdate {
+            u,
+            v,
+            a,
+            a0: F2::splat(self.a0),
+            a2: F2::splat(self.a2),
+            a3: F2::splat(self.a3),
+            g1: F2::splat(self.dt * (1.0 - self.gamma)),
+            g2: F2::splat(self.dt * self.gamma),
+            check: F2::splat(0.0),
+        }
+    }
+
+    /// Complete a provisional update for an added displacement: `du` at DOF i changes the
+    /// acceleration by a0 du and the velocity by dt gamma a0 du.
+    #[inline(always)]
+    pub(crate) fn add_displacement(&self, du: f64, v: &mut f64, a: &mut f64) {
+        let da = self.a0 * du;
+        *a += da;
+        *v += self.dt * self.gamma * da;
+    }
+
     /// The predictor coefficients for `TrackModel::newmark_rhs`.
     pub fn predictor(&self) -> crate::track::Predictor {
         crate::track::Predictor {
@@ -63,6 +106,64 @@ impl Newmark {
         for i in 0..u.len() {
             x1[i] = self.a0 * u[i] + self.a2 * v[i] + self.a3 * a[i];
             x2[i] = self.a1 * u[i] + self.a4 * v[i] + self.a5 * a[i];
+        }
+    }
+}
+
+/// See `Newmark::provisional_update`.
+pub(crate) struct ProvisionalUpdate<'a> {
+    u: &'a [[f64; 2]],
+    v: &'a mut [[f64; 2]],
+    a: &'a mut [[f64; 2]],
+    a0: F2,
+    a2: F2,
+    a3: F2,
+    g1: F2,
+    g2: F2,
+    /// Sum of the new accelerations: not finite once any of them is not (physical
+    /// accelerations are far too small for the sum to overflow).
+    check: F2,
+}
+
+impl ProvisionalUpdate<'_> {
+    /// Whether every new acceleration is finite.
+    pub fn finite(&self) -> bool {
+        self.check.lo().is_finite() && self.check.hi().is_finite()
+    }
+}
+
+impl SolvedRows for ProvisionalUpdate<'_> {
+    #[inline(always)]
+    fn pair(&mut self, i: usize, x: F2) {
+        let k = i / 2;
+        debug_assert!(i.is_multiple_of(2));
+        assert!(k < self.u.len());
+        let (u, v, a) = (
+            F2::load(&self.u[k]),
+            F2::load(&self.v[k]),
+            F2::load(&self.a[k]),
+        );
+        let an = self
+            .a0
+            .mul(x.sub(u))
+            .sub(self.a2.mul(v))
+            .sub(self.a3.mul(a));
+        let vn = v.add(self.g1.mul(a).add(self.g2.mul(an)));
+        self.check = self.check.add(an);
+        vn.store(&mut self.v[k]);
+        an.store(&mut self.a[k]);
+    }
+    #[inline(always)]
+    fn row(&mut self, i: usize, x: f64) {
+        let (a0, a2, a3) = (self.a0.lo(), self.a2.lo(), self.a3.lo());
+        let (g1, g2) = (self.g1.lo(), self.g2.lo());
+        let (k, l) = (i / 2, i % 2);
+        let (u, v, a) = (self.u[k][l], self.v[k][l], self.a[k][l]);
+        let an = a0 * (x - u) - a2 * v - a3 * a;
+        self.v[k][l] = v + (g1 * a + g2 * an);
+        self.a[k][l] = an;
+        if !an.is_finite() {
+            self.check = F2::splat(f64::NAN);
         }
     }
 }

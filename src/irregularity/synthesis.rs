@@ -200,10 +200,10 @@ mod tests {
     fn fft_length_is_smooth_and_long_enough() {
         for n in [1usize, 2, 7, 100, 160_001, 200_001] {
             let m = fft_length(n);
-            assert!(m >= 2 * n && m % 2 == 0, "{n} -> {m}");
+            assert!(m >= 2 * n && m.is_multiple_of(2), "{n} -> {m}");
             let mut r = m;
             for p in [2, 3, 5] {
-                while r % p == 0 {
+                while r.is_multiple_of(p) {
                     r /= p;
                 }
             }

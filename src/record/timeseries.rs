@@ -80,7 +80,7 @@ impl<'a> TimeseriesRecorder<'a> {
 
 impl Observer for TimeseriesRecorder<'_> {
     fn observe(&mut self, s: &StepView<'_>) {
-        if s.step % self.every != 0 {
+        if !s.step.is_multiple_of(self.every) {
             return;
         }
         let tr = self.track;

@@ -672,6 +672,28 @@ impl TrackModel {
         self.mass_damping_stream(&NewmarkInput { p, u, v, a }, |i, out| sol.push(i, out));
         sol.finish();
     }
+
+    /// `newmark_rhs_solve` for the predictors of `nm`, with the Newmark update of `v` and
+    /// `a` done in the backward sweep as each new displacement of `y` is final
+    /// (`Newmark::provisional_update`): one pass over the state a step instead of two.
+    /// Returns false if a new acceleration is not finite.
+    pub fn newmark_solve_update(
+        &self,
+        nm: &crate::analysis::newmark::Newmark,
+        u: &[f64],
+        v: &mut [f64],
+        a: &mut [f64],
+        factor: &crate::analysis::band::BandCholesky,
+        y: &mut [f64],
+    ) -> bool {
+        let p = nm.predictor();
+        let mut sol = factor.streamed::<DOF_PER_NODE>(y);
+        let input = NewmarkInput { p: &p, u, v, a };
+        self.mass_damping_stream(&input, |i, out| sol.push(i, out));
+        let mut update = nm.provisional_update(u, v, a);
+        sol.finish_with(&mut update);
+        update.finite()
+    }
 }
 
 impl TrackModel {
