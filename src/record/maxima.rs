@@ -142,7 +142,22 @@ impl<'a> MaximaRecorder<'a> {
     }
 
     pub fn maxima(&self) -> Maxima {
-        let m = &self.m;
+        // The track quantities that have an envelope are kept only there during the
+        // run (one running maximum a node instead of two); their maxima over the
+        // window are folded in here.
+        let mut m = self.m;
+        let env = &self.envelope;
+        for i in self.nodes.clone() {
+            up(&mut m[RD], env.rail_displacement[i]);
+            up(&mut m[RA], env.rail_acceleration[i]);
+            up(&mut m[SA], env.slab_acceleration[i]);
+            up(&mut m[TA], env.tunnel_acceleration[i]);
+            up(&mut m[SMP], env.slab_moment_max[i]);
+            up(&mut m[SMN], env.slab_moment_min[i]);
+            up(&mut m[MS], env.mat_stress[i]);
+            up(&mut m[FC], env.fastener_compression[i]);
+            up(&mut m[FT], env.fastener_tension[i]);
+        }
         Maxima {
             wheelset_acceleration_m_s2: m[WS],
             bogie_acceleration_m_s2: m[BG],
@@ -308,27 +323,17 @@ impl Observer for MaximaRecorder<'_> {
             let mr = self.moments[i];
             up(&mut self.m[RMP], mr);
             up(&mut self.m[RMN], -mr);
-            let wr = u[b + RAIL];
-            up(&mut self.m[RD], wr);
-            up(&mut env.rail_displacement[i], wr);
-            let ar = a[b + RAIL].abs();
-            up(&mut self.m[RA], ar);
-            up(&mut env.rail_acceleration[i], ar);
-            let asl = a[b + SLAB].abs();
-            up(&mut self.m[SA], asl);
-            up(&mut env.slab_acceleration[i], asl);
-            let at = a[b + TUNNEL].abs();
-            up(&mut self.m[TA], at);
-            up(&mut env.tunnel_acceleration[i], at);
+            // Envelope only; `maxima` folds it over the window.
+            up(&mut env.rail_displacement[i], u[b + RAIL]);
+            up(&mut env.rail_acceleration[i], a[b + RAIL].abs());
+            up(&mut env.slab_acceleration[i], a[b + SLAB].abs());
+            up(&mut env.tunnel_acceleration[i], a[b + TUNNEL].abs());
             let ms = moment_at(tr, &self.stencil, u, i, SLAB);
-            up(&mut self.m[SMP], ms);
-            up(&mut self.m[SMN], -ms);
             up(&mut env.slab_moment_max[i], ms);
             up(&mut env.slab_moment_min[i], -ms);
             let comp = u[b + SLAB] - u[b + TUNNEL];
             let rate = v[b + SLAB] - v[b + TUNNEL];
             let st = mat::stress(tr.node_zone(i), comp, rate);
-            up(&mut self.m[MS], st);
             up(&mut env.mat_stress[i], st);
             up(&mut self.m[MC], comp);
         }
@@ -339,8 +344,6 @@ impl Observer for MaximaRecorder<'_> {
                 }
                 let b = i * d;
                 let f = fastener::force(kf, cf, u[b + RAIL], u[b + SLAB], v[b + RAIL], v[b + SLAB]);
-                up(&mut self.m[FC], f);
-                up(&mut self.m[FT], -f);
                 up(&mut env.fastener_compression[i], f);
                 up(&mut env.fastener_tension[i], -f);
             }
