@@ -279,9 +279,12 @@ impl BandCholesky {
         }
         let lp = &self.lp[..self.n * 10];
         let [mut w5, mut w4, mut w3, mut w2, mut w1] = st.win.map(|p| F2::load(&p));
-        while i + 1 < i1 {
-            let ra = &lp[i * 10..i * 10 + 10];
-            let rb = &lp[i * 10 + 10..i * 10 + 20];
+        // Rows i and i+1 with their 20 factor values, as fixed-size chunks so that the
+        // loop carries no bounds checks.
+        let end = i + ((i1 - i) & !1);
+        let rows = lp[i * 10..end * 10].chunks_exact(20);
+        for (rr, zz) in rows.zip(r[i..end].chunks_exact_mut(2)) {
+            let (ra, rb) = rr.split_at(10);
             // Row i: pairs against (z[i-10], z[i-9]) .. (z[i-4], z[i-3]).
             let a = w5.mul(at(ra, 0));
             let a = a.add(w4.mul(at(ra, 2)));
@@ -292,17 +295,17 @@ impl BandCholesky {
             let b = b.add(w3.mul(at(rb, 2)));
             let b = b.add(w2.mul(at(rb, 4)));
             let b = b.add(w1.mul(at(rb, 6)));
-            let za = ((r[i] - (a.hi() + a.lo())) - ra[8] * w1.lo()) - ra[9] * w1.hi();
-            let zb = ((r[i + 1] - (b.lo() + b.hi())) - rb[8] * w1.hi()) - rb[9] * za;
-            r[i] = za;
-            r[i + 1] = zb;
+            let za = ((zz[0] - (a.hi() + a.lo())) - ra[8] * w1.lo()) - ra[9] * w1.hi();
+            let zb = ((zz[1] - (b.lo() + b.hi())) - rb[8] * w1.hi()) - rb[9] * za;
+            zz[0] = za;
+            zz[1] = zb;
             w5 = w4;
             w4 = w3;
             w3 = w2;
             w2 = w1;
             w1 = F2::new(za, zb);
-            i += 2;
         }
+        i = end;
         for (k, w) in [w5, w4, w3, w2, w1].into_iter().enumerate() {
             w.store(&mut st.win[k]);
         }
@@ -346,10 +349,14 @@ impl BandCholesky {
             at(r, top + 8),
             at(r, top + 10),
         );
-        let mut i = top;
-        loop {
-            let ra = &up[i * 10..i * 10 + 10];
-            let rb = &up[i * 10 + 10..i * 10 + 20];
+        // Rows i and i+1 (i = top, top-2, .., 0) with their factor values and 1/D, as
+        // fixed-size chunks so that the loop carries no bounds checks.
+        let rows = up[..(top + 2) * 10].chunks_exact(20).rev();
+        let diag = inv_d[..top + 2].chunks_exact(2).rev();
+        let xs = r[..top + 2].chunks_exact_mut(2).rev();
+        for (k, ((rr, dd), xx)) in rows.zip(diag).zip(xs).enumerate() {
+            let i = top - 2 * k;
+            let (ra, rb) = rr.split_at(10);
             // Row i+1: pairs against (x[i+4], x[i+5]) .. (x[i+10], x[i+11]).
             let b = q2.mul(at(rb, 0));
             let b = b.add(q3.mul(at(rb, 2)));
@@ -360,21 +367,16 @@ impl BandCholesky {
             let a = a.add(q2.mul(at(ra, 2)));
             let a = a.add(q3.mul(at(ra, 4)));
             let a = a.add(q4.mul(at(ra, 6)));
-            let xb =
-                ((r[i + 1] * inv_d[i + 1] - (b.lo() + b.hi())) - rb[8] * q1.hi()) - rb[9] * q1.lo();
-            let xa = ((r[i] * inv_d[i] - (a.hi() + a.lo())) - ra[8] * q1.lo()) - ra[9] * xb;
-            r[i] = xa;
-            r[i + 1] = xb;
+            let xb = ((xx[1] * dd[1] - (b.lo() + b.hi())) - rb[8] * q1.hi()) - rb[9] * q1.lo();
+            let xa = ((xx[0] * dd[0] - (a.hi() + a.lo())) - ra[8] * q1.lo()) - ra[9] * xb;
+            xx[0] = xa;
+            xx[1] = xb;
             q5 = q4;
             q4 = q3;
             q3 = q2;
             q2 = q1;
             q1 = F2::new(xa, xb);
             sink.pair(i, q1);
-            if i == 0 {
-                break;
-            }
-            i -= 2;
         }
     }
 
