@@ -231,6 +231,7 @@ impl BandCholesky {
             fixed9: self.fixed_width_applies::<9>(),
             r: &mut r[..n],
             st: ForwardState::default(),
+            swept: 0,
         }
     }
 
@@ -474,7 +475,14 @@ pub struct Streamed<'r, const BLOCK: usize> {
     fixed9: bool,
     r: &'r mut [f64],
     st: ForwardState,
+    /// Rows before this one have been through the forward sweep.
+    swept: usize,
 }
+
+/// Rows a streamed forward sweep lets accumulate before it runs over them: few enough
+/// that they are still in the first-level cache (64 rows are 512 bytes), enough that
+/// the set-up of a sweep is paid rarely.
+const STREAM_ROWS: usize = 64;
 
 impl<const BLOCK: usize> Streamed<'_, BLOCK> {
     /// Rows `k*BLOCK .. (k+1)*BLOCK` of the right-hand side; blocks come in order.
@@ -482,14 +490,21 @@ impl<const BLOCK: usize> Streamed<'_, BLOCK> {
     pub fn push(&mut self, k: usize, block: &[f64; BLOCK]) {
         let i0 = k * BLOCK;
         self.r[i0..i0 + BLOCK].copy_from_slice(block);
-        if self.fixed9 {
-            if BLOCK.is_multiple_of(2) {
-                self.f.forward_pairs(self.r, i0, i0 + BLOCK, &mut self.st);
-            } else {
-                self.f
-                    .forward_rows::<9>(self.r, i0, i0 + BLOCK, &mut self.st);
-            }
+        if self.fixed9 && i0 + BLOCK - self.swept >= STREAM_ROWS {
+            self.sweep_to(i0 + BLOCK);
         }
+    }
+
+    /// Forward sweep over the rows pushed since the last one, up to row `end`.
+    #[inline(always)]
+    fn sweep_to(&mut self, end: usize) {
+        if BLOCK.is_multiple_of(2) {
+            self.f.forward_pairs(self.r, self.swept, end, &mut self.st);
+        } else {
+            self.f
+                .forward_rows::<9>(self.r, self.swept, end, &mut self.st);
+        }
+        self.swept = end;
     }
 
     /// Complete the solve once every block has been pushed.
@@ -500,8 +515,12 @@ impl<const BLOCK: usize> Streamed<'_, BLOCK> {
     /// Complete the solve, handing each unknown to `sink` as soon as it is final, from
     /// the last row to the first, while it is still in a register.
     #[inline(always)]
-    pub(crate) fn finish_with<S: SolvedRows>(self, sink: &mut S) {
+    pub(crate) fn finish_with<S: SolvedRows>(mut self, sink: &mut S) {
         if self.fixed9 {
+            let n = self.r.len();
+            if self.swept < n {
+                self.sweep_to(n);
+            }
             self.f.backward_pairs(self.r, sink);
         } else {
             self.f.solve_in_place(self.r);

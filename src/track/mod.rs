@@ -59,25 +59,33 @@ impl NodeInput for GivenInput<'_> {
 /// The Newmark predictors x1 = p.m . (u, v, a) and x2 = p.c . (u, v, a), formed as
 /// each node is read.
 struct NewmarkInput<'a> {
-    p: &'a Predictor,
-    u: &'a [f64],
-    v: &'a [f64],
-    a: &'a [f64],
+    p: Predictor,
+    /// u, v and a node by node (one bounds check a node and vector).
+    u: &'a [[f64; DOF_PER_NODE]],
+    v: &'a [[f64; DOF_PER_NODE]],
+    a: &'a [[f64; DOF_PER_NODE]],
+}
+
+impl<'a> NewmarkInput<'a> {
+    fn new(p: &Predictor, u: &'a [f64], v: &'a [f64], a: &'a [f64]) -> Self {
+        NewmarkInput {
+            p: *p,
+            u: u.as_chunks().0,
+            v: v.as_chunks().0,
+            a: a.as_chunks().0,
+        }
+    }
 }
 
 impl NodeInput for NewmarkInput<'_> {
     #[inline(always)]
     fn predictors(&self, i: usize) -> ([F2; 3], [F2; 3]) {
-        let o = i * DOF_PER_NODE;
         let (m, c) = (self.p.m.map(F2::splat), self.p.c.map(F2::splat));
         let mut x1 = [F2::splat(0.0); 3];
         let mut x2 = [F2::splat(0.0); 3];
+        let (un, vn, an) = (&self.u[i], &self.v[i], &self.a[i]);
         for (k, off) in [RAIL, SLAB, TUNNEL].into_iter().enumerate() {
-            let (u, v, a) = (
-                at(self.u, o + off),
-                at(self.v, o + off),
-                at(self.a, o + off),
-            );
+            let (u, v, a) = (at(un, off), at(vn, off), at(an, off));
             x1[k] = m[0].mul(u).add(m[1].mul(v)).add(m[2].mul(a));
             x2[k] = c[0].mul(u).add(c[1].mul(v)).add(c[2].mul(a));
         }
@@ -530,7 +538,7 @@ impl TrackModel {
     /// and x2 = p.c . (u, v, a) formed on the fly: one streaming pass over the nodes, no
     /// intermediate vectors (docs/performance.md).
     pub fn newmark_rhs(&self, p: &Predictor, u: &[f64], v: &[f64], a: &[f64], y: &mut [f64]) {
-        self.mass_damping_kernel(&NewmarkInput { p, u, v, a }, y);
+        self.mass_damping_kernel(&NewmarkInput::new(p, u, v, a), y);
     }
 
     /// y = M x1 + C x2, element by element from the uniform-mesh element matrices.
@@ -669,7 +677,7 @@ impl TrackModel {
         y: &mut [f64],
     ) {
         let mut sol = factor.streamed::<DOF_PER_NODE>(y);
-        self.mass_damping_stream(&NewmarkInput { p, u, v, a }, |i, out| sol.push(i, out));
+        self.mass_damping_stream(&NewmarkInput::new(p, u, v, a), |i, out| sol.push(i, out));
         sol.finish();
     }
 
@@ -688,7 +696,7 @@ impl TrackModel {
     ) -> bool {
         let p = nm.predictor();
         let mut sol = factor.streamed::<DOF_PER_NODE>(y);
-        let input = NewmarkInput { p: &p, u, v, a };
+        let input = NewmarkInput::new(&p, u, v, a);
         self.mass_damping_stream(&input, |i, out| sol.push(i, out));
         let mut update = nm.provisional_update(u, v, a);
         sol.finish_with(&mut update);
