@@ -23,6 +23,10 @@ fn bench(c: &mut Criterion) {
         });
         // Steps advance the train; a few thousand steps stay well within the track.
         g.bench_function("coupled_step", |b| b.iter(|| sim.step().expect("step")));
+        // The same step with the split solve's bottom part on a second thread.
+        g.bench_function("coupled_step_two_threads", |b| {
+            sim.with_helper(|sim, ex| b.iter(|| sim.step_with(ex).expect("step")))
+        });
         g.finish();
     });
 }

@@ -53,6 +53,8 @@ pub struct SolverSummary {
     pub contact_iterations_mean: f64,
     pub contact_iterations_max: usize,
     pub wall_time_s: f64,
+    /// Threads of the time loop.
+    pub threads: usize,
     /// Back-substitutions spent on influence columns, per step.
     pub column_solves_per_step: f64,
 }
@@ -422,13 +424,25 @@ impl Prepared {
     }
 }
 
-/// Run a scenario. `stop` is polled every step; `progress(step, steps)` is called now
-/// and then.
+/// Run a scenario on one thread. `stop` is polled every step; `progress(step, steps)`
+/// is called now and then.
 pub fn execute(
     sc: &Scenario,
     base: &Path,
     stop: &AtomicBool,
     progress: &mut dyn FnMut(usize, usize),
+) -> Result<RunResult, RunError> {
+    execute_threads(sc, base, stop, progress, 1)
+}
+
+/// `execute` on `threads` threads (two do the split track solve at once; the numbers
+/// do not depend on it).
+pub fn execute_threads(
+    sc: &Scenario,
+    base: &Path,
+    stop: &AtomicBool,
+    progress: &mut dyn FnMut(usize, usize),
+    threads: usize,
 ) -> Result<RunResult, RunError> {
     let warnings = check(sc)?;
     let t0 = Instant::now();
@@ -473,7 +487,7 @@ pub fn execute(
             m: &mut maxima,
             t: ts.as_mut(),
         };
-        sim.run(&mut both, stop, &mut |s| progress(s, steps))?;
+        sim.run_threads(threads, &mut both, stop, &mut |s| progress(s, steps))?;
     }
     maxima.finish_loss();
     let wall = t0.elapsed().as_secs_f64();
@@ -484,6 +498,7 @@ pub fn execute(
         contact_iterations_mean: sim.iterations_total as f64 / steps.max(1) as f64,
         contact_iterations_max: sim.iterations_max,
         wall_time_s: wall,
+        threads: threads.clamp(1, 2),
         column_solves_per_step: sim.column_solves as f64 / steps.max(1) as f64,
     };
     let statics = StaticSummary {

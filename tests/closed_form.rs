@@ -684,3 +684,86 @@ fn newmark_relations_hold_across_coupled_steps() {
         eprintln!("Newmark relations: acceleration {worst_a:e}, velocity {worst_v:e}");
     });
 }
+
+/// The split solve (two halves and a two-node separator, `analysis::split`) equals the
+/// plain band solve of the reference track's effective matrix to rounding: 1e-12 of the
+/// largest entry (both are exact eliminations; the split keeps L_MB to 1e-24 of its
+/// peak). Checked for a smooth and a rough right-hand side.
+#[test]
+fn split_solve_matches_plain_solve() {
+    let sc = trackdyn::scenario::Scenario::default();
+    let tr = TrackModel::build(&sc.track_spec()).unwrap();
+    let nm = trackdyn::analysis::newmark::Newmark::average_acceleration(sc.run.time_step_s);
+    let plain =
+        trackdyn::analysis::band::BandCholesky::new(&tr.matrices, 1.0, nm.a0, nm.a1, "t").unwrap();
+    let node = trackdyn::analysis::split::SplitSolver::middle_node(tr.n_nodes).unwrap();
+    let split =
+        trackdyn::analysis::split::SplitSolver::new(&tr.matrices, node, 1.0, nm.a0, nm.a1).unwrap();
+    let n = tr.ndof();
+    for rough in [false, true] {
+        let r: Vec<f64> = (0..n)
+            .map(|i| {
+                if rough {
+                    ((i * 7919) % 1000) as f64 * 1e-3 - 0.5
+                } else {
+                    (i as f64 * 0.001).sin()
+                }
+            })
+            .collect();
+        let (mut x1, mut x2) = (r.clone(), r.clone());
+        plain.solve_in_place(&mut x1);
+        split.solve_in_place(&mut x2);
+        let scale = x1.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let worst = x1
+            .iter()
+            .zip(&x2)
+            .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+        assert!(
+            worst < 1e-12 * scale,
+            "split vs plain: {worst:e} of {scale:e}"
+        );
+        eprintln!(
+            "split solve: {:e} relative, L_MB rows {}",
+            worst / scale,
+            split.coupled_bottom_rows()
+        );
+    }
+}
+
+/// A run on two threads (the split solve's bottom part on a helper) gives the same
+/// numbers as the split solve on one thread, bit for bit: 600 steps of the reference
+/// scenario, every state vector compared with `to_bits`. (The one-piece solve differs
+/// from both by rounding: `split_solve_matches_plain_solve`.)
+#[test]
+fn two_threads_give_the_same_numbers_as_one() {
+    let states = |two: bool| {
+        trackdyn::run::with_reference_simulation(|sim| {
+            fn go(sim: &mut Simulation<'_>, ex: Option<&trackdyn::analysis::split::Exchange>) {
+                for _ in 0..600 {
+                    sim.step_with(ex).unwrap();
+                }
+            }
+            if two {
+                sim.with_helper(|sim, ex| {
+                    assert!(ex.is_some(), "the reference track is split");
+                    go(sim, ex)
+                });
+            } else {
+                assert!(sim.enable_split());
+                go(sim, None);
+            }
+            let s = sim.view(0);
+            [s.u, s.v, s.a, s.q, s.contact_force_n]
+                .iter()
+                .flat_map(|x| x.iter().map(|v| v.to_bits()))
+                .collect::<Vec<u64>>()
+        })
+    };
+    let (one, two) = (states(false), states(true));
+    assert_eq!(one.len(), two.len());
+    let differ = one.iter().zip(&two).filter(|(a, b)| a != b).count();
+    assert_eq!(
+        differ, 0,
+        "{differ} values differ between one and two threads"
+    );
+}

@@ -50,14 +50,29 @@ impl BandCholesky {
         ac: f64,
         what: &'static str,
     ) -> Result<Self, FactorError> {
-        let n = p.n;
+        Self::new_block(p, 0..p.n, ak, am, ac, what)
+    }
+
+    /// Factor the diagonal block of `ak K + am M + ac C` on the rows and columns `rows`
+    /// (numbered from 0 in the factor).
+    pub fn new_block(
+        p: &SymPattern,
+        rows: std::ops::Range<usize>,
+        ak: f64,
+        am: f64,
+        ac: f64,
+        what: &'static str,
+    ) -> Result<Self, FactorError> {
+        let n = rows.len();
         let b = Self::bandwidth(p);
         let w = b + 1;
         let mut l = vec![0.0; n * w];
         for i in 0..n {
-            for q in p.row_ptr[i]..p.row_ptr[i + 1] {
-                let j = p.col[q] as usize;
-                if j <= i {
+            let gi = rows.start + i;
+            for q in p.row_ptr[gi]..p.row_ptr[gi + 1] {
+                let gj = p.col[q] as usize;
+                if gj <= gi && gj >= rows.start {
+                    let j = gj - rows.start;
                     l[i * w + (j + b - i)] = ak * p.k[q] + am * p.m[q] + ac * p.c[q];
                 }
             }
@@ -128,6 +143,27 @@ impl BandCholesky {
 
     pub fn n(&self) -> usize {
         self.n
+    }
+
+    /// D_i (the pivots of the unit form).
+    pub fn pivot(&self, i: usize) -> f64 {
+        1.0 / self.inv_d[i]
+    }
+
+    /// z = D^-1 L1^-1 r in place, rows from `start` on (the rows before it must be zero
+    /// in r and stay so). General and slow: for set-up.
+    pub fn forward_scaled_from(&self, r: &mut [f64], start: usize) {
+        let (n, b) = (self.n, self.b);
+        let w = b + 1;
+        for i in start..n {
+            let j0 = i.saturating_sub(b).max(start);
+            let row = &self.l[i * w + (j0 + b - i)..i * w + b];
+            let s: f64 = row.iter().zip(&r[j0..i]).map(|(a, z)| a * z).sum();
+            r[i] -= s;
+        }
+        for i in start..n {
+            r[i] *= self.inv_d[i];
+        }
     }
 
     pub fn half_bandwidth(&self) -> usize {
@@ -446,6 +482,11 @@ impl BandCholesky {
     }
 
     fn solve_general(&self, r: &mut [f64]) {
+        self.forward_general(r);
+        self.backward_general(r);
+    }
+
+    fn forward_general(&self, r: &mut [f64]) {
         let (n, b) = (self.n, self.b);
         let w = b + 1;
         let l = &self.l;
@@ -455,6 +496,12 @@ impl BandCholesky {
             let s: f64 = row.iter().zip(&r[j0..i]).map(|(a, b)| a * b).sum();
             r[i] -= s;
         }
+    }
+
+    fn backward_general(&self, r: &mut [f64]) {
+        let (n, b) = (self.n, self.b);
+        let w = b + 1;
+        let l = &self.l;
         for (ri, di) in r[..n].iter_mut().zip(&self.inv_d) {
             *ri *= di;
         }
@@ -512,18 +559,37 @@ impl<const BLOCK: usize> Streamed<'_, BLOCK> {
         self.finish_with(&mut ());
     }
 
+    /// Finish the forward sweep over every row pushed (or already in place).
+    pub fn forward_done(&mut self) {
+        let n = self.r.len();
+        if self.swept < n {
+            if self.fixed9 {
+                self.sweep_to(n);
+            } else {
+                self.f.forward_general(self.r);
+                self.swept = n;
+            }
+        }
+    }
+
+    /// The rows: after `forward_done`, the forward result z = L1^-1 r.
+    pub fn rows(&self) -> &[f64] {
+        self.r
+    }
+
+    pub fn rows_mut(&mut self) -> &mut [f64] {
+        self.r
+    }
+
     /// Complete the solve, handing each unknown to `sink` as soon as it is final, from
     /// the last row to the first, while it is still in a register.
     #[inline(always)]
     pub(crate) fn finish_with<S: SolvedRows>(mut self, sink: &mut S) {
+        self.forward_done();
         if self.fixed9 {
-            let n = self.r.len();
-            if self.swept < n {
-                self.sweep_to(n);
-            }
             self.f.backward_pairs(self.r, sink);
         } else {
-            self.f.solve_in_place(self.r);
+            self.f.backward_general(self.r);
             for (i, x) in self.r.iter().enumerate().rev() {
                 sink.row(i, *x);
             }

@@ -20,9 +20,12 @@ use faer::linalg::solvers::Solve;
 use faer::sparse::{SparseColMat, Triplet};
 use nalgebra::DMatrix;
 
+use std::sync::Arc;
+
 use super::band::BandCholesky;
 use super::linalg::FactorError;
 use super::newmark::Newmark;
+use super::split::{helper, separator_rows, Exchange, Job, SplitSolver, SEP};
 use crate::contact::Hertz;
 use crate::irregularity::Profile;
 use crate::track::{beam, TrackModel};
@@ -423,6 +426,10 @@ pub struct Simulation<'a> {
     cfg: RunConfig,
     nm: Newmark,
     factor: BandCholesky,
+    /// The same matrix split for two threads (`analysis::split`), built by
+    /// `enable_split` (two-thread runs of long tracks). Once present every step uses it,
+    /// on one thread or two, with the same numbers.
+    split: Option<Arc<SplitSolver>>,
     veh_inv: DMatrix<f64>,
     wheels: Vec<WheelInfo>,
     ws: Workspace,
@@ -500,6 +507,7 @@ impl<'a> Simulation<'a> {
             cfg,
             nm,
             factor,
+            split: None,
             veh_inv,
             wheels,
             ws,
@@ -600,6 +608,169 @@ impl<'a> Simulation<'a> {
 
     /// Advance one step.
     pub fn step(&mut self) -> Result<usize, AnalysisError> {
+        self.step_with(None)
+    }
+
+    /// u0 = K_eff^-1 (M x1 + C x2) into r, with the provisional Newmark update of v
+    /// and a: split in two parts when the track is long (on two threads if `ex` is
+    /// given), else in one piece. Returns false if an acceleration is not finite.
+    fn solve_track(&mut self, ex: Option<&Exchange>) -> bool {
+        let Some(sp) = self.split.clone() else {
+            let ws = &mut self.ws;
+            return self.model.track.newmark_solve_update(
+                &self.nm,
+                &ws.u,
+                &mut ws.v,
+                &mut ws.a,
+                &self.factor,
+                &mut ws.r,
+            );
+        };
+        match ex {
+            Some(ex) => self.solve_split_two_threads(&sp, ex),
+            None => self.solve_split(&sp),
+        }
+    }
+
+    /// The split solve on this thread: top forward, bottom forward, separator, then the
+    /// backward sweeps with the updates of the separator, the top and the bottom rows,
+    /// in the order the two-thread version does them.
+    fn solve_split(&mut self, sp: &SplitSolver) -> bool {
+        let tr = self.model.track;
+        let p = self.nm.predictor();
+        let ws = &mut self.ws;
+        let (s, n) = (sp.s(), sp.n());
+        let (rt, rest) = ws.r[..n].split_at_mut(s);
+        let (rm, rb) = rest.split_at_mut(SEP);
+        let mut top = tr.split_top_forward(&p, [&ws.u, &ws.v, &ws.a], sp, rt, rm);
+        let lo = (sp.node() + 1) * crate::track::DOF_PER_NODE;
+        let mut bot = tr.split_bottom_forward(&p, [&ws.u[lo..], &ws.v[lo..], &ws.a[lo..]], sp, rb);
+        let ct = sp.top_coupling(top.rows());
+        let cb = sp.bottom_coupling(bot.rows());
+        let xm = sp.separator(rm, &ct, &cb);
+        rm.copy_from_slice(&xm);
+        sp.correct_top(top.rows_mut(), &xm);
+        let (ut, um, ub) = split3(&ws.u, s);
+        let (vt, vm, vb) = split3_mut(&mut ws.v, s);
+        let (at, am, ab) = split3_mut(&mut ws.a, s);
+        let mut upd = self.nm.provisional_update(um, vm, am);
+        separator_rows(&xm, &mut upd);
+        let mut ok = upd.finite();
+        let mut upd = self.nm.provisional_update(ut, vt, at);
+        top.finish_with(&mut upd);
+        ok &= upd.finite();
+        sp.correct_bottom(bot.rows_mut(), &xm);
+        let mut upd = self.nm.provisional_update(ub, vb, ab);
+        bot.finish_with(&mut upd);
+        ok && upd.finite()
+    }
+
+    /// The split solve with the bottom part on the helper thread of `ex`.
+    fn solve_split_two_threads(&mut self, sp: &SplitSolver, ex: &Exchange) -> bool {
+        let tr = self.model.track;
+        let step = self.step + 1;
+        let ws = &mut self.ws;
+        let n = sp.n();
+        let job = Job {
+            u: ws.u.as_ptr(),
+            v: ws.v.as_mut_ptr(),
+            a: ws.a.as_mut_ptr(),
+            r: ws.r.as_mut_ptr(),
+            n,
+            p: self.nm.predictor(),
+        };
+        ex.post(step, job);
+        let s = sp.s();
+        let hi = ((sp.node() + 3) * crate::track::DOF_PER_NODE).min(n);
+        // SAFETY: rows 0..s+SEP of r are this thread's for the whole step. During the
+        // forward phase nobody writes u, v or a (the helper writes its rows of v and a
+        // only after `publish_separator`, once this phase is over); after it, rows
+        // 0..s+SEP of v and a are this thread's. u is not written during a step.
+        let rt = unsafe { std::slice::from_raw_parts_mut(job.r, s) };
+        let rm = unsafe { std::slice::from_raw_parts_mut(job.r.add(s), SEP) };
+        let mut top = {
+            let (u, v, a) = unsafe {
+                (
+                    std::slice::from_raw_parts(job.u, hi),
+                    std::slice::from_raw_parts(job.v as *const f64, hi),
+                    std::slice::from_raw_parts(job.a as *const f64, hi),
+                )
+            };
+            tr.split_top_forward(&job.p, [u, v, a], sp, rt, rm)
+        };
+        let ct = sp.top_coupling(top.rows());
+        let cb = ex.bottom_coupling(step);
+        let xm = sp.separator(rm, &ct, &cb);
+        rm.copy_from_slice(&xm);
+        ex.publish_separator(step, &xm);
+        sp.correct_top(top.rows_mut(), &xm);
+        let (u, v, a) = unsafe {
+            (
+                std::slice::from_raw_parts(job.u, s + SEP),
+                std::slice::from_raw_parts_mut(job.v, s + SEP),
+                std::slice::from_raw_parts_mut(job.a, s + SEP),
+            )
+        };
+        let (ut, um) = u.split_at(s);
+        let (vt, vm) = v.split_at_mut(s);
+        let (at, am) = a.split_at_mut(s);
+        let mut upd = self.nm.provisional_update(um, vm, am);
+        separator_rows(&xm, &mut upd);
+        let mut ok = upd.finite();
+        let mut upd = self.nm.provisional_update(ut, vt, at);
+        top.finish_with(&mut upd);
+        ok &= upd.finite();
+        ex.bottom_done(step) && ok
+    }
+
+    /// Solve the track in two parts from now on (`analysis::split`), if it is long
+    /// enough; whether it is. Steps without a helper then do both parts in turn, with
+    /// the numbers of a two-thread run, which differ from the one-piece solve by
+    /// rounding only.
+    pub fn enable_split(&mut self) -> bool {
+        if self.split.is_none() {
+            let tr = self.model.track;
+            let p = &tr.matrices;
+            if let Some(node) = SplitSolver::middle_node(tr.n_nodes) {
+                if BandCholesky::bandwidth(p) <= SEP {
+                    // The diagonal blocks and the Schur complement of a positive definite
+                    // matrix are positive definite; should a factor still fail, the track
+                    // stays in one piece.
+                    if let Ok(sp) = SplitSolver::new(p, node, 1.0, self.nm.a0, self.nm.a1) {
+                        self.split = Some(Arc::new(sp));
+                    }
+                }
+            }
+        }
+        self.split.is_some()
+    }
+
+    /// Run `f` with a second thread that takes the bottom part of every split step done
+    /// through `step_with(Some(..))` (none if the track is too short to split).
+    pub fn with_helper<R>(&mut self, f: impl FnOnce(&mut Self, Option<&Exchange>) -> R) -> R {
+        self.enable_split();
+        let Some(sp) = self.split.clone() else {
+            return f(self, None);
+        };
+        let ex = Exchange::new();
+        let (tr, nm) = (self.model.track, self.nm);
+        std::thread::scope(|scope| {
+            let (sp, exr) = (&*sp, &ex);
+            scope.spawn(move || helper(tr, sp, nm, exr));
+            // Stop the helper however `f` ends.
+            struct StopOnDrop<'e>(&'e Exchange);
+            impl Drop for StopOnDrop<'_> {
+                fn drop(&mut self) {
+                    self.0.stop();
+                }
+            }
+            let _stop = StopOnDrop(&ex);
+            f(self, Some(&ex))
+        })
+    }
+
+    /// Advance one step, the split solve's bottom part on the helper of `ex` if given.
+    pub fn step_with(&mut self, ex: Option<&Exchange>) -> Result<usize, AnalysisError> {
         let model = self.model;
         let tr = model.track;
         let n = self.ndof();
@@ -634,14 +805,13 @@ impl<'a> Simulation<'a> {
             ws.floc[j] = beam::fixed_fixed_flexibility(tr.spec.rail.ei, tr.h, xi * tr.h);
             ws.z0[j] = model.profile.eval(x);
         }
-        let ws = &mut self.ws;
         // 2. Track: u0 = K_eff^-1 (M x1 + C x2).
         // Constrained DOFs stay exactly zero in u, v and a, so the predictors vanish there.
-        // The right-hand side is streamed into the forward sweep node by node.
-        // The Newmark update of v and a for u0 is done in the same sweep; step 5 adds the
-        // part of the contact forces.
-        let ok_t =
-            tr.newmark_solve_update(&nm, &ws.u, &mut ws.v, &mut ws.a, &self.factor, &mut ws.r);
+        // The right-hand side is streamed into the forward sweeps node by node.
+        // The Newmark update of v and a for u0 is done in the backward sweeps; step 5 adds
+        // the part of the contact forces.
+        let ok_t = self.solve_track(ex);
+        let ws = &mut self.ws;
         // 3. Vehicles: q0 = Kv_eff^-1 (F_g + M x1 + C x2).
         let veh = &model.consist.vehicle;
         let nvd = veh.ndof();
@@ -746,28 +916,29 @@ impl<'a> Simulation<'a> {
         }
         self.iterations_total += iters as u64;
         self.iterations_max = self.iterations_max.max(iters);
-        // 5. Superpose: u_new = u0 + sum P_k w_k (into r), q = q0 - Kv^-1 P.
-        for k in 0..nw {
-            let base = k * 4 * n;
-            let nk = ws.nshape[k];
-            let pk = ws.p[k];
-            let rg = ws.col_range[k];
-            let lo = rg.iter().map(|r| r.0).min().unwrap_or(0);
-            let hi = rg.iter().map(|r| r.1).max().unwrap_or(0);
-            if hi <= lo {
-                continue;
+        // 5. Superpose: u_new = u0 + sum P_k w_k (into r), q = q0 - Kv^-1 P. With a
+        // helper, it takes the rows of the bottom part (its own), this thread the rest.
+        let sup = Superposition {
+            n,
+            cols: &ws.cols,
+            nshape: &ws.nshape,
+            p: &ws.p,
+            range: &ws.col_range,
+        };
+        match (ex, self.split.as_deref()) {
+            (Some(ex), Some(sp)) => {
+                let sb = sp.s() + SEP;
+                ex.post_superposition(step, &sup);
+                sup.apply(
+                    &nm,
+                    0..sb,
+                    &mut ws.r[..sb],
+                    &mut ws.v[..sb],
+                    &mut ws.a[..sb],
+                );
+                ex.superposition_done(step);
             }
-            let c0 = &ws.cols[base + lo..base + hi];
-            let c1 = &ws.cols[base + n + lo..base + n + hi];
-            let c2 = &ws.cols[base + 2 * n + lo..base + 2 * n + hi];
-            let c3 = &ws.cols[base + 3 * n + lo..base + 3 * n + hi];
-            let (s0, s1, s2, s3) = (pk * nk[0], pk * nk[1], pk * nk[2], pk * nk[3]);
-            let (v, a) = (&mut ws.v[lo..hi], &mut ws.a[lo..hi]);
-            for (i, ri) in ws.r[lo..hi].iter_mut().enumerate() {
-                let du = s0 * c0[i] + s1 * c1[i] + s2 * c2[i] + s3 * c3[i];
-                *ri += du;
-                nm.add_displacement(du, &mut v[i], &mut a[i]);
-            }
+            _ => sup.apply(&nm, 0..n, &mut ws.r, &mut ws.v, &mut ws.a),
         }
         for j in 0..nw {
             let dj = tr.rail_dofs(ws.welem[j]);
@@ -832,6 +1003,32 @@ impl<'a> Simulation<'a> {
         stop: &AtomicBool,
         progress: &mut dyn FnMut(usize),
     ) -> Result<(), AnalysisError> {
+        self.run_threads(1, obs, stop, progress)
+    }
+
+    /// `run` on `threads` threads: with two or more (and a split track), the bottom
+    /// part of each track solve runs on a second thread. Same numbers either way.
+    pub fn run_threads(
+        &mut self,
+        threads: usize,
+        obs: &mut dyn Observer,
+        stop: &AtomicBool,
+        progress: &mut dyn FnMut(usize),
+    ) -> Result<(), AnalysisError> {
+        if threads >= 2 {
+            self.with_helper(|sim, ex| sim.run_loop(ex, obs, stop, progress))
+        } else {
+            self.run_loop(None, obs, stop, progress)
+        }
+    }
+
+    fn run_loop(
+        &mut self,
+        ex: Option<&Exchange>,
+        obs: &mut dyn Observer,
+        stop: &AtomicBool,
+        progress: &mut dyn FnMut(usize),
+    ) -> Result<(), AnalysisError> {
         while self.step < self.cfg.steps {
             if stop.load(Ordering::Relaxed) {
                 return Err(AnalysisError::Interrupted {
@@ -839,7 +1036,7 @@ impl<'a> Simulation<'a> {
                     time_s: self.time_s(),
                 });
             }
-            let it = self.step()?;
+            let it = self.step_with(ex)?;
             obs.observe(&self.view(it));
             if self.step.is_multiple_of(256) {
                 progress(self.step);
@@ -847,6 +1044,67 @@ impl<'a> Simulation<'a> {
         }
         Ok(())
     }
+}
+
+/// The contact forces' part of a step's displacement, u = u0 + sum_k P_k w_k, with the
+/// Newmark update it completes (`Newmark::add_displacement`).
+pub(crate) struct Superposition<'w> {
+    pub n: usize,
+    /// Four columns of K_eff^-1 a wheel, each n long.
+    pub cols: &'w [f64],
+    pub nshape: &'w [[f64; 4]],
+    pub p: &'w [f64],
+    pub range: &'w [[(usize, usize); 4]],
+}
+
+impl Superposition<'_> {
+    /// Apply to the DOFs in `rows`, given r, v and a on those rows.
+    pub fn apply(
+        &self,
+        nm: &Newmark,
+        rows: std::ops::Range<usize>,
+        r: &mut [f64],
+        v: &mut [f64],
+        a: &mut [f64],
+    ) {
+        let n = self.n;
+        for k in 0..self.p.len() {
+            let base = k * 4 * n;
+            let nk = self.nshape[k];
+            let pk = self.p[k];
+            let rg = self.range[k];
+            let lo = rg.iter().map(|r| r.0).min().unwrap_or(0).max(rows.start);
+            let hi = rg.iter().map(|r| r.1).max().unwrap_or(0).min(rows.end);
+            if hi <= lo {
+                continue;
+            }
+            let c0 = &self.cols[base + lo..base + hi];
+            let c1 = &self.cols[base + n + lo..base + n + hi];
+            let c2 = &self.cols[base + 2 * n + lo..base + 2 * n + hi];
+            let c3 = &self.cols[base + 3 * n + lo..base + 3 * n + hi];
+            let (s0, s1, s2, s3) = (pk * nk[0], pk * nk[1], pk * nk[2], pk * nk[3]);
+            let o = rows.start;
+            let (v, a) = (&mut v[lo - o..hi - o], &mut a[lo - o..hi - o]);
+            for (i, ri) in r[lo - o..hi - o].iter_mut().enumerate() {
+                let du = s0 * c0[i] + s1 * c1[i] + s2 * c2[i] + s3 * c3[i];
+                *ri += du;
+                nm.add_displacement(du, &mut v[i], &mut a[i]);
+            }
+        }
+    }
+}
+
+/// A vector cut at the separator's first row `s`: rows before it, its SEP rows, the rest.
+fn split3(x: &[f64], s: usize) -> (&[f64], &[f64], &[f64]) {
+    let (t, rest) = x.split_at(s);
+    let (m, b) = rest.split_at(SEP);
+    (t, m, b)
+}
+
+fn split3_mut(x: &mut [f64], s: usize) -> (&mut [f64], &mut [f64], &mut [f64]) {
+    let (t, rest) = x.split_at_mut(s);
+    let (m, b) = rest.split_at_mut(SEP);
+    (t, m, b)
 }
 
 /// Gaussian elimination with partial pivoting, in place (small dense systems).

@@ -5,6 +5,7 @@ pub mod linalg;
 pub mod moving_load;
 pub mod newmark;
 pub(crate) mod pair;
+pub mod split;
 pub use coupled::{
     AnalysisError, CoupledModel, Observer, RunConfig, Simulation, StaticState, StepView,
 };

@@ -46,6 +46,10 @@ enum Cmd {
         /// Validate the scenario and print the warnings, without running.
         #[arg(long)]
         check: bool,
+        /// Threads of the time loop: 2 solves the two halves of the track at once, 1
+        /// solves it in one piece (the numbers agree to rounding; docs/performance.md).
+        #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u8).range(1..=2))]
+        threads: u8,
     },
     /// Write the default scenario, with a comment on every key.
     Init {
@@ -259,7 +263,15 @@ fn main() -> ExitCode {
             sets,
             force,
             check,
-        } => cmd_run(scenario.as_deref(), &out, &sets, force, check),
+            threads,
+        } => cmd_run(
+            scenario.as_deref(),
+            &out,
+            &sets,
+            force,
+            check,
+            threads.into(),
+        ),
     }
 }
 
@@ -358,6 +370,7 @@ fn cmd_run(
     sets: &[String],
     force: bool,
     check_only: bool,
+    threads: usize,
 ) -> ExitCode {
     let (sc, base) = match scenario::load(spec, sets) {
         Ok(x) => x,
@@ -402,11 +415,17 @@ fn cmd_run(
     } else {
         None
     };
-    let res = run::execute(&sc, &base, &stop, &mut |s, _| {
-        if let Some(b) = &bar {
-            b.set_position(s as u64);
-        }
-    });
+    let res = run::execute_threads(
+        &sc,
+        &base,
+        &stop,
+        &mut |s, _| {
+            if let Some(b) = &bar {
+                b.set_position(s as u64);
+            }
+        },
+        threads,
+    );
     if let Some(b) = &bar {
         b.finish_and_clear();
     }

@@ -15,7 +15,9 @@ pub mod fastener;
 pub mod foundation;
 pub mod mat;
 
+use crate::analysis::band::Streamed;
 use crate::analysis::linalg::{Entry, SymPattern};
+use crate::analysis::split::SplitSolver;
 pub use foundation::Winkler;
 pub use mat::MatZone;
 
@@ -60,19 +62,25 @@ impl NodeInput for GivenInput<'_> {
 /// each node is read.
 struct NewmarkInput<'a> {
     p: Predictor,
-    /// u, v and a node by node (one bounds check a node and vector).
+    /// u, v and a node by node (one bounds check a node and vector), from node `first`.
     u: &'a [[f64; DOF_PER_NODE]],
     v: &'a [[f64; DOF_PER_NODE]],
     a: &'a [[f64; DOF_PER_NODE]],
+    first: usize,
 }
 
 impl<'a> NewmarkInput<'a> {
     fn new(p: &Predictor, u: &'a [f64], v: &'a [f64], a: &'a [f64]) -> Self {
+        Self::from_node(p, u, v, a, 0)
+    }
+    /// u, v and a given from node `first` on.
+    fn from_node(p: &Predictor, u: &'a [f64], v: &'a [f64], a: &'a [f64], first: usize) -> Self {
         NewmarkInput {
             p: *p,
             u: u.as_chunks().0,
             v: v.as_chunks().0,
             a: a.as_chunks().0,
+            first,
         }
     }
 }
@@ -83,7 +91,8 @@ impl NodeInput for NewmarkInput<'_> {
         let (m, c) = (self.p.m.map(F2::splat), self.p.c.map(F2::splat));
         let mut x1 = [F2::splat(0.0); 3];
         let mut x2 = [F2::splat(0.0); 3];
-        let (un, vn, an) = (&self.u[i], &self.v[i], &self.a[i]);
+        let k = i - self.first;
+        let (un, vn, an) = (&self.u[k], &self.v[k], &self.a[k]);
         for (k, off) in [RAIL, SLAB, TUNNEL].into_iter().enumerate() {
             let (u, v, a) = (at(un, off), at(vn, off), at(an, off));
             x1[k] = m[0].mul(u).add(m[1].mul(v)).add(m[2].mul(a));
@@ -560,8 +569,23 @@ impl TrackModel {
     /// which the compiler maps to packed SSE2 operations; each lane does the operations
     /// of the scalar formula in the same order, so the numbers do not depend on it.
     #[inline(always)]
-    pub(crate) fn mass_damping_stream<X, S>(&self, x: &X, mut sink: S)
+    pub(crate) fn mass_damping_stream<X, S>(&self, x: &X, sink: S)
     where
+        X: NodeInput,
+        S: FnMut(usize, &[f64; 6]),
+    {
+        self.mass_damping_stream_nodes(x, 0..self.n_nodes, sink);
+    }
+
+    /// `mass_damping_stream` for the nodes `nodes` only (it reads the predictors of one
+    /// node more on each side).
+    #[inline(always)]
+    pub(crate) fn mass_damping_stream_nodes<X, S>(
+        &self,
+        x: &X,
+        nodes: std::ops::Range<usize>,
+        mut sink: S,
+    ) where
         X: NodeInput,
         S: FnMut(usize, &[f64; 6]),
     {
@@ -614,31 +638,50 @@ impl TrackModel {
             };
             (rows(top), rows(bot))
         }
+        // The element between nodes e and e+1: its (w, theta) pairs for node e (top
+        // rows) and node e+1 (bottom rows), rail, slab and tunnel.
+        let element = |e: usize, prev: &[F2; 5], next: &[F2; 5]| -> ([F2; 3], [F2; 3]) {
+            let ce = F2::splat(self.element_mat_damping[e]);
+            let cf = F2::splat(self.element_foundation_damping[e]);
+            let [pr, ps, pt, pst, ptv] = *prev;
+            let [nr, ns, nt, nst, ntv] = *next;
+            let vs = (ps.add(ce.mul(pst)), ns.add(ce.mul(nst)));
+            let vt = (
+                pt.sub(ce.mul(pst)).add(cf.mul(ptv)),
+                nt.sub(ce.mul(nst)).add(cf.mul(ntv)),
+            );
+            let yr = mul(&top, &bot, pr, nr);
+            let ys = mul(&top, &bot, vs.0, vs.1);
+            let yt = mul(&top, &bot, vt.0, vt.1);
+            ([yr.0, ys.0, yt.0], [yr.1, ys.1, yt.1])
+        };
         // Discrete fastener dampers and constrained DOFs, both sorted: cursors.
+        let (n0, n1) = (nodes.start, nodes.end.min(self.n_nodes));
+        if n0 >= n1 {
+            return;
+        }
         let fast = &self.fastener_nodes;
         let cons = &self.constrained;
-        let (mut fi, mut ci) = (0usize, 0usize);
-        let (mut prev, mut prev_drs) = node(0);
+        let mut fi = fast.partition_point(|&i| i < n0);
+        let mut ci = cons.partition_point(|&c| c / d < n0);
+        let (mut prev, mut prev_drs) = node(n0);
         // Contributions of element e-1 to node e: rail, slab, tunnel pairs.
-        let mut carry = [F2::splat(0.0); 3];
-        for e in 0..=ne {
+        let mut carry = if n0 > 0 {
+            element(n0 - 1, &node(n0 - 1).0, &prev).1
+        } else {
+            [F2::splat(0.0); 3]
+        };
+        for e in n0..n1 {
             let drs_e = prev_drs;
             let out = if e < ne {
                 let (next, next_drs) = node(e + 1);
-                let ce = F2::splat(self.element_mat_damping[e]);
-                let cf = F2::splat(self.element_foundation_damping[e]);
-                let [pr, ps, pt, pst, ptv] = prev;
-                let [nr, ns, nt, nst, ntv] = next;
-                let vs = (ps.add(ce.mul(pst)), ns.add(ce.mul(nst)));
-                let vt = (
-                    pt.sub(ce.mul(pst)).add(cf.mul(ptv)),
-                    nt.sub(ce.mul(nst)).add(cf.mul(ntv)),
-                );
-                let yr = mul(&top, &bot, pr, nr);
-                let ys = mul(&top, &bot, vs.0, vs.1);
-                let yt = mul(&top, &bot, vt.0, vt.1);
-                let o = [carry[0].add(yr.0), carry[1].add(ys.0), carry[2].add(yt.0)];
-                carry = [yr.1, ys.1, yt.1];
+                let (y0, y1) = element(e, &prev, &next);
+                let o = [
+                    carry[0].add(y0[0]),
+                    carry[1].add(y0[1]),
+                    carry[2].add(y0[2]),
+                ];
+                carry = y1;
                 prev = next;
                 prev_drs = next_drs;
                 o
@@ -661,7 +704,6 @@ impl TrackModel {
             }
             sink(e, &flat);
         }
-        debug_assert!(fi == fast.len() && ci == cons.len());
     }
 
     /// Solve `K_eff y = M x1 + C x2` for the Newmark predictors of (u, v, a), with the
@@ -679,6 +721,53 @@ impl TrackModel {
         let mut sol = factor.streamed::<DOF_PER_NODE>(y);
         self.mass_damping_stream(&NewmarkInput::new(p, u, v, a), |i, out| sol.push(i, out));
         sol.finish();
+    }
+
+    /// The top part of a split step (`analysis::split`): the right-hand side of the
+    /// nodes before the separator streamed into the top forward sweep, and that of the
+    /// separator's two nodes into `rm`. Reads u, v, a up to the first node after the
+    /// separator. Returns the top solve, forward sweep done.
+    pub(crate) fn split_top_forward<'r>(
+        &self,
+        p: &Predictor,
+        [u, v, a]: [&[f64]; 3],
+        split: &'r SplitSolver,
+        rt: &'r mut [f64],
+        rm: &mut [f64],
+    ) -> Streamed<'r, DOF_PER_NODE> {
+        let node = split.node();
+        let mut sol = split.top_streamed(rt);
+        let input = NewmarkInput::new(p, u, v, a);
+        self.mass_damping_stream_nodes(&input, 0..node + 2, |i, out| {
+            if i < node {
+                sol.push(i, out);
+            } else {
+                let o = (i - node) * DOF_PER_NODE;
+                rm[o..o + DOF_PER_NODE].copy_from_slice(out);
+            }
+        });
+        sol.forward_done();
+        sol
+    }
+
+    /// The bottom part of a split step: the right-hand side of the nodes after the
+    /// separator streamed into the bottom forward sweep. `u`, `v`, `a` start at the
+    /// separator's second node (the first node whose values it reads).
+    pub(crate) fn split_bottom_forward<'r>(
+        &self,
+        p: &Predictor,
+        [u, v, a]: [&[f64]; 3],
+        split: &'r SplitSolver,
+        rb: &'r mut [f64],
+    ) -> Streamed<'r, DOF_PER_NODE> {
+        let first = split.node() + 2;
+        let mut sol = split.bottom_streamed(rb);
+        let input = NewmarkInput::from_node(p, u, v, a, first - 1);
+        self.mass_damping_stream_nodes(&input, first..self.n_nodes, |i, out| {
+            sol.push(i - first, out)
+        });
+        sol.forward_done();
+        sol
     }
 
     /// `newmark_rhs_solve` for the predictors of `nm`, with the Newmark update of `v` and

@@ -1,0 +1,533 @@
+//! The track solve split in two halves that two cores do at once (docs/performance.md).
+//!
+//! The DOFs are cut at a node into a top part T (rows `0..s`), a separator M of two
+//! nodes (12 rows, more than the half-bandwidth, so that T and the bottom part B do not
+//! couple) and B (rows `s+12..n`). With the block factorisation
+//!
+//! ```text
+//! L = [L_T 0 0; 0 L_B 0; L_MT L_MB L_M],  D = diag(D_T, D_B, D_M)   (unit L)
+//! ```
+//!
+//! a solve is: the forward sweeps of T and B, each on its own; the separator's 12 x 12
+//! system `S x_M = r_M - L_MT z_T - L_MB z_B` with the Schur complement
+//! `S = A_MM - L_MT D_T L_MT^T - L_MB D_B L_MB^T`; and the backward sweeps of T and B,
+//! each on its own, once the rows next to M have been corrected with x_M. The result is
+//! the exact solve, with other rounding (tested against the plain one).
+//!
+//! T is eliminated towards M, so L_MT has only the half-bandwidth's columns. B is
+//! eliminated away from M, so L_MB is dense in principle, but it decays like a column of
+//! the inverse (the effective matrix of a step is mass-dominated) and is kept down to
+//! 1e-20 of its peak (about 1 000 rows for the reference track).
+//!
+//! The numbers do not depend on the number of threads: one thread does the same
+//! operations in the same order.
+
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
+use std::sync::Mutex;
+
+use super::band::{BandCholesky, SolvedRows, Streamed};
+use super::coupled::Superposition;
+use super::linalg::{FactorError, SymPattern};
+use super::newmark::Newmark;
+use super::pair::{at, F2};
+use crate::track::{Predictor, TrackModel, DOF_PER_NODE};
+
+/// Rows of the separator: two nodes.
+pub const SEP: usize = 2 * DOF_PER_NODE;
+
+pub struct SplitSolver {
+    /// First separator row; the separator's first node is `s / DOF_PER_NODE`.
+    s: usize,
+    n: usize,
+    b: usize,
+    top: BandCholesky,
+    bot: BandCholesky,
+    /// L_MT: SEP rows of b values, for the T rows s-b .. s.
+    lmt: Vec<f64>,
+    /// L_MB, B row by B row: `lb` rows of SEP values (the B rows 0 .. lb, counted from
+    /// s + SEP), so that both uses read it in order.
+    lmb: Vec<f64>,
+    lb: usize,
+    /// S^-1, row-major.
+    s_inv: Vec<f64>,
+    /// D of the T rows s-b .. s and of the B rows 0 .. lb.
+    d_t: Vec<f64>,
+    d_b: Vec<f64>,
+}
+
+impl SplitSolver {
+    /// Split `ak K + am M + ac C` at node `node` (the separator is nodes `node` and
+    /// `node + 1`). Needs at least a half-bandwidth of rows on each side.
+    pub fn new(
+        p: &SymPattern,
+        node: usize,
+        ak: f64,
+        am: f64,
+        ac: f64,
+    ) -> Result<Self, FactorError> {
+        let n = p.n;
+        let s = node * DOF_PER_NODE;
+        let b = BandCholesky::bandwidth(p);
+        assert!(
+            b <= SEP && s >= 2 * b && s + SEP + 2 * b <= n,
+            "split at node {node}"
+        );
+        let top = BandCholesky::new_block(p, 0..s, ak, am, ac, "track effective (top)")?;
+        let bot = BandCholesky::new_block(p, s + SEP..n, ak, am, ac, "track effective (bottom)")?;
+        let sb = s + SEP;
+        // Rows of the separator: A_MT, A_MB, A_MM.
+        let mut a_mm = vec![0.0; SEP * SEP];
+        let mut a_mt = vec![vec![0.0; s]; SEP];
+        let mut a_mb = vec![vec![0.0; n - sb]; SEP];
+        for i in 0..SEP {
+            let gi = s + i;
+            for q in p.row_ptr[gi]..p.row_ptr[gi + 1] {
+                let j = p.col[q] as usize;
+                let v = ak * p.k[q] + am * p.m[q] + ac * p.c[q];
+                if j < s {
+                    a_mt[i][j] = v;
+                } else if j < sb {
+                    a_mm[i * SEP + (j - s)] = v;
+                } else {
+                    a_mb[i][j - sb] = v;
+                }
+            }
+        }
+        // L_MT^T = D_T^-1 L_T^-1 A_TM and L_MB^T = D_B^-1 L_B^-1 A_BM, row by row.
+        let mut lmt = vec![0.0; SEP * b];
+        for (i, row) in a_mt.iter_mut().enumerate() {
+            top.forward_scaled_from(row, s - b);
+            lmt[i * b..(i + 1) * b].copy_from_slice(&row[s - b..]);
+        }
+        // Kept down to 1e-20 of its peak: what is dropped decays geometrically, so its
+        // sum stays some 1e-19 of the terms kept, below rounding.
+        let mut lb = 0;
+        for row in a_mb.iter_mut() {
+            bot.forward_scaled_from(row, 0);
+            let peak = row.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            let last = row.iter().rposition(|x| x.abs() > 1e-20 * peak);
+            lb = lb.max(last.map_or(0, |k| k + 1));
+        }
+        let lb = lb.max(b).min(n - sb);
+        let mut lmb = vec![0.0; SEP * lb];
+        for (i, row) in a_mb.iter().enumerate() {
+            for j in 0..lb {
+                lmb[j * SEP + i] = row[j];
+            }
+        }
+        let d_t: Vec<f64> = (s - b..s).map(|j| top.pivot(j)).collect();
+        let d_b: Vec<f64> = (0..lb).map(|j| bot.pivot(j)).collect();
+        let mut sm = nalgebra::DMatrix::<f64>::zeros(SEP, SEP);
+        for i in 0..SEP {
+            for k in 0..SEP {
+                let mut v = a_mm[i * SEP + k];
+                for j in 0..b {
+                    v -= lmt[i * b + j] * d_t[j] * lmt[k * b + j];
+                }
+                for j in 0..lb {
+                    v -= lmb[j * SEP + i] * d_b[j] * lmb[j * SEP + k];
+                }
+                sm[(i, k)] = v;
+            }
+        }
+        // Symmetric to rounding; use the mean of both triangles.
+        let sm = (&sm + sm.transpose()) * 0.5;
+        let s_inv = sm
+            .cholesky()
+            .ok_or(FactorError {
+                what: "track effective (separator)",
+                detail: "Schur complement not positive definite".into(),
+            })?
+            .inverse();
+        let s_inv = (0..SEP * SEP).map(|q| s_inv[(q / SEP, q % SEP)]).collect();
+        Ok(SplitSolver {
+            s,
+            n,
+            b,
+            top,
+            bot,
+            lmt,
+            lmb,
+            lb,
+            s_inv,
+            d_t,
+            d_b,
+        })
+    }
+
+    /// The split point for a track of `n_nodes` nodes: the middle node, or None if the
+    /// track is too short for a split to pay.
+    pub fn middle_node(n_nodes: usize) -> Option<usize> {
+        (n_nodes >= 200).then_some(n_nodes / 2 - 1)
+    }
+
+    pub fn n(&self) -> usize {
+        self.n
+    }
+
+    /// First separator row.
+    pub fn s(&self) -> usize {
+        self.s
+    }
+
+    /// First node of the separator.
+    pub fn node(&self) -> usize {
+        self.s / DOF_PER_NODE
+    }
+
+    /// Rows of L_MB kept (B rows next to the separator that its solution corrects).
+    pub fn coupled_bottom_rows(&self) -> usize {
+        self.lb
+    }
+
+    /// A streamed solve of the top part, rows `0..s`.
+    pub(crate) fn top_streamed<'r>(&'r self, rt: &'r mut [f64]) -> Streamed<'r, DOF_PER_NODE> {
+        self.top.streamed::<DOF_PER_NODE>(rt)
+    }
+
+    /// A streamed solve of the bottom part, rows `s+SEP..n` (numbered from 0).
+    pub(crate) fn bottom_streamed<'r>(&'r self, rb: &'r mut [f64]) -> Streamed<'r, DOF_PER_NODE> {
+        self.bot.streamed::<DOF_PER_NODE>(rb)
+    }
+
+    /// L_MT z_T from the forward result of the top part.
+    pub fn top_coupling(&self, zt: &[f64]) -> [f64; SEP] {
+        let (s, b) = (self.s, self.b);
+        let z = &zt[s - b..s];
+        std::array::from_fn(|i| {
+            let row = &self.lmt[i * b..(i + 1) * b];
+            row.iter().zip(z).map(|(l, z)| l * z).sum()
+        })
+    }
+
+    /// L_MB z_B from the forward result of the bottom part: SEP sums over the B rows,
+    /// in pairs of separator rows.
+    pub fn bottom_coupling(&self, zb: &[f64]) -> [f64; SEP] {
+        let mut acc = [F2::splat(0.0); SEP / 2];
+        for (row, &z) in self.lmb.chunks_exact(SEP).zip(&zb[..self.lb]) {
+            let z = F2::splat(z);
+            for (k, c) in acc.iter_mut().enumerate() {
+                *c = c.add(at(row, 2 * k).mul(z));
+            }
+        }
+        std::array::from_fn(|i| {
+            if i % 2 == 0 {
+                acc[i / 2].lo()
+            } else {
+                acc[i / 2].hi()
+            }
+        })
+    }
+
+    /// The separator's unknowns from its right-hand side and both couplings.
+    pub fn separator(&self, rm: &[f64], ct: &[f64; SEP], cb: &[f64; SEP]) -> [f64; SEP] {
+        let g: [f64; SEP] = std::array::from_fn(|i| rm[i] - ct[i] - cb[i]);
+        std::array::from_fn(|i| {
+            let row = &self.s_inv[i * SEP..(i + 1) * SEP];
+            row.iter().zip(&g).map(|(a, g)| a * g).sum()
+        })
+    }
+
+    /// Correct the top part's forward result for the separator, z_T -= D_T L_MT^T x_M,
+    /// before its backward sweep.
+    pub fn correct_top(&self, zt: &mut [f64], xm: &[f64; SEP]) {
+        let (s, b) = (self.s, self.b);
+        for j in 0..b {
+            let c: f64 = (0..SEP).map(|i| self.lmt[i * b + j] * xm[i]).sum();
+            zt[s - b + j] -= self.d_t[j] * c;
+        }
+    }
+
+    /// The same for the bottom part, z_B -= D_B L_MB^T x_M.
+    pub fn correct_bottom(&self, zb: &mut [f64], xm: &[f64; SEP]) {
+        let x: [F2; SEP / 2] = std::array::from_fn(|k| at(xm, 2 * k));
+        let rows = self.lmb.chunks_exact(SEP).zip(&self.d_b);
+        for ((row, d), z) in rows.zip(&mut zb[..self.lb]) {
+            let mut c = F2::splat(0.0);
+            for (k, xk) in x.iter().enumerate() {
+                c = c.add(at(row, 2 * k).mul(*xk));
+            }
+            *z -= d * (c.lo() + c.hi());
+        }
+    }
+
+    /// Solve A x = r in place, one thread (for tests and set-up).
+    pub fn solve_in_place(&self, r: &mut [f64]) {
+        let (s, n) = (self.s, self.n);
+        let (rt, rest) = r[..n].split_at_mut(s);
+        let (rm, rb) = rest.split_at_mut(SEP);
+        let mut top = self.top_streamed(rt);
+        let mut bot = self.bottom_streamed(rb);
+        // Whole vectors pushed as one block each: the forward sweeps over all rows.
+        top.forward_done();
+        bot.forward_done();
+        let ct = self.top_coupling(top.rows());
+        let cb = self.bottom_coupling(bot.rows());
+        let xm = self.separator(rm, &ct, &cb);
+        rm.copy_from_slice(&xm);
+        self.correct_top(top.rows_mut(), &xm);
+        self.correct_bottom(bot.rows_mut(), &xm);
+        top.finish_with(&mut ());
+        bot.finish_with(&mut ());
+    }
+}
+
+/// Sink for the separator rows of a solve.
+pub(crate) fn separator_rows<S: SolvedRows>(xm: &[f64; SEP], sink: &mut S) {
+    for i in (0..SEP).step_by(2).rev() {
+        sink.pair(i, super::pair::F2::new(xm[i], xm[i + 1]));
+    }
+}
+
+/// What the two threads of a split step exchange (`Simulation::with_helper`). Every
+/// field is written by one thread and read by the other after the counter that guards
+/// it shows the step's number (release / acquire).
+pub struct Exchange {
+    /// Step posted by the first thread; `STOP` ends the helper.
+    go: AtomicUsize,
+    /// Step whose bottom coupling L_MB z_B is in `cb`.
+    cb_ready: AtomicUsize,
+    /// Step whose separator solution is in `xm`.
+    xm_ready: AtomicUsize,
+    /// Step whose bottom part is finished (`ok`: its accelerations are finite).
+    done: AtomicUsize,
+    ok: AtomicBool,
+    cb: [AtomicU64; SEP],
+    xm: [AtomicU64; SEP],
+    job: Mutex<Job>,
+    /// Step whose contact forces are in `sup` (the helper superposes its rows), and
+    /// step whose superposition the helper has finished.
+    sup_go: AtomicUsize,
+    sup_done: AtomicUsize,
+    sup: Mutex<SupJob>,
+}
+
+/// The contact part of a step for the helper: the columns (read-only until the next
+/// step) and copies of the small per-wheel arrays, in buffers kept from step to step.
+struct SupJob {
+    cols: *const f64,
+    n: usize,
+    nshape: Vec<[f64; 4]>,
+    p: Vec<f64>,
+    range: Vec<[(usize, usize); 4]>,
+}
+
+// SAFETY: `cols` is only read, between `sup_go` and `sup_done`, while the first thread
+// does not write it.
+unsafe impl Send for SupJob {}
+
+const STOP: usize = usize::MAX;
+
+/// The state vectors of a step, as raw pointers: each thread makes slices of only the
+/// rows it may touch in each phase (see `Simulation::solve_track_two_threads`).
+#[derive(Clone, Copy)]
+pub(crate) struct Job {
+    pub u: *const f64,
+    pub v: *mut f64,
+    pub a: *mut f64,
+    pub r: *mut f64,
+    pub n: usize,
+    pub p: Predictor,
+}
+
+// SAFETY: the pointers are only dereferenced under the phase protocol of `Exchange`,
+// which keeps the rows each thread writes disjoint from those the other reads or
+// writes at the same time.
+unsafe impl Send for Job {}
+
+impl Exchange {
+    pub(crate) fn new() -> Self {
+        Exchange {
+            go: AtomicUsize::new(0),
+            cb_ready: AtomicUsize::new(0),
+            xm_ready: AtomicUsize::new(0),
+            done: AtomicUsize::new(0),
+            ok: AtomicBool::new(true),
+            cb: std::array::from_fn(|_| AtomicU64::new(0)),
+            xm: std::array::from_fn(|_| AtomicU64::new(0)),
+            job: Mutex::new(Job {
+                u: std::ptr::null(),
+                v: std::ptr::null_mut(),
+                a: std::ptr::null_mut(),
+                r: std::ptr::null_mut(),
+                n: 0,
+                p: Predictor {
+                    m: [0.0; 3],
+                    c: [0.0; 3],
+                },
+            }),
+            sup_go: AtomicUsize::new(0),
+            sup_done: AtomicUsize::new(0),
+            sup: Mutex::new(SupJob {
+                cols: std::ptr::null(),
+                n: 0,
+                nshape: Vec::new(),
+                p: Vec::new(),
+                range: Vec::new(),
+            }),
+        }
+    }
+
+    /// Hand the helper the contact forces of `step` (no allocation once the buffers
+    /// have the number of wheels).
+    pub(crate) fn post_superposition(&self, step: usize, sup: &Superposition<'_>) {
+        {
+            let mut j = self.sup.lock().unwrap_or_else(|e| e.into_inner());
+            j.cols = sup.cols.as_ptr();
+            j.n = sup.n;
+            j.nshape.clear();
+            j.nshape.extend_from_slice(sup.nshape);
+            j.p.clear();
+            j.p.extend_from_slice(sup.p);
+            j.range.clear();
+            j.range.extend_from_slice(sup.range);
+        }
+        self.sup_go.store(step, Ordering::Release);
+    }
+
+    pub(crate) fn superposition_done(&self, step: usize) {
+        wait_for(&self.sup_done, step);
+    }
+
+    pub(crate) fn post(&self, step: usize, job: Job) {
+        *self.job.lock().unwrap_or_else(|e| e.into_inner()) = job;
+        self.go.store(step, Ordering::Release);
+    }
+
+    pub(crate) fn stop(&self) {
+        self.go.store(STOP, Ordering::Release);
+    }
+
+    pub(crate) fn publish_separator(&self, step: usize, xm: &[f64; SEP]) {
+        for (a, x) in self.xm.iter().zip(xm) {
+            a.store(x.to_bits(), Ordering::Relaxed);
+        }
+        self.xm_ready.store(step, Ordering::Release);
+    }
+
+    pub(crate) fn bottom_coupling(&self, step: usize) -> [f64; SEP] {
+        wait_for(&self.cb_ready, step);
+        std::array::from_fn(|i| f64::from_bits(self.cb[i].load(Ordering::Relaxed)))
+    }
+
+    /// Wait for the bottom part; whether its accelerations are finite.
+    pub(crate) fn bottom_done(&self, step: usize) -> bool {
+        wait_for(&self.done, step);
+        self.ok.load(Ordering::Relaxed)
+    }
+}
+
+/// Spin until `done()`; yield now and then so that an oversubscribed machine does not
+/// starve the other thread.
+fn spin_until(mut done: impl FnMut() -> bool) {
+    let mut spins = 0u32;
+    while !done() {
+        spins = spins.wrapping_add(1);
+        if spins.is_multiple_of(4096) {
+            std::thread::yield_now();
+        } else {
+            std::hint::spin_loop();
+        }
+    }
+}
+
+/// Spin until `c` holds `v`.
+fn wait_for(c: &AtomicUsize, v: usize) {
+    spin_until(|| c.load(Ordering::Acquire) == v);
+}
+
+/// Wait until `c` no longer holds `v`; its new value.
+fn wait_change(c: &AtomicUsize, v: usize) -> usize {
+    let mut x = v;
+    spin_until(|| {
+        x = c.load(Ordering::Acquire);
+        x != v
+    });
+    x
+}
+
+/// The second thread of a two-thread run: the bottom part of every posted step, until
+/// stopped.
+pub(crate) fn helper(tr: &TrackModel, sp: &SplitSolver, nm: Newmark, ex: &Exchange) {
+    let mut last = 0;
+    loop {
+        let step = wait_change(&ex.go, last);
+        if step == STOP {
+            return;
+        }
+        last = step;
+        let job = *ex.job.lock().unwrap_or_else(|e| e.into_inner());
+        let n = job.n;
+        let lo = (sp.node() + 1) * DOF_PER_NODE;
+        let sb = sp.s() + SEP;
+        // SAFETY: rows sb..n of r belong to this thread for the whole step; during the
+        // forward phase nobody writes u, v or a (the first thread writes v and a of rows
+        // before sb only after `cb_ready`, once this phase is over).
+        let rb = unsafe { std::slice::from_raw_parts_mut(job.r.add(sb), n - sb) };
+        let mut bot = {
+            let (u, v, a) = unsafe {
+                (
+                    std::slice::from_raw_parts(job.u.add(lo), n - lo),
+                    std::slice::from_raw_parts(job.v.add(lo) as *const f64, n - lo),
+                    std::slice::from_raw_parts(job.a.add(lo) as *const f64, n - lo),
+                )
+            };
+            tr.split_bottom_forward(&job.p, [u, v, a], sp, rb)
+        };
+        let cb = sp.bottom_coupling(bot.rows());
+        for (a, x) in ex.cb.iter().zip(&cb) {
+            a.store(x.to_bits(), Ordering::Relaxed);
+        }
+        ex.cb_ready.store(step, Ordering::Release);
+        wait_for(&ex.xm_ready, step);
+        let xm: [f64; SEP] =
+            std::array::from_fn(|i| f64::from_bits(ex.xm[i].load(Ordering::Relaxed)));
+        sp.correct_bottom(bot.rows_mut(), &xm);
+        // SAFETY: rows sb..n of v and a are this thread's until `done`; u is not
+        // written during a step.
+        let (u, v, a) = unsafe {
+            (
+                std::slice::from_raw_parts(job.u.add(sb), n - sb),
+                std::slice::from_raw_parts_mut(job.v.add(sb), n - sb),
+                std::slice::from_raw_parts_mut(job.a.add(sb), n - sb),
+            )
+        };
+        let mut update = nm.provisional_update(u, v, a);
+        bot.finish_with(&mut update);
+        ex.ok.store(update.finite(), Ordering::Relaxed);
+        ex.done.store(step, Ordering::Release);
+        // The contact forces' part on the bottom rows, unless the step failed after
+        // the solve (the first thread then stops the helper instead).
+        if !wait_for_or_stop(&ex.sup_go, step, &ex.go) {
+            return;
+        }
+        {
+            let j = ex.sup.lock().unwrap_or_else(|e| e.into_inner());
+            // SAFETY: the columns are not written between `sup_go` and `sup_done`; rows
+            // sb..n of r, v and a are this thread's until `sup_done`.
+            let cols = unsafe { std::slice::from_raw_parts(j.cols, j.nshape.len() * 4 * j.n) };
+            let (r, v, a) = unsafe {
+                (
+                    std::slice::from_raw_parts_mut(job.r.add(sb), n - sb),
+                    std::slice::from_raw_parts_mut(job.v.add(sb), n - sb),
+                    std::slice::from_raw_parts_mut(job.a.add(sb), n - sb),
+                )
+            };
+            let sup = Superposition {
+                n: j.n,
+                cols,
+                nshape: &j.nshape,
+                p: &j.p,
+                range: &j.range,
+            };
+            sup.apply(&nm, sb..n, r, v, a);
+        }
+        ex.sup_done.store(step, Ordering::Release);
+    }
+}
+
+/// Wait until `c` holds `v` (true) or `stop` holds `STOP` (false).
+fn wait_for_or_stop(c: &AtomicUsize, v: usize, stop: &AtomicUsize) -> bool {
+    spin_until(|| c.load(Ordering::Acquire) == v || stop.load(Ordering::Acquire) == STOP);
+    c.load(Ordering::Acquire) == v
+}
