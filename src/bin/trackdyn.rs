@@ -46,9 +46,10 @@ enum Cmd {
         /// Validate the scenario and print the warnings, without running.
         #[arg(long)]
         check: bool,
-        /// Threads of the time loop: 2 solves the two halves of the track at once, 1
-        /// solves it in one piece (the numbers agree to rounding; docs/performance.md).
-        #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u8).range(1..=2))]
+        /// Threads of the time loop: 2 solves the two halves of the track at once (about
+        /// a quarter faster on a quiet two-core machine, slower on a busy one), 1 solves it
+        /// in one piece. The numbers agree to rounding (docs/performance.md).
+        #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u8).range(1..=2))]
         threads: u8,
     },
     /// Write the default scenario, with a comment on every key.
