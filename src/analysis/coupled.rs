@@ -929,16 +929,10 @@ impl<'a> Simulation<'a> {
             (Some(ex), Some(sp)) => {
                 let sb = sp.s() + SEP;
                 ex.post_superposition(step, &sup);
-                sup.apply(
-                    &nm,
-                    0..sb,
-                    &mut ws.r[..sb],
-                    &mut ws.v[..sb],
-                    &mut ws.a[..sb],
-                );
+                sup.apply(nm, 0..sb, &mut ws.r[..sb], &mut ws.v[..sb], &mut ws.a[..sb]);
                 ex.superposition_done(step);
             }
-            _ => sup.apply(&nm, 0..n, &mut ws.r, &mut ws.v, &mut ws.a),
+            _ => sup.apply(nm, 0..n, &mut ws.r, &mut ws.v, &mut ws.a),
         }
         for j in 0..nw {
             let dj = tr.rail_dofs(ws.welem[j]);
@@ -1061,7 +1055,7 @@ impl Superposition<'_> {
     /// Apply to the DOFs in `rows`, given r, v and a on those rows.
     pub fn apply(
         &self,
-        nm: &Newmark,
+        nm: Newmark,
         rows: std::ops::Range<usize>,
         r: &mut [f64],
         v: &mut [f64],

@@ -300,6 +300,8 @@ pub struct Exchange {
     sup_go: AtomicUsize,
     sup_done: AtomicUsize,
     sup: Mutex<SupJob>,
+    /// The helper panicked.
+    failed: AtomicBool,
 }
 
 /// The contact part of a step for the helper: the columns (read-only until the next
@@ -358,6 +360,7 @@ impl Exchange {
             }),
             sup_go: AtomicUsize::new(0),
             sup_done: AtomicUsize::new(0),
+            failed: AtomicBool::new(false),
             sup: Mutex::new(SupJob {
                 cols: std::ptr::null(),
                 n: 0,
@@ -386,7 +389,17 @@ impl Exchange {
     }
 
     pub(crate) fn superposition_done(&self, step: usize) {
-        wait_for(&self.sup_done, step);
+        self.wait_helper(&self.sup_done, step);
+    }
+
+    /// The first thread's wait for the helper: panics (with the helper's panic then
+    /// reported by the scope) rather than waiting forever if the helper has failed.
+    fn wait_helper(&self, c: &AtomicUsize, v: usize) {
+        spin_until(|| c.load(Ordering::Acquire) == v || self.failed.load(Ordering::Acquire));
+        assert!(
+            c.load(Ordering::Acquire) == v,
+            "the solver's helper thread failed"
+        );
     }
 
     pub(crate) fn post(&self, step: usize, job: Job) {
@@ -406,13 +419,13 @@ impl Exchange {
     }
 
     pub(crate) fn bottom_coupling(&self, step: usize) -> [f64; SEP] {
-        wait_for(&self.cb_ready, step);
+        self.wait_helper(&self.cb_ready, step);
         std::array::from_fn(|i| f64::from_bits(self.cb[i].load(Ordering::Relaxed)))
     }
 
     /// Wait for the bottom part; whether its accelerations are finite.
     pub(crate) fn bottom_done(&self, step: usize) -> bool {
-        wait_for(&self.done, step);
+        self.wait_helper(&self.done, step);
         self.ok.load(Ordering::Relaxed)
     }
 }
@@ -431,11 +444,6 @@ fn spin_until(mut done: impl FnMut() -> bool) {
     }
 }
 
-/// Spin until `c` holds `v`.
-fn wait_for(c: &AtomicUsize, v: usize) {
-    spin_until(|| c.load(Ordering::Acquire) == v);
-}
-
 /// Wait until `c` no longer holds `v`; its new value.
 fn wait_change(c: &AtomicUsize, v: usize) -> usize {
     let mut x = v;
@@ -449,6 +457,16 @@ fn wait_change(c: &AtomicUsize, v: usize) -> usize {
 /// The second thread of a two-thread run: the bottom part of every posted step, until
 /// stopped.
 pub(crate) fn helper(tr: &TrackModel, sp: &SplitSolver, nm: Newmark, ex: &Exchange) {
+    // Should this thread panic, the first one must not wait for it forever.
+    struct Failed<'e>(&'e Exchange);
+    impl Drop for Failed<'_> {
+        fn drop(&mut self) {
+            if std::thread::panicking() {
+                self.0.failed.store(true, Ordering::Release);
+            }
+        }
+    }
+    let _failed = Failed(ex);
     let mut last = 0;
     loop {
         let step = wait_change(&ex.go, last);
@@ -479,7 +497,9 @@ pub(crate) fn helper(tr: &TrackModel, sp: &SplitSolver, nm: Newmark, ex: &Exchan
             a.store(x.to_bits(), Ordering::Relaxed);
         }
         ex.cb_ready.store(step, Ordering::Release);
-        wait_for(&ex.xm_ready, step);
+        if !wait_for_or_stop(&ex.xm_ready, step, &ex.go) {
+            return;
+        }
         let xm: [f64; SEP] =
             std::array::from_fn(|i| f64::from_bits(ex.xm[i].load(Ordering::Relaxed)));
         sp.correct_bottom(bot.rows_mut(), &xm);
@@ -520,7 +540,7 @@ pub(crate) fn helper(tr: &TrackModel, sp: &SplitSolver, nm: Newmark, ex: &Exchan
                 p: &j.p,
                 range: &j.range,
             };
-            sup.apply(&nm, sb..n, r, v, a);
+            sup.apply(nm, sb..n, r, v, a);
         }
         ex.sup_done.store(step, Ordering::Release);
     }
