@@ -675,18 +675,12 @@ fn lanes_dot(a: &[f64], b: &[f64]) -> [f64; 2] {
 mod tests {
     use super::*;
 
-    /// A truncated column of the inverse equals the full solve of a unit vector to
-    /// rounding (1e-15 of the peak; the sums run in another order, and what the cut at
-    /// 1e-24 leaves out is far smaller), and is truncated: for a
-    /// factor whose inverse decays (off-diagonal entries of L1 scaled by 0.02, as in a
-    /// mass-dominated effective matrix), the rows written are a small part of n.
-    #[test]
-    fn unit_column_matches_full_solve() {
-        let (n, b) = (1000usize, 9usize);
+    /// A unit band factor with off-diagonal entries uniform in +-scale/2 and pivots
+    /// in 1.5..2.5, from a fixed linear congruential sequence.
+    fn random_unit_factor(n: usize, b: usize, scale: f64, mut seed: u64) -> BandCholesky {
         let w = b + 1;
         let mut l = vec![0.0; n * w];
         let mut inv_d = vec![0.0; n];
-        let mut seed = 777u64;
         let mut rnd = || {
             seed = seed
                 .wrapping_mul(6364136223846793005)
@@ -695,12 +689,23 @@ mod tests {
         };
         for i in 0..n {
             for j in i.saturating_sub(b)..i {
-                l[i * w + (j + b - i)] = 0.02 * rnd();
+                l[i * w + (j + b - i)] = scale * rnd();
             }
             l[i * w + b] = 1.0;
             inv_d[i] = 1.0 / (2.0 + rnd());
         }
-        let f = BandCholesky::with_unit_factor(n, b, l, inv_d);
+        BandCholesky::with_unit_factor(n, b, l, inv_d)
+    }
+
+    /// A truncated column of the inverse equals the full solve of a unit vector to
+    /// rounding (1e-15 of the peak; the sums run in another order, and what the cut at
+    /// 1e-24 leaves out is far smaller), and is truncated: for a
+    /// factor whose inverse decays (off-diagonal entries of L1 scaled by 0.02, as in a
+    /// mass-dominated effective matrix), the rows written are a small part of n.
+    #[test]
+    fn unit_column_matches_full_solve() {
+        let (n, b) = (1000usize, 9usize);
+        let f = random_unit_factor(n, b, 0.02, 777);
         for k in [0usize, 1, 8, 9, 10, 501, 990, 998, 999] {
             let mut full = vec![0.0; n];
             full[k] = 1.0;
@@ -731,23 +736,7 @@ mod tests {
     fn fixed_width_solve_equals_general() {
         for &(n, b) in &[(40usize, 9usize), (19, 9), (30, 5), (25, 3), (12, 4)] {
             let w = b + 1;
-            let mut l = vec![0.0; n * w];
-            let mut inv_d = vec![0.0; n];
-            let mut seed = 12345u64;
-            let mut rnd = || {
-                seed = seed
-                    .wrapping_mul(6364136223846793005)
-                    .wrapping_add(1442695040888963407);
-                (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-            };
-            for i in 0..n {
-                for j in i.saturating_sub(b)..i {
-                    l[i * w + (j + b - i)] = rnd();
-                }
-                l[i * w + b] = 1.0;
-                inv_d[i] = 1.0 / (2.0 + rnd());
-            }
-            let f = BandCholesky::with_unit_factor(n, b, l, inv_d);
+            let f = random_unit_factor(n, b, 1.0, 12345);
             let l1 = |i: usize, j: usize| -> f64 {
                 if j > i || i - j > b {
                     0.0

@@ -650,15 +650,11 @@ impl<'a> Simulation<'a> {
         let xm = sp.separator(rm, &ct, &cb);
         rm.copy_from_slice(&xm);
         sp.correct_top(top.rows_mut(), &xm);
-        let (ut, um, ub) = split3(&ws.u, s);
-        let (vt, vm, vb) = split3_mut(&mut ws.v, s);
-        let (at, am, ab) = split3_mut(&mut ws.a, s);
-        let mut upd = self.nm.provisional_update(um, vm, am);
-        separator_rows(&xm, &mut upd);
-        let mut ok = upd.finite();
-        let mut upd = self.nm.provisional_update(ut, vt, at);
-        top.finish_with(&mut upd);
-        ok &= upd.finite();
+        let sb = s + SEP;
+        let (utm, ub) = ws.u.split_at(sb);
+        let (vtm, vb) = ws.v.split_at_mut(sb);
+        let (atm, ab) = ws.a.split_at_mut(sb);
+        let ok = finish_top(&self.nm, s, &xm, top, utm, [vtm, atm]);
         sp.correct_bottom(bot.rows_mut(), &xm);
         let mut upd = self.nm.provisional_update(ub, vb, ab);
         bot.finish_with(&mut upd);
@@ -711,15 +707,7 @@ impl<'a> Simulation<'a> {
                 std::slice::from_raw_parts_mut(job.a, s + SEP),
             )
         };
-        let (ut, um) = u.split_at(s);
-        let (vt, vm) = v.split_at_mut(s);
-        let (at, am) = a.split_at_mut(s);
-        let mut upd = self.nm.provisional_update(um, vm, am);
-        separator_rows(&xm, &mut upd);
-        let mut ok = upd.finite();
-        let mut upd = self.nm.provisional_update(ut, vt, at);
-        top.finish_with(&mut upd);
-        ok &= upd.finite();
+        let ok = finish_top(&self.nm, s, &xm, top, u, [v, a]);
         ex.bottom_done(step) && ok
     }
 
@@ -1088,17 +1076,26 @@ impl Superposition<'_> {
     }
 }
 
-/// A vector cut at the separator's first row `s`: rows before it, its SEP rows, the rest.
-fn split3(x: &[f64], s: usize) -> (&[f64], &[f64], &[f64]) {
-    let (t, rest) = x.split_at(s);
-    let (m, b) = rest.split_at(SEP);
-    (t, m, b)
-}
-
-fn split3_mut(x: &mut [f64], s: usize) -> (&mut [f64], &mut [f64], &mut [f64]) {
-    let (t, rest) = x.split_at_mut(s);
-    let (m, b) = rest.split_at_mut(SEP);
-    (t, m, b)
+/// The first thread's end of a split solve: the Newmark update of the separator rows,
+/// then the top part's backward sweep with its update. `u`, `v`, `a` are rows
+/// `0..s+SEP`. Whether every new acceleration is finite.
+fn finish_top(
+    nm: &Newmark,
+    s: usize,
+    xm: &[f64; SEP],
+    top: super::band::Streamed<'_, { crate::track::DOF_PER_NODE }>,
+    u: &[f64],
+    [v, a]: [&mut [f64]; 2],
+) -> bool {
+    let (ut, um) = u.split_at(s);
+    let (vt, vm) = v.split_at_mut(s);
+    let (at, am) = a.split_at_mut(s);
+    let mut upd = nm.provisional_update(um, vm, am);
+    separator_rows(xm, &mut upd);
+    let ok = upd.finite();
+    let mut upd = nm.provisional_update(ut, vt, at);
+    top.finish_with(&mut upd);
+    ok && upd.finite()
 }
 
 /// Gaussian elimination with partial pivoting, in place (small dense systems).
