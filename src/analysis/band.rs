@@ -323,15 +323,9 @@ impl BandCholesky {
         for (rr, zz) in rows.zip(r[i..end].chunks_exact_mut(2)) {
             let (ra, rb) = rr.split_at(10);
             // Row i: pairs against (z[i-10], z[i-9]) .. (z[i-4], z[i-3]).
-            let a = w5.mul(at(ra, 0));
-            let a = a.add(w4.mul(at(ra, 2)));
-            let a = a.add(w3.mul(at(ra, 4)));
-            let a = a.add(w2.mul(at(ra, 6)));
+            let a = pair_dot([w5, w4, w3, w2], ra);
             // Row i+1: pairs against (z[i-8], z[i-7]) .. (z[i-2], z[i-1]).
-            let b = w4.mul(at(rb, 0));
-            let b = b.add(w3.mul(at(rb, 2)));
-            let b = b.add(w2.mul(at(rb, 4)));
-            let b = b.add(w1.mul(at(rb, 6)));
+            let b = pair_dot([w4, w3, w2, w1], rb);
             let za = ((zz[0] - (a.hi() + a.lo())) - ra[8] * w1.lo()) - ra[9] * w1.hi();
             let zb = ((zz[1] - (b.lo() + b.hi())) - rb[8] * w1.hi()) - rb[9] * za;
             zz[0] = za;
@@ -395,15 +389,9 @@ impl BandCholesky {
             let i = top - 2 * k;
             let (ra, rb) = rr.split_at(10);
             // Row i+1: pairs against (x[i+4], x[i+5]) .. (x[i+10], x[i+11]).
-            let b = q2.mul(at(rb, 0));
-            let b = b.add(q3.mul(at(rb, 2)));
-            let b = b.add(q4.mul(at(rb, 4)));
-            let b = b.add(q5.mul(at(rb, 6)));
+            let b = pair_dot([q2, q3, q4, q5], rb);
             // Row i: pairs against (x[i+2], x[i+3]) .. (x[i+8], x[i+9]).
-            let a = q1.mul(at(ra, 0));
-            let a = a.add(q2.mul(at(ra, 2)));
-            let a = a.add(q3.mul(at(ra, 4)));
-            let a = a.add(q4.mul(at(ra, 6)));
+            let a = pair_dot([q1, q2, q3, q4], ra);
             let xb = ((xx[1] * dd[1] - (b.lo() + b.hi())) - rb[8] * q1.hi()) - rb[9] * q1.lo();
             let xa = ((xx[0] * dd[0] - (a.hi() + a.lo())) - ra[8] * q1.lo()) - ra[9] * xb;
             xx[0] = xa;
@@ -650,6 +638,16 @@ fn pair_rows(n: usize, l: &[f64], u: &[f64]) -> (Vec<f64>, Vec<f64>) {
         g[9] = uj(1);
     }
     (lp, up)
+}
+
+/// The four coefficient pairs of a regrouped factor row (`pair_rows`) against four
+/// pairs of unknowns, summed in order: p0 r[0..2] + p1 r[2..4] + p2 r[4..6] + p3 r[6..8].
+#[inline(always)]
+fn pair_dot(p: [F2; 4], row: &[f64]) -> F2 {
+    p[0].mul(at(row, 0))
+        .add(p[1].mul(at(row, 2)))
+        .add(p[2].mul(at(row, 4)))
+        .add(p[3].mul(at(row, 6)))
 }
 
 /// Two-lane dot product: lane 0 sums the even terms, lane 1 the odd ones, each in
