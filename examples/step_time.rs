@@ -58,5 +58,21 @@ fn main() {
         step * 1e6,
         step / bs
     );
+        // The split solve (analysis::split), on this thread and then with the bottom part
+        // on a second one: the same numbers either way.
+        sim.enable_split();
+        let split1 = min_time(|| {
+            sim.step().expect("step");
+        });
+        let split2 = sim.with_helper(|sim, ex| {
+            min_time(|| {
+                sim.step_with(ex).expect("step");
+            })
+        });
+        println!(
+            "split step: one thread {:.1} us, two threads {:.1} us",
+            split1 * 1e6,
+            split2 * 1e6
+        );
     });
 }

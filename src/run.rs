@@ -7,6 +7,7 @@ use std::time::Instant;
 
 use serde::Serialize;
 
+pub use crate::analysis::Threads;
 use crate::analysis::{AnalysisError, CoupledModel, RunConfig, Simulation};
 use crate::irregularity::{self, Band, Profile, Spectrum};
 use crate::record::maxima::{ContactLoss, Envelope};
@@ -53,8 +54,11 @@ pub struct SolverSummary {
     pub contact_iterations_mean: f64,
     pub contact_iterations_max: usize,
     pub wall_time_s: f64,
-    /// Threads of the time loop.
+    /// Threads of the time loop: 2 if a second thread did part of any step.
     pub threads: usize,
+    /// Fraction of the steps whose split track solve had its bottom part on the second
+    /// thread (`--threads auto` chooses it window by window; 1 with `--threads 2`).
+    pub two_thread_step_fraction: f64,
     /// Back-substitutions spent on influence columns, per step.
     pub column_solves_per_step: f64,
 }
@@ -432,17 +436,18 @@ pub fn execute(
     stop: &AtomicBool,
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<RunResult, RunError> {
-    execute_threads(sc, base, stop, progress, 1)
+    execute_threads(sc, base, stop, progress, Threads::One)
 }
 
-/// `execute` on `threads` threads (two do the split track solve at once; the numbers
-/// do not depend on it).
+/// `execute` with the time loop's threads chosen by `threads` (`Threads::Auto` and
+/// `Threads::Two` give the same numbers; `Threads::One` solves the track in one piece,
+/// which differs from them by rounding).
 pub fn execute_threads(
     sc: &Scenario,
     base: &Path,
     stop: &AtomicBool,
     progress: &mut dyn FnMut(usize, usize),
-    threads: usize,
+    threads: Threads,
 ) -> Result<RunResult, RunError> {
     let warnings = check(sc)?;
     let t0 = Instant::now();
@@ -498,7 +503,8 @@ pub fn execute_threads(
         contact_iterations_mean: sim.iterations_total as f64 / steps.max(1) as f64,
         contact_iterations_max: sim.iterations_max,
         wall_time_s: wall,
-        threads: threads.clamp(1, 2),
+        threads: if sim.two_thread_steps > 0 { 2 } else { 1 },
+        two_thread_step_fraction: sim.two_thread_steps as f64 / steps.max(1) as f64,
         column_solves_per_step: sim.column_solves as f64 / steps.max(1) as f64,
     };
     let statics = StaticSummary {

@@ -730,6 +730,54 @@ fn split_solve_matches_plain_solve() {
     }
 }
 
+/// `--threads auto` shares the steps between the two modes of the split solve as the
+/// measured times decide; whatever the sharing, the numbers are those of the split solve
+/// on one thread, bit for bit. Windows of 7 steps with a probe every other window make
+/// it switch modes dozens of times in 600 steps.
+#[test]
+fn auto_threads_give_the_same_numbers_however_the_steps_are_shared() {
+    use std::sync::atomic::AtomicBool;
+    use trackdyn::analysis::{Adapt, Observer, StepView, Threads};
+    struct Nothing;
+    impl Observer for Nothing {
+        fn observe(&mut self, _: &StepView<'_>) {}
+    }
+    let states = |threads: Threads| {
+        trackdyn::run::with_reference_simulation(|sim| {
+            sim.enable_split();
+            sim.set_steps(600);
+            let adapt = Adapt {
+                window: 7,
+                probe_every: 2,
+            };
+            let stop = AtomicBool::new(false);
+            sim.run_adapted(threads, adapt, &mut Nothing, &stop, &mut |_| {})
+                .unwrap();
+            assert_eq!(sim.steps_done(), 600);
+            let s = sim.view(0);
+            let bits = [s.u, s.v, s.a, s.q, s.contact_force_n]
+                .iter()
+                .flat_map(|x| x.iter().map(|v| v.to_bits()))
+                .collect::<Vec<u64>>();
+            (bits, sim.two_thread_steps)
+        })
+    };
+    let ((one, none), (auto, shared)) = (states(Threads::One), states(Threads::Auto));
+    assert_eq!(none, 0);
+    if std::thread::available_parallelism().map_or(1, |n| n.get()) >= 2 {
+        assert!(
+            shared > 0 && shared < 600,
+            "auto should have used both modes: {shared} of 600 steps on two threads"
+        );
+    }
+    let differ = one.iter().zip(&auto).filter(|(a, b)| a != b).count();
+    assert_eq!(one.len(), auto.len());
+    assert_eq!(
+        differ, 0,
+        "{differ} values differ between auto and one thread"
+    );
+}
+
 /// A run on two threads (the split solve's bottom part on a helper) gives the same
 /// numbers as the split solve on one thread, bit for bit: 600 steps of the reference
 /// scenario, every state vector compared with `to_bits`. (The one-piece solve differs

@@ -440,6 +440,45 @@ pub struct Simulation<'a> {
     pub iterations_max: usize,
     /// Back-substitutions spent on influence columns (for the performance report).
     pub column_solves: u64,
+    /// Steps whose split solve had its bottom part on the second thread.
+    pub two_thread_steps: u64,
+}
+
+/// How the time loop uses the machine's cores.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Threads {
+    /// One thread, the track solved in one piece.
+    One,
+    /// The split solve (`analysis::split`) with its bottom part on a second thread in
+    /// every step.
+    Two,
+    /// The split solve, its bottom part on a second thread while that is measured to be
+    /// faster than doing it on this one (`Adapt`), and on this one otherwise: the
+    /// numbers of `Two`, bit for bit, however the steps were shared. On a machine with one
+    /// core, every step on this thread.
+    Auto,
+}
+
+/// The choice of `Threads::Auto`, remade every `window` steps from the measured time a
+/// step in each mode: the faster mode runs, and every `probe_every`-th window the other
+/// one, so that a change of the machine's load (a neighbour taking the second core, or
+/// leaving it) is noticed. A probe that finds the other mode more than a fifth slower
+/// doubles the interval to the next one, up to eight times `probe_every`.
+#[derive(Clone, Copy, Debug)]
+pub struct Adapt {
+    pub window: usize,
+    pub probe_every: usize,
+}
+
+impl Default for Adapt {
+    /// 512 steps (about 50 ms of the reference run) a window, the slower mode every
+    /// 16th: at most a sixteenth of the run in the slower mode.
+    fn default() -> Self {
+        Adapt {
+            window: 512,
+            probe_every: 16,
+        }
+    }
 }
 
 impl<'a> Simulation<'a> {
@@ -516,6 +555,7 @@ impl<'a> Simulation<'a> {
             iterations_total: 0,
             iterations_max: 0,
             column_solves: 0,
+            two_thread_steps: 0,
         })
     }
 
@@ -604,6 +644,16 @@ impl<'a> Simulation<'a> {
             self.ws.col_range[j][a] = (lo + first, lo + last);
         }
         self.ws.col_elem[j] = e;
+    }
+
+    /// End the run after `steps` steps (for runs driven piece by piece, as in tests).
+    pub fn set_steps(&mut self, steps: usize) {
+        self.cfg.steps = steps;
+    }
+
+    /// Steps done so far.
+    pub fn steps_done(&self) -> usize {
+        self.step
     }
 
     /// Advance one step.
@@ -798,6 +848,9 @@ impl<'a> Simulation<'a> {
         // The right-hand side is streamed into the forward sweeps node by node.
         // The Newmark update of v and a for u0 is done in the backward sweeps; step 5 adds
         // the part of the contact forces.
+        if ex.is_some() && self.split.is_some() {
+            self.two_thread_steps += 1;
+        }
         let ok_t = self.solve_track(ex);
         let ws = &mut self.ws;
         // 3. Vehicles: q0 = Kv_eff^-1 (F_g + M x1 + C x2).
@@ -985,33 +1038,106 @@ impl<'a> Simulation<'a> {
         stop: &AtomicBool,
         progress: &mut dyn FnMut(usize),
     ) -> Result<(), AnalysisError> {
-        self.run_threads(1, obs, stop, progress)
+        self.run_threads(Threads::One, obs, stop, progress)
     }
 
-    /// `run` on `threads` threads: with two or more (and a split track), the bottom
-    /// part of each track solve runs on a second thread. Same numbers either way.
+    /// `run` with the threads of `threads` (`Threads::Auto` with `Adapt::default()`).
     pub fn run_threads(
         &mut self,
-        threads: usize,
+        threads: Threads,
         obs: &mut dyn Observer,
         stop: &AtomicBool,
         progress: &mut dyn FnMut(usize),
     ) -> Result<(), AnalysisError> {
-        if threads >= 2 {
-            self.with_helper(|sim, ex| sim.run_loop(ex, obs, stop, progress))
-        } else {
-            self.run_loop(None, obs, stop, progress)
+        self.run_adapted(threads, Adapt::default(), obs, stop, progress)
+    }
+
+    /// `run_threads` with the windows of `Threads::Auto` given.
+    pub fn run_adapted(
+        &mut self,
+        threads: Threads,
+        adapt: Adapt,
+        obs: &mut dyn Observer,
+        stop: &AtomicBool,
+        progress: &mut dyn FnMut(usize),
+    ) -> Result<(), AnalysisError> {
+        let end = self.cfg.steps;
+        match threads {
+            Threads::One => self.run_steps(end, None, obs, stop, progress),
+            Threads::Two => self.with_helper(|sim, ex| sim.run_steps(end, ex, obs, stop, progress)),
+            Threads::Auto => {
+                let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+                if cores < 2 {
+                    self.enable_split();
+                    return self.run_steps(end, None, obs, stop, progress);
+                }
+                self.with_helper(|sim, ex| match ex {
+                    Some(ex) => sim.run_auto(ex, adapt, obs, stop, progress),
+                    None => sim.run_steps(end, None, obs, stop, progress),
+                })
+            }
         }
     }
 
-    fn run_loop(
+    /// `Threads::Auto` with its helper: windows of steps in the mode that measured
+    /// faster, the other one probed now and then (`Adapt`).
+    fn run_auto(
         &mut self,
+        ex: &Exchange,
+        adapt: Adapt,
+        obs: &mut dyn Observer,
+        stop: &AtomicBool,
+        progress: &mut dyn FnMut(usize),
+    ) -> Result<(), AnalysisError> {
+        let (window, probe) = (adapt.window.max(1), adapt.probe_every.max(2));
+        // Seconds a step, smoothed: [this thread alone, two threads].
+        let mut est = [f64::NAN; 2];
+        let (mut k, mut interval, mut next_probe) = (0usize, probe, probe);
+        while self.step < self.cfg.steps {
+            let best = if est[0] < est[1] { 0 } else { 1 };
+            // The first two windows measure both modes; then the faster one runs, with
+            // the other in the probe windows.
+            let probing = k >= 2 && k == next_probe;
+            let mode = match k {
+                0 => 1,
+                1 => 0,
+                _ if probing => 1 - best,
+                _ => best,
+            };
+            let (first, t) = (self.step, std::time::Instant::now());
+            let end = (first + window).min(self.cfg.steps);
+            let ex_mode = (mode == 1).then_some(ex);
+            self.run_steps(end, ex_mode, obs, stop, progress)?;
+            let dt = t.elapsed().as_secs_f64() / (end - first) as f64;
+            est[mode] = if est[mode].is_nan() {
+                dt
+            } else {
+                0.5 * (est[mode] + dt)
+            };
+            if probing {
+                interval = if dt > 1.2 * est[best] {
+                    (2 * interval).min(8 * probe)
+                } else {
+                    probe
+                };
+                next_probe = k + interval;
+            }
+            k += 1;
+        }
+        Ok(())
+    }
+
+    /// Steps up to step `end`, the split solve's bottom part on the helper of `ex` if
+    /// given.
+    fn run_steps(
+        &mut self,
+        end: usize,
         ex: Option<&Exchange>,
         obs: &mut dyn Observer,
         stop: &AtomicBool,
         progress: &mut dyn FnMut(usize),
     ) -> Result<(), AnalysisError> {
-        while self.step < self.cfg.steps {
+        while self.step < end {
             if stop.load(Ordering::Relaxed) {
                 return Err(AnalysisError::Interrupted {
                     step: self.step,

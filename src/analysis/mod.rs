@@ -7,5 +7,6 @@ pub mod newmark;
 pub(crate) mod pair;
 pub mod split;
 pub use coupled::{
-    AnalysisError, CoupledModel, Observer, RunConfig, Simulation, StaticState, StepView,
+    Adapt, AnalysisError, CoupledModel, Observer, RunConfig, Simulation, StaticState, StepView,
+    Threads,
 };

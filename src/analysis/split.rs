@@ -23,7 +23,8 @@
 //! operations in the same order.
 
 use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
-use std::sync::Mutex;
+use std::sync::{Condvar, Mutex};
+use std::time::{Duration, Instant};
 
 use super::band::{BandCholesky, SolvedRows, Streamed};
 use super::coupled::Superposition;
@@ -302,7 +303,17 @@ pub struct Exchange {
     sup: Mutex<SupJob>,
     /// The helper panicked.
     failed: AtomicBool,
+    /// The helper is asleep on `wake`, waiting for `go` to change: set when it has spun
+    /// for `IDLE_SPIN` without a step (the first thread then does its steps alone,
+    /// `Threads::Auto`).
+    sleeping: AtomicBool,
+    park: Mutex<()>,
+    wake: Condvar,
 }
+
+/// How long the helper spins for the next step before it sleeps. Between the steps of
+/// a two-thread run it waits for the first thread's contact part, tens of microseconds.
+const IDLE_SPIN: Duration = Duration::from_micros(200);
 
 /// The contact part of a step for the helper: the columns (read-only until the next
 /// step) and copies of the small per-wheel arrays, in buffers kept from step to step.
@@ -361,6 +372,9 @@ impl Exchange {
             sup_go: AtomicUsize::new(0),
             sup_done: AtomicUsize::new(0),
             failed: AtomicBool::new(false),
+            sleeping: AtomicBool::new(false),
+            park: Mutex::new(()),
+            wake: Condvar::new(),
             sup: Mutex::new(SupJob {
                 cols: std::ptr::null(),
                 n: 0,
@@ -404,11 +418,55 @@ impl Exchange {
 
     pub(crate) fn post(&self, step: usize, job: Job) {
         *self.job.lock().unwrap_or_else(|e| e.into_inner()) = job;
-        self.go.store(step, Ordering::Release);
+        self.set_go(step);
     }
 
     pub(crate) fn stop(&self) {
-        self.go.store(STOP, Ordering::Release);
+        self.set_go(STOP);
+    }
+
+    /// Publish `go` and wake the helper if it sleeps. Both sides use sequentially
+    /// consistent order on `go` and `sleeping`, so either the helper sees the new `go`
+    /// before it sleeps or this thread sees it asleep and wakes it.
+    fn set_go(&self, v: usize) {
+        self.go.store(v, Ordering::SeqCst);
+        if self.sleeping.load(Ordering::SeqCst) {
+            let _g = self.park.lock().unwrap_or_else(|e| e.into_inner());
+            self.wake.notify_one();
+        }
+    }
+
+    /// The helper's wait for the next step: spin for `IDLE_SPIN`, then sleep until
+    /// `set_go`. Returns the new value of `go`.
+    fn wait_go(&self, last: usize) -> usize {
+        let t = Instant::now();
+        let mut spins = 0u32;
+        loop {
+            let x = self.go.load(Ordering::Acquire);
+            if x != last {
+                return x;
+            }
+            spins = spins.wrapping_add(1);
+            if !spins.is_multiple_of(1024) {
+                std::hint::spin_loop();
+                continue;
+            }
+            if t.elapsed() < IDLE_SPIN {
+                if spins.is_multiple_of(4096) {
+                    std::thread::yield_now();
+                }
+                continue;
+            }
+            let g = self.park.lock().unwrap_or_else(|e| e.into_inner());
+            self.sleeping.store(true, Ordering::SeqCst);
+            let g = self
+                .wake
+                .wait_while(g, |_| self.go.load(Ordering::SeqCst) == last)
+                .unwrap_or_else(|e| e.into_inner());
+            self.sleeping.store(false, Ordering::SeqCst);
+            drop(g);
+            return self.go.load(Ordering::Acquire);
+        }
     }
 
     pub(crate) fn publish_separator(&self, step: usize, xm: &[f64; SEP]) {
@@ -444,16 +502,6 @@ fn spin_until(mut done: impl FnMut() -> bool) {
     }
 }
 
-/// Wait until `c` no longer holds `v`; its new value.
-fn wait_change(c: &AtomicUsize, v: usize) -> usize {
-    let mut x = v;
-    spin_until(|| {
-        x = c.load(Ordering::Acquire);
-        x != v
-    });
-    x
-}
-
 /// The second thread of a two-thread run: the bottom part of every posted step, until
 /// stopped.
 pub(crate) fn helper(tr: &TrackModel, sp: &SplitSolver, nm: Newmark, ex: &Exchange) {
@@ -469,7 +517,7 @@ pub(crate) fn helper(tr: &TrackModel, sp: &SplitSolver, nm: Newmark, ex: &Exchan
     let _failed = Failed(ex);
     let mut last = 0;
     loop {
-        let step = wait_change(&ex.go, last);
+        let step = ex.wait_go(last);
         if step == STOP {
             return;
         }

@@ -28,6 +28,27 @@ struct Cli {
     cmd: Cmd,
 }
 
+/// `run --threads`.
+#[derive(Clone, Copy, Debug, clap::ValueEnum)]
+enum ThreadsArg {
+    #[value(name = "auto")]
+    Auto,
+    #[value(name = "1")]
+    One,
+    #[value(name = "2")]
+    Two,
+}
+
+impl From<ThreadsArg> for run::Threads {
+    fn from(t: ThreadsArg) -> Self {
+        match t {
+            ThreadsArg::Auto => run::Threads::Auto,
+            ThreadsArg::One => run::Threads::One,
+            ThreadsArg::Two => run::Threads::Two,
+        }
+    }
+}
+
 #[derive(Subcommand)]
 enum Cmd {
     /// Run a scenario (a TOML file or an embedded name; default: paper-case3).
@@ -46,11 +67,13 @@ enum Cmd {
         /// Validate the scenario and print the warnings, without running.
         #[arg(long)]
         check: bool,
-        /// Threads of the time loop: 2 solves the two halves of the track at once (about
-        /// a quarter faster on a quiet two-core machine, slower on a busy one), 1 solves it
-        /// in one piece. The numbers agree to rounding (docs/performance.md).
-        #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u8).range(1..=2))]
-        threads: u8,
+        /// Threads of the time loop. auto: the track solved in two halves, the second half
+        /// on a second core while that is measured to be faster (it is on a quiet
+        /// two-core machine, by about a quarter); 2: always on two cores; 1: one core, the
+        /// track solved in one piece. auto and 2 give the same numbers on every machine;
+        /// 1 differs from them by rounding only (docs/performance.md).
+        #[arg(long, value_enum, default_value_t = ThreadsArg::Auto)]
+        threads: ThreadsArg,
     },
     /// Write the default scenario, with a comment on every key.
     Init {
@@ -371,7 +394,7 @@ fn cmd_run(
     sets: &[String],
     force: bool,
     check_only: bool,
-    threads: usize,
+    threads: run::Threads,
 ) -> ExitCode {
     let (sc, base) = match scenario::load(spec, sets) {
         Ok(x) => x,
