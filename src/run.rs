@@ -439,9 +439,8 @@ pub fn execute(
     execute_threads(sc, base, stop, progress, Threads::One)
 }
 
-/// `execute` with the time loop's threads chosen by `threads` (`Threads::Auto` and
-/// `Threads::Two` give the same numbers; `Threads::One` solves the track in one piece,
-/// which differs from them by rounding).
+/// `execute` with the time loop's threads chosen by `threads`; the numbers do not
+/// depend on them.
 pub fn execute_threads(
     sc: &Scenario,
     base: &Path,

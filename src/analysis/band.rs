@@ -63,16 +63,52 @@ impl BandCholesky {
         ac: f64,
         what: &'static str,
     ) -> Result<Self, FactorError> {
+        Self::new_block_ordered(p, rows, false, ak, am, ac, what)
+    }
+
+    /// `new_block` with the rows and columns of the block taken in reverse order: row i
+    /// of the factor is row `rows.end - 1 - i` of the matrix.
+    pub fn new_block_reversed(
+        p: &SymPattern,
+        rows: std::ops::Range<usize>,
+        ak: f64,
+        am: f64,
+        ac: f64,
+        what: &'static str,
+    ) -> Result<Self, FactorError> {
+        Self::new_block_ordered(p, rows, true, ak, am, ac, what)
+    }
+
+    fn new_block_ordered(
+        p: &SymPattern,
+        rows: std::ops::Range<usize>,
+        reversed: bool,
+        ak: f64,
+        am: f64,
+        ac: f64,
+        what: &'static str,
+    ) -> Result<Self, FactorError> {
         let n = rows.len();
         let b = Self::bandwidth(p);
         let w = b + 1;
+        let local = |g: usize| {
+            if reversed {
+                rows.end - 1 - g
+            } else {
+                g - rows.start
+            }
+        };
         let mut l = vec![0.0; n * w];
         for i in 0..n {
-            let gi = rows.start + i;
+            let gi = if reversed {
+                rows.end - 1 - i
+            } else {
+                rows.start + i
+            };
             for q in p.row_ptr[gi]..p.row_ptr[gi + 1] {
                 let gj = p.col[q] as usize;
-                if gj <= gi && gj >= rows.start {
-                    let j = gj - rows.start;
+                if rows.contains(&gj) && local(gj) <= i {
+                    let j = local(gj);
                     l[i * w + (j + b - i)] = ak * p.k[q] + am * p.m[q] + ac * p.c[q];
                 }
             }
@@ -519,7 +555,7 @@ pub struct Streamed<'r, const BLOCK: usize> {
 /// the set-up of a sweep is paid rarely.
 const STREAM_ROWS: usize = 64;
 
-impl<const BLOCK: usize> Streamed<'_, BLOCK> {
+impl<'r, const BLOCK: usize> Streamed<'r, BLOCK> {
     /// Rows `k*BLOCK .. (k+1)*BLOCK` of the right-hand side; blocks come in order.
     #[inline(always)]
     pub fn push(&mut self, k: usize, block: &[f64; BLOCK]) {
@@ -572,7 +608,13 @@ impl<const BLOCK: usize> Streamed<'_, BLOCK> {
     /// Complete the solve, handing each unknown to `sink` as soon as it is final, from
     /// the last row to the first, while it is still in a register.
     #[inline(always)]
-    pub(crate) fn finish_with<S: SolvedRows>(mut self, sink: &mut S) {
+    pub(crate) fn finish_with<S: SolvedRows>(self, sink: &mut S) {
+        self.finish_with_rows(sink);
+    }
+
+    /// `finish_with`, giving back the solved rows.
+    #[inline(always)]
+    pub(crate) fn finish_with_rows<S: SolvedRows>(mut self, sink: &mut S) -> &'r mut [f64] {
         self.forward_done();
         if self.fixed9 {
             self.f.backward_pairs(self.r, sink);
@@ -582,6 +624,7 @@ impl<const BLOCK: usize> Streamed<'_, BLOCK> {
                 sink.row(i, *x);
             }
         }
+        self.r
     }
 }
 
@@ -590,6 +633,32 @@ impl<const BLOCK: usize> Streamed<'_, BLOCK> {
 pub(crate) trait SolvedRows {
     fn pair(&mut self, i: usize, x: F2);
     fn row(&mut self, i: usize, x: f64);
+}
+
+/// A sink for the sweeps of a factor made by `new_block_reversed` over `m` rows (m
+/// even): it hands `inner` each unknown under its row in the block's own order, pairs
+/// with their two rows swapped.
+pub(crate) struct ReversedRows<'s, S> {
+    inner: &'s mut S,
+    m: usize,
+}
+
+impl<'s, S: SolvedRows> ReversedRows<'s, S> {
+    pub(crate) fn new(inner: &'s mut S, m: usize) -> Self {
+        assert!(m.is_multiple_of(2), "a reversed block of {m} rows");
+        ReversedRows { inner, m }
+    }
+}
+
+impl<S: SolvedRows> SolvedRows for ReversedRows<'_, S> {
+    #[inline(always)]
+    fn pair(&mut self, i: usize, x: F2) {
+        self.inner.pair(self.m - 2 - i, x.swap());
+    }
+    #[inline(always)]
+    fn row(&mut self, i: usize, x: f64) {
+        self.inner.row(self.m - 1 - i, x);
+    }
 }
 
 /// No sink: a plain solve.

@@ -426,9 +426,9 @@ pub struct Simulation<'a> {
     cfg: RunConfig,
     nm: Newmark,
     factor: BandCholesky,
-    /// The same matrix split for two threads (`analysis::split`), built by
-    /// `enable_split` (two-thread runs of long tracks). Once present every step uses it,
-    /// on one thread or two, with the same numbers.
+    /// The same matrix split in two parts (`analysis::split`), built by `enable_split`
+    /// for every track long enough. Once present every step uses it, on one thread or
+    /// two, with the same numbers; `factor` then serves the influence columns.
     split: Option<Arc<SplitSolver>>,
     veh_inv: DMatrix<f64>,
     wheels: Vec<WheelInfo>,
@@ -447,7 +447,7 @@ pub struct Simulation<'a> {
 /// How the time loop uses the machine's cores.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Threads {
-    /// One thread, the track solved in one piece.
+    /// One thread.
     One,
     /// The split solve (`analysis::split`) with its bottom part on a second thread in
     /// every step.
@@ -541,7 +541,7 @@ impl<'a> Simulation<'a> {
             rail_c: st.rail_displacement_m.clone(),
         };
         let pref = mean_wheel_load(model.consist);
-        Ok(Simulation {
+        let mut sim = Simulation {
             model,
             cfg,
             nm,
@@ -556,7 +556,12 @@ impl<'a> Simulation<'a> {
             iterations_max: 0,
             column_solves: 0,
             two_thread_steps: 0,
-        })
+        };
+        // The track in two parts whenever it is long enough, on one thread or two: the
+        // numbers then do not depend on the threads. On one thread the split solve costs
+        // what the one-piece solve does (docs/performance.md).
+        sim.enable_split();
+        Ok(sim)
     }
 
     pub fn ndof(&self) -> usize {
@@ -707,7 +712,7 @@ impl<'a> Simulation<'a> {
         let ok = finish_top(&self.nm, s, &xm, top, utm, [vtm, atm]);
         sp.correct_bottom(bot.rows_mut(), &xm);
         let mut upd = self.nm.provisional_update(ub, vb, ab);
-        bot.finish_with(&mut upd);
+        sp.finish_bottom(bot, &mut upd);
         ok && upd.finite()
     }
 
@@ -762,9 +767,9 @@ impl<'a> Simulation<'a> {
     }
 
     /// Solve the track in two parts from now on (`analysis::split`), if it is long
-    /// enough; whether it is. Steps without a helper then do both parts in turn, with
-    /// the numbers of a two-thread run, which differ from the one-piece solve by
-    /// rounding only.
+    /// enough; whether it is. `Simulation::new` calls it. Steps without a helper do both
+    /// parts in turn, with the numbers of a two-thread run (which differ from the
+    /// one-piece solve by rounding only).
     pub fn enable_split(&mut self) -> bool {
         if self.split.is_none() {
             let tr = self.model.track;
@@ -1068,7 +1073,6 @@ impl<'a> Simulation<'a> {
             Threads::Auto => {
                 let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
                 if cores < 2 {
-                    self.enable_split();
                     return self.run_steps(end, None, obs, stop, progress);
                 }
                 self.with_helper(|sim, ex| match ex {

@@ -55,6 +55,12 @@ mod imp {
             // SAFETY: SSE2 is part of the x86-64 baseline.
             F2(unsafe { _mm_unpackhi_pd(self.0, self.0) })
         }
+        /// (hi, lo)
+        #[inline(always)]
+        pub fn swap(self) -> F2 {
+            // SAFETY: SSE2 is part of the x86-64 baseline.
+            F2(unsafe { _mm_shuffle_pd::<1>(self.0, self.0) })
+        }
         #[inline(always)]
         pub fn lo(self) -> f64 {
             // SAFETY: SSE2 is part of the x86-64 baseline.
@@ -112,6 +118,11 @@ mod imp {
         #[inline(always)]
         pub fn dup_hi(self) -> F2 {
             F2([self.0[1], self.0[1]])
+        }
+        /// (hi, lo)
+        #[inline(always)]
+        pub fn swap(self) -> F2 {
+            F2([self.0[1], self.0[0]])
         }
         #[inline(always)]
         pub fn lo(self) -> f64 {

@@ -15,9 +15,11 @@
 //! the exact solve, with other rounding (tested against the plain one).
 //!
 //! T is eliminated towards M, so L_MT has only the half-bandwidth's columns. B is
-//! eliminated away from M, so L_MB is dense in principle, but it decays like a column of
-//! the inverse (the effective matrix of a step is mass-dominated) and is kept down to
-//! 1e-20 of its peak (about 1 000 rows for the reference track).
+//! eliminated towards M as well, from the end of the track: its factor is that of B in
+//! reverse order (`BandCholesky::new_block_reversed`), so L_MB also has only the
+//! half-bandwidth's columns, with no fill. B's right-hand side is therefore laid out in
+//! reverse row order for its sweeps (`TrackModel::split_bottom_forward`) and put back in
+//! order once solved (`SplitSolver::finish_bottom`).
 //!
 //! The numbers do not depend on the number of threads: one thread does the same
 //! operations in the same order.
@@ -26,7 +28,7 @@ use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::sync::{Condvar, Mutex};
 use std::time::{Duration, Instant};
 
-use super::band::{BandCholesky, SolvedRows, Streamed};
+use super::band::{BandCholesky, ReversedRows, SolvedRows, Streamed};
 use super::coupled::Superposition;
 use super::linalg::{FactorError, SymPattern};
 use super::newmark::Newmark;
@@ -45,13 +47,14 @@ pub struct SplitSolver {
     bot: BandCholesky,
     /// L_MT: SEP rows of b values, for the T rows s-b .. s.
     lmt: Vec<f64>,
-    /// L_MB, B row by B row: `lb` rows of SEP values (the B rows 0 .. lb, counted from
-    /// s + SEP), so that both uses read it in order.
+    /// L_MB, row by row of B's reversed factor: `lb` rows of SEP values, for its rows
+    /// `m - lb .. m` (m = n - s - SEP; they are the B rows next to the separator, last in
+    /// the reversed order), so that both uses read it in order.
     lmb: Vec<f64>,
     lb: usize,
     /// S^-1, row-major.
     s_inv: Vec<f64>,
-    /// D of the T rows s-b .. s and of the B rows 0 .. lb.
+    /// D of the T rows s-b .. s and of the reversed B rows m-lb .. m.
     d_t: Vec<f64>,
     d_b: Vec<f64>,
 }
@@ -74,8 +77,16 @@ impl SplitSolver {
             "split at node {node}"
         );
         let top = BandCholesky::new_block(p, 0..s, ak, am, ac, "track effective (top)")?;
-        let bot = BandCholesky::new_block(p, s + SEP..n, ak, am, ac, "track effective (bottom)")?;
+        let bot = BandCholesky::new_block_reversed(
+            p,
+            s + SEP..n,
+            ak,
+            am,
+            ac,
+            "track effective (bottom)",
+        )?;
         let sb = s + SEP;
+        let m = n - sb;
         // Rows of the separator: A_MT, A_MB, A_MM.
         let mut a_mm = vec![0.0; SEP * SEP];
         let mut a_mt = vec![vec![0.0; s]; SEP];
@@ -90,34 +101,29 @@ impl SplitSolver {
                 } else if j < sb {
                     a_mm[i * SEP + (j - s)] = v;
                 } else {
-                    a_mb[i][j - sb] = v;
+                    // B in reverse order.
+                    a_mb[i][n - 1 - j] = v;
                 }
             }
         }
-        // L_MT^T = D_T^-1 L_T^-1 A_TM and L_MB^T = D_B^-1 L_B^-1 A_BM, row by row.
+        // L_MT^T = D_T^-1 L_T^-1 A_TM and L_MB^T = D_B^-1 L_B^-1 A_BM, row by row. A_TM
+        // and A_BM are zero before the last b rows of T and of reversed B, and so are their
+        // sweeps: both couplings have b columns.
         let mut lmt = vec![0.0; SEP * b];
         for (i, row) in a_mt.iter_mut().enumerate() {
             top.forward_scaled_from(row, s - b);
             lmt[i * b..(i + 1) * b].copy_from_slice(&row[s - b..]);
         }
-        // Kept down to 1e-20 of its peak: what is dropped decays geometrically, so its
-        // sum stays some 1e-19 of the terms kept, below rounding.
-        let mut lb = 0;
-        for row in a_mb.iter_mut() {
-            bot.forward_scaled_from(row, 0);
-            let peak = row.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-            let last = row.iter().rposition(|x| x.abs() > 1e-20 * peak);
-            lb = lb.max(last.map_or(0, |k| k + 1));
-        }
-        let lb = lb.max(b).min(n - sb);
+        let lb = b;
         let mut lmb = vec![0.0; SEP * lb];
-        for (i, row) in a_mb.iter().enumerate() {
+        for (i, row) in a_mb.iter_mut().enumerate() {
+            bot.forward_scaled_from(row, m - lb);
             for j in 0..lb {
-                lmb[j * SEP + i] = row[j];
+                lmb[j * SEP + i] = row[m - lb + j];
             }
         }
         let d_t: Vec<f64> = (s - b..s).map(|j| top.pivot(j)).collect();
-        let d_b: Vec<f64> = (0..lb).map(|j| bot.pivot(j)).collect();
+        let d_b: Vec<f64> = (m - lb..m).map(|j| bot.pivot(j)).collect();
         let mut sm = nalgebra::DMatrix::<f64>::zeros(SEP, SEP);
         for i in 0..SEP {
             for k in 0..SEP {
@@ -176,9 +182,15 @@ impl SplitSolver {
         self.s / DOF_PER_NODE
     }
 
-    /// Rows of L_MB kept (B rows next to the separator that its solution corrects).
+    /// Rows of L_MB (B rows next to the separator that its solution corrects): the
+    /// half-bandwidth.
     pub fn coupled_bottom_rows(&self) -> usize {
         self.lb
+    }
+
+    /// Rows of the bottom part.
+    fn m(&self) -> usize {
+        self.n - self.s - SEP
     }
 
     /// A streamed solve of the top part, rows `0..s`.
@@ -186,9 +198,22 @@ impl SplitSolver {
         self.top.streamed::<DOF_PER_NODE>(rt)
     }
 
-    /// A streamed solve of the bottom part, rows `s+SEP..n` (numbered from 0).
+    /// A streamed solve of the bottom part, rows `s+SEP..n`, whose right-hand side `rb`
+    /// holds them in reverse order (row `n - 1` first).
     pub(crate) fn bottom_streamed<'r>(&'r self, rb: &'r mut [f64]) -> Streamed<'r, DOF_PER_NODE> {
         self.bot.streamed::<DOF_PER_NODE>(rb)
+    }
+
+    /// The backward sweep of the bottom part, handing `sink` each unknown under its row
+    /// counted from `s + SEP` in order; the rows are then put back in order.
+    #[inline(always)]
+    pub(crate) fn finish_bottom<S: SolvedRows>(
+        &self,
+        bot: Streamed<'_, DOF_PER_NODE>,
+        sink: &mut S,
+    ) {
+        let rb = bot.finish_with_rows(&mut ReversedRows::new(sink, self.m()));
+        rb.reverse();
     }
 
     /// L_MT z_T from the forward result of the top part.
@@ -201,11 +226,12 @@ impl SplitSolver {
         })
     }
 
-    /// L_MB z_B from the forward result of the bottom part: SEP sums over the B rows,
-    /// in pairs of separator rows.
+    /// L_MB z_B from the forward result of the bottom part (reversed rows): SEP sums over
+    /// its last `lb` rows, in pairs of separator rows.
     pub fn bottom_coupling(&self, zb: &[f64]) -> [f64; SEP] {
+        let m = self.m();
         let mut acc = [F2::splat(0.0); SEP / 2];
-        for (row, &z) in self.lmb.chunks_exact(SEP).zip(&zb[..self.lb]) {
+        for (row, &z) in self.lmb.chunks_exact(SEP).zip(&zb[m - self.lb..m]) {
             let z = F2::splat(z);
             for (k, c) in acc.iter_mut().enumerate() {
                 *c = c.add(at(row, 2 * k).mul(z));
@@ -242,8 +268,9 @@ impl SplitSolver {
     /// The same for the bottom part, z_B -= D_B L_MB^T x_M.
     pub fn correct_bottom(&self, zb: &mut [f64], xm: &[f64; SEP]) {
         let x: [F2; SEP / 2] = std::array::from_fn(|k| at(xm, 2 * k));
+        let m = self.m();
         let rows = self.lmb.chunks_exact(SEP).zip(&self.d_b);
-        for ((row, d), z) in rows.zip(&mut zb[..self.lb]) {
+        for ((row, d), z) in rows.zip(&mut zb[m - self.lb..m]) {
             let mut c = F2::splat(0.0);
             for (k, xk) in x.iter().enumerate() {
                 c = c.add(at(row, 2 * k).mul(*xk));
@@ -257,6 +284,7 @@ impl SplitSolver {
         let (s, n) = (self.s, self.n);
         let (rt, rest) = r[..n].split_at_mut(s);
         let (rm, rb) = rest.split_at_mut(SEP);
+        rb.reverse();
         let mut top = self.top_streamed(rt);
         let mut bot = self.bottom_streamed(rb);
         // Whole vectors pushed as one block each: the forward sweeps over all rows.
@@ -269,7 +297,7 @@ impl SplitSolver {
         self.correct_top(top.rows_mut(), &xm);
         self.correct_bottom(bot.rows_mut(), &xm);
         top.finish_with(&mut ());
-        bot.finish_with(&mut ());
+        self.finish_bottom(bot, &mut ());
     }
 }
 
@@ -561,7 +589,7 @@ pub(crate) fn helper(tr: &TrackModel, sp: &SplitSolver, nm: Newmark, ex: &Exchan
             )
         };
         let mut update = nm.provisional_update(u, v, a);
-        bot.finish_with(&mut update);
+        sp.finish_bottom(bot, &mut update);
         ex.ok.store(update.finite(), Ordering::Relaxed);
         ex.done.store(step, Ordering::Release);
         // The contact forces' part on the bottom rows, unless the step failed after

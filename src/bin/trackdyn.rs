@@ -67,11 +67,10 @@ enum Cmd {
         /// Validate the scenario and print the warnings, without running.
         #[arg(long)]
         check: bool,
-        /// Threads of the time loop. auto: the track solved in two halves, the second half
-        /// on a second core while that is measured to be faster (it is on a quiet
-        /// two-core machine, by about a quarter); 2: always on two cores; 1: one core, the
-        /// track solved in one piece. auto and 2 give the same numbers on every machine;
-        /// 1 differs from them by rounding only (docs/performance.md).
+        /// Threads of the time loop. The track is solved in two halves; auto: the second
+        /// half on a second core while that is measured to be faster (it is on a quiet
+        /// two-core machine, by about a quarter), else on the first; 2: always on a second
+        /// core; 1: one core. The numbers are the same bit for bit (docs/performance.md).
         #[arg(long, value_enum, default_value_t = ThreadsArg::Auto)]
         threads: ThreadsArg,
     },

@@ -751,7 +751,8 @@ impl TrackModel {
     }
 
     /// The bottom part of a split step: the right-hand side of the nodes after the
-    /// separator streamed into the bottom forward sweep. `u`, `v`, `a` start at the
+    /// separator, laid out in reverse row order as the bottom factor takes it
+    /// (`analysis::split`), and its forward sweep. `u`, `v`, `a` start at the
     /// separator's second node (the first node whose values it reads).
     pub(crate) fn split_bottom_forward<'r>(
         &self,
@@ -761,11 +762,16 @@ impl TrackModel {
         rb: &'r mut [f64],
     ) -> Streamed<'r, DOF_PER_NODE> {
         let first = split.node() + 2;
-        let mut sol = split.bottom_streamed(rb);
+        let d = DOF_PER_NODE;
+        let m = rb.len();
         let input = NewmarkInput::from_node(p, u, v, a, first - 1);
         self.mass_damping_stream_nodes(&input, first..self.n_nodes, |i, out| {
-            sol.push(i - first, out)
+            let k = (i - first) * d;
+            for (x, o) in rb[m - k - d..m - k].iter_mut().zip(out.iter().rev()) {
+                *x = *o;
+            }
         });
+        let mut sol = split.bottom_streamed(rb);
         sol.forward_done();
         sol
     }
