@@ -12,6 +12,13 @@
 use super::linalg::{FactorError, SymPattern};
 use super::pair::{at, F2};
 
+/// The order in which `BandCholesky::new_block` numbers the rows of its block.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RowOrder {
+    Natural,
+    Reversed,
+}
+
 pub struct BandCholesky {
     n: usize,
     b: usize,
@@ -50,39 +57,16 @@ impl BandCholesky {
         ac: f64,
         what: &'static str,
     ) -> Result<Self, FactorError> {
-        Self::new_block(p, 0..p.n, ak, am, ac, what)
+        Self::new_block(p, 0..p.n, RowOrder::Natural, ak, am, ac, what)
     }
 
-    /// Factor the diagonal block of `ak K + am M + ac C` on the rows and columns `rows`
-    /// (numbered from 0 in the factor).
+    /// Factor the diagonal block of `ak K + am M + ac C` on the rows and columns `rows`,
+    /// numbered from 0 in the factor in the `order` given: with `RowOrder::Reversed`, row
+    /// i of the factor is row `rows.end - 1 - i` of the matrix.
     pub fn new_block(
         p: &SymPattern,
         rows: std::ops::Range<usize>,
-        ak: f64,
-        am: f64,
-        ac: f64,
-        what: &'static str,
-    ) -> Result<Self, FactorError> {
-        Self::new_block_ordered(p, rows, false, ak, am, ac, what)
-    }
-
-    /// `new_block` with the rows and columns of the block taken in reverse order: row i
-    /// of the factor is row `rows.end - 1 - i` of the matrix.
-    pub fn new_block_reversed(
-        p: &SymPattern,
-        rows: std::ops::Range<usize>,
-        ak: f64,
-        am: f64,
-        ac: f64,
-        what: &'static str,
-    ) -> Result<Self, FactorError> {
-        Self::new_block_ordered(p, rows, true, ak, am, ac, what)
-    }
-
-    fn new_block_ordered(
-        p: &SymPattern,
-        rows: std::ops::Range<usize>,
-        reversed: bool,
+        order: RowOrder,
         ak: f64,
         am: f64,
         ac: f64,
@@ -91,6 +75,7 @@ impl BandCholesky {
         let n = rows.len();
         let b = Self::bandwidth(p);
         let w = b + 1;
+        let reversed = order == RowOrder::Reversed;
         let local = |g: usize| {
             if reversed {
                 rows.end - 1 - g
@@ -635,7 +620,7 @@ pub(crate) trait SolvedRows {
     fn row(&mut self, i: usize, x: f64);
 }
 
-/// A sink for the sweeps of a factor made by `new_block_reversed` over `m` rows (m
+/// A sink for the sweeps of a `RowOrder::Reversed` factor over `m` rows (m
 /// even): it hands `inner` each unknown under its row in the block's own order, pairs
 /// with their two rows swapped.
 pub(crate) struct ReversedRows<'s, S> {

@@ -16,7 +16,7 @@
 //!
 //! T is eliminated towards M, so L_MT has only the half-bandwidth's columns. B is
 //! eliminated towards M as well, from the end of the track: its factor is that of B in
-//! reverse order (`BandCholesky::new_block_reversed`), so L_MB also has only the
+//! reverse order (`RowOrder::Reversed`), so L_MB also has only the
 //! half-bandwidth's columns, with no fill. B's right-hand side is therefore laid out in
 //! reverse row order for its sweeps (`TrackModel::split_bottom_forward`) and put back in
 //! order once solved (`SplitSolver::finish_bottom`).
@@ -28,7 +28,7 @@ use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::sync::{Condvar, Mutex};
 use std::time::{Duration, Instant};
 
-use super::band::{BandCholesky, ReversedRows, SolvedRows, Streamed};
+use super::band::{BandCholesky, ReversedRows, RowOrder, SolvedRows, Streamed};
 use super::coupled::Superposition;
 use super::linalg::{FactorError, SymPattern};
 use super::newmark::Newmark;
@@ -76,15 +76,9 @@ impl SplitSolver {
             b <= SEP && s >= 2 * b && s + SEP + 2 * b <= n,
             "split at node {node}"
         );
-        let top = BandCholesky::new_block(p, 0..s, ak, am, ac, "track effective (top)")?;
-        let bot = BandCholesky::new_block_reversed(
-            p,
-            s + SEP..n,
-            ak,
-            am,
-            ac,
-            "track effective (bottom)",
-        )?;
+        let (what_t, what_b) = ("track effective (top)", "track effective (bottom)");
+        let top = BandCholesky::new_block(p, 0..s, RowOrder::Natural, ak, am, ac, what_t)?;
+        let bot = BandCholesky::new_block(p, s + SEP..n, RowOrder::Reversed, ak, am, ac, what_b)?;
         let sb = s + SEP;
         let m = n - sb;
         // Rows of the separator: A_MT, A_MB, A_MM.
