@@ -95,7 +95,8 @@ enum Cmd {
         /// Irregularity samples per random case (default: the study file's `seeds`, 1).
         #[arg(long)]
         seeds: Option<usize>,
-        /// Cases run in parallel (default: all cores). Results do not depend on it.
+        /// Cases run in parallel (default: all cores; with 1, each run may use two cores as
+        /// `run --threads auto` does). Results do not depend on it.
         #[arg(long)]
         jobs: Option<usize>,
         /// Finish an interrupted study: re-run only the runs without a complete result.

@@ -230,7 +230,8 @@ fn reuse(dir: &Path) -> Option<(BTreeMap<String, f64>, f64)> {
     Some((maxima, wall))
 }
 
-fn run_job(job: &Job, resume: bool, stop: &AtomicBool) -> Outcome {
+/// Run one job; `threads` for its time loop.
+fn run_job(job: &Job, resume: bool, stop: &AtomicBool, threads: run::Threads) -> Outcome {
     if resume {
         if let Some((maxima, wall)) = reuse(&job.dir) {
             return Outcome::Done {
@@ -250,7 +251,7 @@ fn run_job(job: &Job, resume: bool, stop: &AtomicBool) -> Outcome {
     if let Err(e) = output::write_status(&job.dir, sc, "incomplete", "running", Some(0.0)) {
         return Outcome::Failed(e.to_string());
     }
-    match run::execute(sc, &job.base, stop, &mut |_, _| {}) {
+    match run::execute_threads(sc, &job.base, stop, &mut |_, _| {}, threads) {
         Ok(r) => {
             if let Err(e) = output::write_results(&job.dir, sc, &r) {
                 let _ = output::write_status(&job.dir, sc, "failed", &e.to_string(), None);
@@ -330,6 +331,13 @@ pub fn execute(
         .num_threads(threads)
         .build()
         .map_err(|e| StudyError::Io(format!("error: thread pool: {e}")))?;
+    // One job at a time: each may use a second core for its track solve (the numbers
+    // do not depend on it); several at once: one core each.
+    let per_job = if threads == 1 {
+        run::Threads::Auto
+    } else {
+        run::Threads::One
+    };
     let done = AtomicUsize::new(0);
     let total = jobs.len();
     let mut outcomes: Vec<(usize, Outcome)> = pool.install(|| {
@@ -337,7 +345,7 @@ pub fn execute(
             .par_iter()
             .map(|&i| {
                 let j = &jobs[i];
-                let o = run_job(j, opts.resume, stop);
+                let o = run_job(j, opts.resume, stop, per_job);
                 let k = done.fetch_add(1, Ordering::SeqCst) + 1;
                 let name = &spec.cases[j.case].name;
                 let seed = j.seed.map(|s| format!(" seed {s}")).unwrap_or_default();
