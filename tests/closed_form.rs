@@ -522,15 +522,10 @@ fn matrices_symmetric_and_operators_agree() {
         let mut r3 = x1.clone();
         band.solve_rowwise(&mut r3);
         assert!(r1.iter().zip(&r3).all(|(a, b)| a.to_bits() == b.to_bits()));
-        let p = trackdyn::track::Predictor {
-            m: [1e9, 2e5, 1.0],
-            c: [2e4, 1.0, 0.0],
-        };
-        let a3: Vec<f64> = x1.iter().zip(&x2).map(|(a, b)| a * b).collect();
         let (mut s1, mut s2) = (vec![0.0; n], vec![0.0; n]);
-        tr.newmark_rhs(&p, &x1, &x2, &a3, &mut s1);
+        tr.apply_mass_damping(&x1, &x2, &mut s1);
         band.solve_in_place(&mut s1);
-        tr.newmark_rhs_solve(&p, &x1, &x2, &a3, &band, &mut s2);
+        tr.newmark_rhs_solve(&x1, &x2, &band, &mut s2);
         assert!(s1.iter().zip(&s2).all(|(a, b)| a.to_bits() == b.to_bits()));
     }
 }
@@ -650,10 +645,12 @@ fn semi_infinite_tunnel_ends() {
 /// Newmark's relations between consecutive steps at every DOF:
 /// a1 = a0 (u1 - u0) - a2 v0 - a3 a0_old and v1 = v0 + dt ((1 - gamma) a0_old + gamma a1).
 /// 400 steps of the reference run cross rail elements, so the cached columns change
-/// (truncated column solves) inside the window checked. Tolerance: 1e-9 of the largest
-/// acceleration (or velocity); rounding of a0 (u1 - u0) is about 1e-16 of a0 |u|, some
-/// 1e-9 m/s^2 here, and a forgotten contact part would be of the order of the
-/// acceleration itself.
+/// (truncated column solves) inside the window checked. The simulation keeps the state
+/// as the predictors x1, x2 (`newmark::PredictorState`); v and a are recovered from
+/// them, so this also checks that recursion. Tolerance: 1e-9 of the largest
+/// acceleration (or velocity); the recovery a = x1 - a2 x2 + a0 u and a0 (u1 - u0) round
+/// at about 1e-16 of a0 |u|, some 1e-8 m/s^2 here (measured: 6e-12 of the largest), and
+/// a forgotten contact part would be of the order of the acceleration itself.
 #[test]
 fn newmark_relations_hold_across_coupled_steps() {
     trackdyn::run::with_reference_simulation(|sim| {
@@ -666,17 +663,18 @@ fn newmark_relations_hold_across_coupled_steps() {
         for _ in 0..400 {
             let (u0, v0, a0) = {
                 let s = sim.view(0);
-                (s.u.to_vec(), s.v.to_vec(), s.a.to_vec())
+                (s.u.to_vec(), s.track.velocities(), s.track.accelerations())
             };
             sim.step().unwrap();
             let s = sim.view(0);
-            let amax = s.a.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-            let vmax = s.v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            let (v, a) = (s.track.velocities(), s.track.accelerations());
+            let amax = a.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            let vmax = v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
             for i in 0..u0.len() {
                 let a1 = nm.a0 * (s.u[i] - u0[i]) - nm.a2 * v0[i] - nm.a3 * a0[i];
-                let v1 = v0[i] + dt * ((1.0 - nm.gamma) * a0[i] + nm.gamma * s.a[i]);
-                worst_a = worst_a.max((a1 - s.a[i]).abs() / amax);
-                worst_v = worst_v.max((v1 - s.v[i]).abs() / vmax);
+                let v1 = v0[i] + dt * ((1.0 - nm.gamma) * a0[i] + nm.gamma * a[i]);
+                worst_a = worst_a.max((a1 - a[i]).abs() / amax);
+                worst_v = worst_v.max((v1 - v[i]).abs() / vmax);
             }
         }
         assert!(worst_a < 1e-9, "acceleration relation off by {worst_a:e}");
@@ -755,7 +753,7 @@ fn auto_threads_give_the_same_numbers_however_the_steps_are_shared() {
                 .unwrap();
             assert_eq!(sim.steps_done(), 600);
             let s = sim.view(0);
-            let bits = [s.u, s.v, s.a, s.q, s.contact_force_n]
+            let bits = [s.u, s.track.x1, s.track.x2, s.q, s.contact_force_n]
                 .iter()
                 .flat_map(|x| x.iter().map(|v| v.to_bits()))
                 .collect::<Vec<u64>>();
@@ -801,7 +799,7 @@ fn two_threads_give_the_same_numbers_as_one() {
                 go(sim, None);
             }
             let s = sim.view(0);
-            [s.u, s.v, s.a, s.q, s.contact_force_n]
+            [s.u, s.track.x1, s.track.x2, s.q, s.contact_force_n]
                 .iter()
                 .flat_map(|x| x.iter().map(|v| v.to_bits()))
                 .collect::<Vec<u64>>()

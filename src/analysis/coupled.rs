@@ -24,7 +24,7 @@ use std::sync::Arc;
 
 use super::band::BandCholesky;
 use super::linalg::FactorError;
-use super::newmark::Newmark;
+use super::newmark::{Newmark, PredictorState};
 use super::split::{helper, separator_rows, Exchange, Job, SplitSolver, SEP};
 use crate::contact::Hertz;
 use crate::irregularity::Profile;
@@ -104,8 +104,9 @@ pub struct StepView<'a> {
     pub step: usize,
     pub time_s: f64,
     pub u: &'a [f64],
-    pub v: &'a [f64],
-    pub a: &'a [f64],
+    /// The track's velocities and accelerations (`PredictorState::velocity`,
+    /// `acceleration`), and its state as the simulation keeps it.
+    pub track: PredictorState<'a>,
     pub q: &'a [f64],
     pub qd: &'a [f64],
     pub qdd: &'a [f64],
@@ -392,8 +393,10 @@ impl std::ops::DerefMut for Staggered {
 struct Workspace {
     // track
     u: Staggered,
-    v: Staggered,
-    a: Staggered,
+    /// The velocity and acceleration in predictor form (`newmark::PredictorState`):
+    /// x2 = a1 u + v, x1 = a0 u + a2 v + a.
+    x2: Staggered,
+    x1: Staggered,
     r: Staggered,
     fixed: Vec<bool>,
     cols: Vec<f64>, // nw * 4 * n: columns of K_eff^-1 per wheel
@@ -514,10 +517,19 @@ impl<'a> Simulation<'a> {
         for &d in &tr.constrained {
             fixed[d] = true;
         }
+        // At rest: v = a = 0.
+        let x1: Vec<f64> =
+            st.u.iter()
+                .map(|&u| nm.to_predictors(u, 0.0, 0.0).0)
+                .collect();
+        let x2: Vec<f64> =
+            st.u.iter()
+                .map(|&u| nm.to_predictors(u, 0.0, 0.0).1)
+                .collect();
         let ws = Workspace {
             u: Staggered::new(&st.u, 0),
-            v: Staggered::zeros(n, 1),
-            a: Staggered::zeros(n, 2),
+            x2: Staggered::new(&x2, 1),
+            x1: Staggered::new(&x1, 2),
             r: Staggered::zeros(n, 3),
             fixed,
             cols: vec![0.0; nw * 4 * n],
@@ -585,7 +597,7 @@ impl<'a> Simulation<'a> {
         let ws = &mut self.ws;
         self.model
             .track
-            .newmark_rhs(&self.nm.predictor(), &ws.u, &ws.v, &ws.a, &mut ws.r);
+            .apply_mass_damping(&ws.x1, &ws.x2, &mut ws.r);
     }
 
     /// The right-hand side and its solve, fused (`fused`) as in the step or one after
@@ -594,11 +606,10 @@ impl<'a> Simulation<'a> {
     pub fn bench_rhs_solve(&mut self, fused: bool) {
         let ws = &mut self.ws;
         let tr = self.model.track;
-        let p = self.nm.predictor();
         if fused {
-            tr.newmark_rhs_solve(&p, &ws.u, &ws.v, &ws.a, &self.factor, &mut ws.r);
+            tr.newmark_rhs_solve(&ws.x1, &ws.x2, &self.factor, &mut ws.r);
         } else {
-            tr.newmark_rhs(&p, &ws.u, &ws.v, &ws.a, &mut ws.r);
+            tr.apply_mass_damping(&ws.x1, &ws.x2, &mut ws.r);
             self.factor.solve_in_place(&mut ws.r);
         }
     }
@@ -674,9 +685,8 @@ impl<'a> Simulation<'a> {
             let ws = &mut self.ws;
             return self.model.track.newmark_solve_update(
                 &self.nm,
-                &ws.u,
-                &mut ws.v,
-                &mut ws.a,
+                &mut ws.x1,
+                &mut ws.x2,
                 &self.factor,
                 &mut ws.r,
             );
@@ -692,26 +702,24 @@ impl<'a> Simulation<'a> {
     /// in the order the two-thread version does them.
     fn solve_split(&mut self, sp: &SplitSolver) -> bool {
         let tr = self.model.track;
-        let p = self.nm.predictor();
         let ws = &mut self.ws;
         let (s, n) = (sp.s(), sp.n());
         let (rt, rest) = ws.r[..n].split_at_mut(s);
         let (rm, rb) = rest.split_at_mut(SEP);
-        let mut top = tr.split_top_forward(&p, [&ws.u, &ws.v, &ws.a], sp, rt, rm);
+        let mut top = tr.split_top_forward([&ws.x1, &ws.x2], sp, rt, rm);
         let lo = (sp.node() + 1) * crate::track::DOF_PER_NODE;
-        let mut bot = tr.split_bottom_forward(&p, [&ws.u[lo..], &ws.v[lo..], &ws.a[lo..]], sp, rb);
+        let mut bot = tr.split_bottom_forward([&ws.x1[lo..], &ws.x2[lo..]], sp, rb);
         let ct = sp.top_coupling(top.rows());
         let cb = sp.bottom_coupling(bot.rows());
         let xm = sp.separator(rm, &ct, &cb);
         rm.copy_from_slice(&xm);
         sp.correct_top(top.rows_mut(), &xm);
         let sb = s + SEP;
-        let (utm, ub) = ws.u.split_at(sb);
-        let (vtm, vb) = ws.v.split_at_mut(sb);
-        let (atm, ab) = ws.a.split_at_mut(sb);
-        let ok = finish_top(&self.nm, s, &xm, top, utm, [vtm, atm]);
+        let (x1tm, x1b) = ws.x1.split_at_mut(sb);
+        let (x2tm, x2b) = ws.x2.split_at_mut(sb);
+        let ok = finish_top(&self.nm, s, &xm, top, [x1tm, x2tm]);
         sp.correct_bottom(bot.rows_mut(), &xm);
-        let mut upd = self.nm.provisional_update(ub, vb, ab);
+        let mut upd = self.nm.provisional_update(x1b, x2b);
         sp.finish_bottom(bot, &mut upd);
         ok && upd.finite()
     }
@@ -723,31 +731,28 @@ impl<'a> Simulation<'a> {
         let ws = &mut self.ws;
         let n = sp.n();
         let job = Job {
-            u: ws.u.as_ptr(),
-            v: ws.v.as_mut_ptr(),
-            a: ws.a.as_mut_ptr(),
+            x1: ws.x1.as_mut_ptr(),
+            x2: ws.x2.as_mut_ptr(),
             r: ws.r.as_mut_ptr(),
             n,
-            p: self.nm.predictor(),
         };
         ex.post(step, job);
         let s = sp.s();
         let hi = ((sp.node() + 3) * crate::track::DOF_PER_NODE).min(n);
         // SAFETY: rows 0..s+SEP of r are this thread's for the whole step. During the
-        // forward phase nobody writes u, v or a (the helper writes its rows of v and a
-        // only after `publish_separator`, once this phase is over); after it, rows
-        // 0..s+SEP of v and a are this thread's. u is not written during a step.
+        // forward phase nobody writes x1 or x2 (the helper writes its rows only after
+        // `publish_separator`, once this phase is over); after it, rows 0..s+SEP of x1
+        // and x2 are this thread's.
         let rt = unsafe { std::slice::from_raw_parts_mut(job.r, s) };
         let rm = unsafe { std::slice::from_raw_parts_mut(job.r.add(s), SEP) };
         let mut top = {
-            let (u, v, a) = unsafe {
+            let (x1, x2) = unsafe {
                 (
-                    std::slice::from_raw_parts(job.u, hi),
-                    std::slice::from_raw_parts(job.v as *const f64, hi),
-                    std::slice::from_raw_parts(job.a as *const f64, hi),
+                    std::slice::from_raw_parts(job.x1 as *const f64, hi),
+                    std::slice::from_raw_parts(job.x2 as *const f64, hi),
                 )
             };
-            tr.split_top_forward(&job.p, [u, v, a], sp, rt, rm)
+            tr.split_top_forward([x1, x2], sp, rt, rm)
         };
         let ct = sp.top_coupling(top.rows());
         let cb = ex.bottom_coupling(step);
@@ -755,14 +760,13 @@ impl<'a> Simulation<'a> {
         rm.copy_from_slice(&xm);
         ex.publish_separator(step, &xm);
         sp.correct_top(top.rows_mut(), &xm);
-        let (u, v, a) = unsafe {
+        let (x1, x2) = unsafe {
             (
-                std::slice::from_raw_parts(job.u, s + SEP),
-                std::slice::from_raw_parts_mut(job.v, s + SEP),
-                std::slice::from_raw_parts_mut(job.a, s + SEP),
+                std::slice::from_raw_parts_mut(job.x1, s + SEP),
+                std::slice::from_raw_parts_mut(job.x2, s + SEP),
             )
         };
-        let ok = finish_top(&self.nm, s, &xm, top, u, [v, a]);
+        let ok = finish_top(&self.nm, s, &xm, top, [x1, x2]);
         ex.bottom_done(step) && ok
     }
 
@@ -849,7 +853,7 @@ impl<'a> Simulation<'a> {
             ws.z0[j] = model.profile.eval(x);
         }
         // 2. Track: u0 = K_eff^-1 (M x1 + C x2).
-        // Constrained DOFs stay exactly zero in u, v and a, so the predictors vanish there.
+        // Constrained DOFs stay exactly zero in u, x1 and x2.
         // The right-hand side is streamed into the forward sweeps node by node.
         // The Newmark update of v and a for u0 is done in the backward sweeps; step 5 adds
         // the part of the contact forces.
@@ -975,10 +979,16 @@ impl<'a> Simulation<'a> {
             (Some(ex), Some(sp)) => {
                 let sb = sp.s() + SEP;
                 ex.post_superposition(step, &sup);
-                sup.apply(nm, 0..sb, &mut ws.r[..sb], &mut ws.v[..sb], &mut ws.a[..sb]);
+                sup.apply(
+                    nm,
+                    0..sb,
+                    &mut ws.r[..sb],
+                    &mut ws.x1[..sb],
+                    &mut ws.x2[..sb],
+                );
                 ex.superposition_done(step);
             }
-            _ => sup.apply(nm, 0..n, &mut ws.r, &mut ws.v, &mut ws.a),
+            _ => sup.apply(nm, 0..n, &mut ws.r, &mut ws.x1, &mut ws.x2),
         }
         for j in 0..nw {
             let dj = tr.rail_dofs(ws.welem[j]);
@@ -998,7 +1008,7 @@ impl<'a> Simulation<'a> {
         std::mem::swap(&mut ws.u, &mut ws.r);
         let ok_v = nm.update(&ws.q, &ws.qold, &mut ws.qd, &mut ws.qdd);
         if !ok_t {
-            let i = ws.a.iter().position(|x| !x.is_finite()).unwrap_or(0);
+            let i = ws.x1.iter().position(|x| !x.is_finite()).unwrap_or(0);
             return Err(AnalysisError::NonFinite {
                 step,
                 time_s: t,
@@ -1023,8 +1033,7 @@ impl<'a> Simulation<'a> {
             step: self.step,
             time_s: self.time_s(),
             u: &ws.u,
-            v: &ws.v,
-            a: &ws.a,
+            track: PredictorState::new(&self.nm, &ws.u, &ws.x1, &ws.x2),
             q: &ws.q,
             qd: &ws.qd,
             qdd: &ws.qdd,
@@ -1170,14 +1179,14 @@ pub(crate) struct Superposition<'w> {
 }
 
 impl Superposition<'_> {
-    /// Apply to the DOFs in `rows`, given r, v and a on those rows.
+    /// Apply to the DOFs in `rows`, given r, x1 and x2 on those rows.
     pub fn apply(
         &self,
         nm: Newmark,
         rows: std::ops::Range<usize>,
         r: &mut [f64],
-        v: &mut [f64],
-        a: &mut [f64],
+        x1: &mut [f64],
+        x2: &mut [f64],
     ) {
         let n = self.n;
         for k in 0..self.p.len() {
@@ -1196,34 +1205,32 @@ impl Superposition<'_> {
             let c3 = &self.cols[base + 3 * n + lo..base + 3 * n + hi];
             let (s0, s1, s2, s3) = (pk * nk[0], pk * nk[1], pk * nk[2], pk * nk[3]);
             let o = rows.start;
-            let (v, a) = (&mut v[lo - o..hi - o], &mut a[lo - o..hi - o]);
+            let (x1, x2) = (&mut x1[lo - o..hi - o], &mut x2[lo - o..hi - o]);
             for (i, ri) in r[lo - o..hi - o].iter_mut().enumerate() {
                 let du = s0 * c0[i] + s1 * c1[i] + s2 * c2[i] + s3 * c3[i];
                 *ri += du;
-                nm.add_displacement(du, &mut v[i], &mut a[i]);
+                nm.add_displacement(du, &mut x1[i], &mut x2[i]);
             }
         }
     }
 }
 
-/// The first thread's end of a split solve: the Newmark update of the separator rows,
-/// then the top part's backward sweep with its update. `u`, `v`, `a` are rows
-/// `0..s+SEP`. Whether every new acceleration is finite.
+/// The first thread's end of a split step: the Newmark update of the separator rows,
+/// then the top part's backward sweep with its update. `x1`, `x2` are rows
+/// `0..s+SEP`. Whether every new value is finite.
 fn finish_top(
     nm: &Newmark,
     s: usize,
     xm: &[f64; SEP],
     top: super::band::Streamed<'_, { crate::track::DOF_PER_NODE }>,
-    u: &[f64],
-    [v, a]: [&mut [f64]; 2],
+    [x1, x2]: [&mut [f64]; 2],
 ) -> bool {
-    let (ut, um) = u.split_at(s);
-    let (vt, vm) = v.split_at_mut(s);
-    let (at, am) = a.split_at_mut(s);
-    let mut upd = nm.provisional_update(um, vm, am);
+    let (x1t, x1m) = x1.split_at_mut(s);
+    let (x2t, x2m) = x2.split_at_mut(s);
+    let mut upd = nm.provisional_update(x1m, x2m);
     separator_rows(xm, &mut upd);
     let ok = upd.finite();
-    let mut upd = nm.provisional_update(ut, vt, at);
+    let mut upd = nm.provisional_update(x1t, x2t);
     top.finish_with(&mut upd);
     ok && upd.finite()
 }

@@ -52,53 +52,53 @@ impl Newmark {
         }
         ok
     }
-    /// The Newmark update done in the backward sweep of the track solve, before the
-    /// wheel–rail forces are known: with the response `u0` to the known loads, it sets
-    /// `a = a0 (u0 - u) - a2 v - a3 a` and `v += dt (1 - gamma) a_old + dt gamma a`. The
-    /// update is linear in the new displacement, so once the contact forces add `du` to
-    /// `u0` it is completed by `add_displacement` on the few DOFs that `du` reaches
+    /// Whether this is the average-acceleration rule, the one whose state can be kept
+    /// as its two predictors (`PredictorState`).
+    pub fn is_average_acceleration(&self) -> bool {
+        self.beta == 0.25 && self.gamma == 0.5
+    }
+
+    /// The track's state in predictor form (`PredictorState`) from displacement,
+    /// velocity and acceleration.
+    pub fn to_predictors(&self, u: f64, v: f64, a: f64) -> (f64, f64) {
+        (self.a0 * u + self.a2 * v + a, self.a1 * u + v)
+    }
+
+    /// The Newmark update of the predictor state done in the backward sweep of the
+    /// track solve, before the wheel–rail forces are known: with the response `x` to
+    /// the known loads it sets x2 = 2 a1 x - x2, then x1 = a2 x2 - x1. The update is
+    /// linear in the new displacement, so once the contact forces add `du` to `x` it is
+    /// completed by `add_displacement` on the few DOFs that `du` reaches
     /// (docs/performance.md).
     pub(crate) fn provisional_update<'a>(
         &self,
-        u_old: &'a [f64],
-        v: &'a mut [f64],
-        a: &'a mut [f64],
+        x1: &'a mut [f64],
+        x2: &'a mut [f64],
     ) -> ProvisionalUpdate<'a> {
+        debug_assert!(self.is_average_acceleration());
         // As pairs (w, theta) of one beam at one node: one bounds check a pair.
-        let (u, _) = u_old.as_chunks::<2>();
-        let (v, _) = v.as_chunks_mut::<2>();
-        let (a, _) = a.as_chunks_mut::<2>();
-        let m = u.len().min(v.len()).min(a.len());
-        let (u, v, a) = (&u[..m], &mut v[..m], &mut a[..m]);
+        let (x1, _) = x1.as_chunks_mut::<2>();
+        let (x2, _) = x2.as_chunks_mut::<2>();
+        let m = x1.len().min(x2.len());
+        let (x1, x2) = (&mut x1[..m], &mut x2[..m]);
         ProvisionalUpdate {
-            u,
-            v,
-            a,
-            a0: F2::splat(self.a0),
-            a2: F2::splat(self.a2),
-            a3: F2::splat(self.a3),
-            g1: F2::splat(self.dt * (1.0 - self.gamma)),
-            g2: F2::splat(self.dt * self.gamma),
+            x1,
+            x2,
+            c2: F2::splat(2.0 * self.a1),
+            c1: F2::splat(self.a2),
             check: F2::splat(0.0),
         }
     }
 
-    /// Complete a provisional update for an added displacement: `du` at DOF i changes the
-    /// acceleration by a0 du and the velocity by dt gamma a0 du.
+    /// Complete a provisional update for an added displacement: `du` at DOF i changes
+    /// x2 by 2 a1 du and x1 by a2 times that.
     #[inline(always)]
-    pub(crate) fn add_displacement(&self, du: f64, v: &mut f64, a: &mut f64) {
-        let da = self.a0 * du;
-        *a += da;
-        *v += self.dt * self.gamma * da;
+    pub(crate) fn add_displacement(&self, du: f64, x1: &mut f64, x2: &mut f64) {
+        let d2 = 2.0 * self.a1 * du;
+        *x2 += d2;
+        *x1 += self.a2 * d2;
     }
 
-    /// The predictor coefficients for `TrackModel::newmark_rhs`.
-    pub fn predictor(&self) -> crate::track::Predictor {
-        crate::track::Predictor {
-            m: [self.a0, self.a2, self.a3],
-            c: [self.a1, self.a4, self.a5],
-        }
-    }
     /// The predictor vectors x1 = a0 u + a2 v + a3 a and x2 = a1 u + a4 v + a5 a, whose
     /// products with M and C form the right-hand side.
     #[inline]
@@ -110,23 +110,75 @@ impl Newmark {
     }
 }
 
+/// The track's state in predictor form, which the simulation keeps instead of the
+/// velocity and the acceleration (average-acceleration rule): with u the displacement,
+///
+///   x1 = a0 u + a2 v + a   (multiplies M in the next right-hand side),
+///   x2 = a1 u + v          (multiplies C),
+///
+/// so a step reads no velocity or acceleration and forms no predictor. After the solve
+/// for the new displacement u', x2' = 2 a1 u' - x2 and x1' = a2 x2' - x1 (exact, from
+/// a' = a0 (u' - u) - a2 v - a and v' = v + dt (a + a') / 2, with a1 a2 = 2 a0). The
+/// velocity and the acceleration are recovered where they are recorded: v = x2 - a1 u,
+/// a = x1 - a2 x2 + a0 u. That difference of terms of the order of a0 |u| carries a
+/// rounding of about 1e-16 a0 |u| (1e-8 m/s^2 for the rail at the default step), far
+/// below any acceleration reported; the map itself is Newmark's in other coordinates,
+/// so its stability is Newmark's.
+#[derive(Clone, Copy, Debug)]
+pub struct PredictorState<'a> {
+    pub u: &'a [f64],
+    pub x1: &'a [f64],
+    pub x2: &'a [f64],
+    a0: f64,
+    a1: f64,
+    a2: f64,
+}
+
+impl<'a> PredictorState<'a> {
+    pub fn new(nm: &Newmark, u: &'a [f64], x1: &'a [f64], x2: &'a [f64]) -> Self {
+        debug_assert!(nm.is_average_acceleration());
+        PredictorState {
+            u,
+            x1,
+            x2,
+            a0: nm.a0,
+            a1: nm.a1,
+            a2: nm.a2,
+        }
+    }
+    /// Velocity of DOF i.
+    #[inline]
+    pub fn velocity(&self, i: usize) -> f64 {
+        self.x2[i] - self.a1 * self.u[i]
+    }
+    /// Acceleration of DOF i.
+    #[inline]
+    pub fn acceleration(&self, i: usize) -> f64 {
+        self.x1[i] - self.a2 * self.x2[i] + self.a0 * self.u[i]
+    }
+    /// Every velocity (allocates; for tests and reports).
+    pub fn velocities(&self) -> Vec<f64> {
+        (0..self.u.len()).map(|i| self.velocity(i)).collect()
+    }
+    /// Every acceleration (allocates; for tests and reports).
+    pub fn accelerations(&self) -> Vec<f64> {
+        (0..self.u.len()).map(|i| self.acceleration(i)).collect()
+    }
+}
+
 /// See `Newmark::provisional_update`.
 pub(crate) struct ProvisionalUpdate<'a> {
-    u: &'a [[f64; 2]],
-    v: &'a mut [[f64; 2]],
-    a: &'a mut [[f64; 2]],
-    a0: F2,
-    a2: F2,
-    a3: F2,
-    g1: F2,
-    g2: F2,
-    /// Sum of the new accelerations: not finite once any of them is not (physical
-    /// accelerations are far too small for the sum to overflow).
+    x1: &'a mut [[f64; 2]],
+    x2: &'a mut [[f64; 2]],
+    /// 2 a1 and a2.
+    c2: F2,
+    c1: F2,
+    /// Sum of the new x1: not finite once any of them is not.
     check: F2,
 }
 
 impl ProvisionalUpdate<'_> {
-    /// Whether every new acceleration is finite.
+    /// Whether every new state value is finite.
     pub fn finite(&self) -> bool {
         self.check.lo().is_finite() && self.check.hi().is_finite()
     }
@@ -137,32 +189,23 @@ impl SolvedRows for ProvisionalUpdate<'_> {
     fn pair(&mut self, i: usize, x: F2) {
         let k = i / 2;
         debug_assert!(i.is_multiple_of(2));
-        assert!(k < self.u.len());
-        let (u, v, a) = (
-            F2::load(&self.u[k]),
-            F2::load(&self.v[k]),
-            F2::load(&self.a[k]),
-        );
-        let an = self
-            .a0
-            .mul(x.sub(u))
-            .sub(self.a2.mul(v))
-            .sub(self.a3.mul(a));
-        let vn = v.add(self.g1.mul(a).add(self.g2.mul(an)));
-        self.check = self.check.add(an);
-        vn.store(&mut self.v[k]);
-        an.store(&mut self.a[k]);
+        assert!(k < self.x1.len());
+        let (x1, x2) = (F2::load(&self.x1[k]), F2::load(&self.x2[k]));
+        let n2 = self.c2.mul(x).sub(x2);
+        let n1 = self.c1.mul(n2).sub(x1);
+        self.check = self.check.add(n1);
+        n2.store(&mut self.x2[k]);
+        n1.store(&mut self.x1[k]);
     }
     #[inline(always)]
     fn row(&mut self, i: usize, x: f64) {
-        let (a0, a2, a3) = (self.a0.lo(), self.a2.lo(), self.a3.lo());
-        let (g1, g2) = (self.g1.lo(), self.g2.lo());
+        let (c2, c1) = (self.c2.lo(), self.c1.lo());
         let (k, l) = (i / 2, i % 2);
-        let (u, v, a) = (self.u[k][l], self.v[k][l], self.a[k][l]);
-        let an = a0 * (x - u) - a2 * v - a3 * a;
-        self.v[k][l] = v + (g1 * a + g2 * an);
-        self.a[k][l] = an;
-        if !an.is_finite() {
+        let n2 = c2 * x - self.x2[k][l];
+        let n1 = c1 * n2 - self.x1[k][l];
+        self.x2[k][l] = n2;
+        self.x1[k][l] = n1;
+        if !n1.is_finite() {
             self.check = F2::splat(f64::NAN);
         }
     }

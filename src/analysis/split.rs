@@ -33,7 +33,7 @@ use super::coupled::Superposition;
 use super::linalg::{FactorError, SymPattern};
 use super::newmark::Newmark;
 use super::pair::{at, F2};
-use crate::track::{Predictor, TrackModel, DOF_PER_NODE};
+use crate::track::{TrackModel, DOF_PER_NODE};
 
 /// Rows of the separator: two nodes.
 pub const SEP: usize = 2 * DOF_PER_NODE;
@@ -357,12 +357,11 @@ const STOP: usize = usize::MAX;
 /// rows it may touch in each phase (see `Simulation::solve_track_two_threads`).
 #[derive(Clone, Copy)]
 pub(crate) struct Job {
-    pub u: *const f64,
-    pub v: *mut f64,
-    pub a: *mut f64,
+    /// The state in predictor form (`newmark::PredictorState`).
+    pub x1: *mut f64,
+    pub x2: *mut f64,
     pub r: *mut f64,
     pub n: usize,
-    pub p: Predictor,
 }
 
 // SAFETY: the pointers are only dereferenced under the phase protocol of `Exchange`,
@@ -381,15 +380,10 @@ impl Exchange {
             cb: std::array::from_fn(|_| AtomicU64::new(0)),
             xm: std::array::from_fn(|_| AtomicU64::new(0)),
             job: Mutex::new(Job {
-                u: std::ptr::null(),
-                v: std::ptr::null_mut(),
-                a: std::ptr::null_mut(),
+                x1: std::ptr::null_mut(),
+                x2: std::ptr::null_mut(),
                 r: std::ptr::null_mut(),
                 n: 0,
-                p: Predictor {
-                    m: [0.0; 3],
-                    c: [0.0; 3],
-                },
             }),
             sup_go: AtomicUsize::new(0),
             sup_done: AtomicUsize::new(0),
@@ -549,18 +543,17 @@ pub(crate) fn helper(tr: &TrackModel, sp: &SplitSolver, nm: Newmark, ex: &Exchan
         let lo = (sp.node() + 1) * DOF_PER_NODE;
         let sb = sp.s() + SEP;
         // SAFETY: rows sb..n of r belong to this thread for the whole step; during the
-        // forward phase nobody writes u, v or a (the first thread writes v and a of rows
-        // before sb only after `cb_ready`, once this phase is over).
+        // forward phase nobody writes x1 or x2 (the first thread writes its rows before
+        // sb only after `cb_ready`, once this phase is over).
         let rb = unsafe { std::slice::from_raw_parts_mut(job.r.add(sb), n - sb) };
         let mut bot = {
-            let (u, v, a) = unsafe {
+            let (x1, x2) = unsafe {
                 (
-                    std::slice::from_raw_parts(job.u.add(lo), n - lo),
-                    std::slice::from_raw_parts(job.v.add(lo) as *const f64, n - lo),
-                    std::slice::from_raw_parts(job.a.add(lo) as *const f64, n - lo),
+                    std::slice::from_raw_parts(job.x1.add(lo) as *const f64, n - lo),
+                    std::slice::from_raw_parts(job.x2.add(lo) as *const f64, n - lo),
                 )
             };
-            tr.split_bottom_forward(&job.p, [u, v, a], sp, rb)
+            tr.split_bottom_forward([x1, x2], sp, rb)
         };
         let cb = sp.bottom_coupling(bot.rows());
         for (a, x) in ex.cb.iter().zip(&cb) {
@@ -573,16 +566,14 @@ pub(crate) fn helper(tr: &TrackModel, sp: &SplitSolver, nm: Newmark, ex: &Exchan
         let xm: [f64; SEP] =
             std::array::from_fn(|i| f64::from_bits(ex.xm[i].load(Ordering::Relaxed)));
         sp.correct_bottom(bot.rows_mut(), &xm);
-        // SAFETY: rows sb..n of v and a are this thread's until `done`; u is not
-        // written during a step.
-        let (u, v, a) = unsafe {
+        // SAFETY: rows sb..n of x1 and x2 are this thread's until `done`.
+        let (x1, x2) = unsafe {
             (
-                std::slice::from_raw_parts(job.u.add(sb), n - sb),
-                std::slice::from_raw_parts_mut(job.v.add(sb), n - sb),
-                std::slice::from_raw_parts_mut(job.a.add(sb), n - sb),
+                std::slice::from_raw_parts_mut(job.x1.add(sb), n - sb),
+                std::slice::from_raw_parts_mut(job.x2.add(sb), n - sb),
             )
         };
-        let mut update = nm.provisional_update(u, v, a);
+        let mut update = nm.provisional_update(x1, x2);
         sp.finish_bottom(bot, &mut update);
         ex.ok.store(update.finite(), Ordering::Relaxed);
         ex.done.store(step, Ordering::Release);
@@ -594,13 +585,13 @@ pub(crate) fn helper(tr: &TrackModel, sp: &SplitSolver, nm: Newmark, ex: &Exchan
         {
             let j = ex.sup.lock().unwrap_or_else(|e| e.into_inner());
             // SAFETY: the columns are not written between `sup_go` and `sup_done`; rows
-            // sb..n of r, v and a are this thread's until `sup_done`.
+            // sb..n of r, x1 and x2 are this thread's until `sup_done`.
             let cols = unsafe { std::slice::from_raw_parts(j.cols, j.nshape.len() * 4 * j.n) };
-            let (r, v, a) = unsafe {
+            let (r, x1, x2) = unsafe {
                 (
                     std::slice::from_raw_parts_mut(job.r.add(sb), n - sb),
-                    std::slice::from_raw_parts_mut(job.v.add(sb), n - sb),
-                    std::slice::from_raw_parts_mut(job.a.add(sb), n - sb),
+                    std::slice::from_raw_parts_mut(job.x1.add(sb), n - sb),
+                    std::slice::from_raw_parts_mut(job.x2.add(sb), n - sb),
                 )
             };
             let sup = Superposition {
@@ -610,7 +601,7 @@ pub(crate) fn helper(tr: &TrackModel, sp: &SplitSolver, nm: Newmark, ex: &Exchan
                 p: &j.p,
                 range: &j.range,
             };
-            sup.apply(nm, sb..n, r, v, a);
+            sup.apply(nm, sb..n, r, x1, x2);
         }
         ex.sup_done.store(step, Ordering::Release);
     }

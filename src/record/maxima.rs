@@ -243,7 +243,7 @@ impl Observer for MaximaRecorder<'_> {
             return;
         }
         let tr = self.track;
-        let (u, v, a) = (s.u, s.v, s.a);
+        let (u, k) = (s.u, &s.track);
         let d = crate::track::DOF_PER_NODE;
         let h = tr.h;
         // Vehicles: while the car-body centre is inside the window; wheels while the
@@ -325,14 +325,23 @@ impl Observer for MaximaRecorder<'_> {
             up(&mut self.m[RMN], -mr);
             // Envelope only; `maxima` folds it over the window.
             up(&mut env.rail_displacement[i], u[b + RAIL]);
-            up(&mut env.rail_acceleration[i], a[b + RAIL].abs());
-            up(&mut env.slab_acceleration[i], a[b + SLAB].abs());
-            up(&mut env.tunnel_acceleration[i], a[b + TUNNEL].abs());
+            up(
+                &mut env.rail_acceleration[i],
+                k.acceleration(b + RAIL).abs(),
+            );
+            up(
+                &mut env.slab_acceleration[i],
+                k.acceleration(b + SLAB).abs(),
+            );
+            up(
+                &mut env.tunnel_acceleration[i],
+                k.acceleration(b + TUNNEL).abs(),
+            );
             let ms = moment_at(tr, &self.stencil, u, i, SLAB);
             up(&mut env.slab_moment_max[i], ms);
             up(&mut env.slab_moment_min[i], -ms);
             let comp = u[b + SLAB] - u[b + TUNNEL];
-            let rate = v[b + SLAB] - v[b + TUNNEL];
+            let rate = k.velocity(b + SLAB) - k.velocity(b + TUNNEL);
             let st = mat::stress(tr.node_zone(i), comp, rate);
             up(&mut env.mat_stress[i], st);
             up(&mut self.m[MC], comp);
@@ -343,7 +352,8 @@ impl Observer for MaximaRecorder<'_> {
                     continue;
                 }
                 let b = i * d;
-                let f = fastener::force(kf, cf, u[b + RAIL], u[b + SLAB], v[b + RAIL], v[b + SLAB]);
+                let (vr, vs) = (k.velocity(b + RAIL), k.velocity(b + SLAB));
+                let f = fastener::force(kf, cf, u[b + RAIL], u[b + SLAB], vr, vs);
                 up(&mut env.fastener_compression[i], f);
                 up(&mut env.fastener_tension[i], -f);
             }

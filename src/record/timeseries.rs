@@ -89,7 +89,7 @@ impl Observer for TimeseriesRecorder<'_> {
             let n = beam::shape(xi, tr.h);
             for off in [RAIL, SLAB, TUNNEL] {
                 let du = tr.beam_values(s.u, e, off);
-                let da = tr.beam_values(s.a, e, off);
+                let da = tr.beam_dofs(e, off).map(|i| s.track.acceleration(i));
                 let w: f64 = (0..4).map(|k| n[k] * du[k]).sum();
                 let acc: f64 = (0..4).map(|k| n[k] * da[k]).sum();
                 self.rows.push(w * 1e3);

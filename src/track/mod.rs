@@ -26,14 +26,6 @@ pub const RAIL: usize = 0;
 pub const SLAB: usize = 2;
 pub const TUNNEL: usize = 4;
 
-/// Coefficients of the Newmark predictors over (u, v, a): x1 = m . (u, v, a) multiplies
-/// the mass matrix and x2 = c . (u, v, a) the damping matrix.
-#[derive(Clone, Copy, Debug)]
-pub struct Predictor {
-    pub m: [f64; 3],
-    pub c: [f64; 3],
-}
-
 use crate::analysis::pair::{at, F2};
 
 /// Where the mass–damping product reads the two vectors it multiplies, node by node.
@@ -43,62 +35,33 @@ pub(crate) trait NodeInput {
     fn predictors(&self, i: usize) -> ([F2; 3], [F2; 3]);
 }
 
-/// x1 and x2 given as vectors.
+/// x1 and x2 given as vectors, node by node (one bounds check a node and vector),
+/// from node `first` on.
 struct GivenInput<'a> {
-    x1: &'a [f64],
-    x2: &'a [f64],
-}
-
-impl NodeInput for GivenInput<'_> {
-    #[inline(always)]
-    fn predictors(&self, i: usize) -> ([F2; 3], [F2; 3]) {
-        let o = i * DOF_PER_NODE;
-        let p = |x: &[f64]| [at(x, o + RAIL), at(x, o + SLAB), at(x, o + TUNNEL)];
-        (p(self.x1), p(self.x2))
-    }
-}
-
-/// The Newmark predictors x1 = p.m . (u, v, a) and x2 = p.c . (u, v, a), formed as
-/// each node is read.
-struct NewmarkInput<'a> {
-    p: Predictor,
-    /// u, v and a node by node (one bounds check a node and vector), from node `first`.
-    u: &'a [[f64; DOF_PER_NODE]],
-    v: &'a [[f64; DOF_PER_NODE]],
-    a: &'a [[f64; DOF_PER_NODE]],
+    x1: &'a [[f64; DOF_PER_NODE]],
+    x2: &'a [[f64; DOF_PER_NODE]],
     first: usize,
 }
 
-impl<'a> NewmarkInput<'a> {
-    fn new(p: &Predictor, u: &'a [f64], v: &'a [f64], a: &'a [f64]) -> Self {
-        Self::from_node(p, u, v, a, 0)
+impl<'a> GivenInput<'a> {
+    fn new(x1: &'a [f64], x2: &'a [f64]) -> Self {
+        Self::from_node(x1, x2, 0)
     }
-    /// u, v and a given from node `first` on.
-    fn from_node(p: &Predictor, u: &'a [f64], v: &'a [f64], a: &'a [f64], first: usize) -> Self {
-        NewmarkInput {
-            p: *p,
-            u: u.as_chunks().0,
-            v: v.as_chunks().0,
-            a: a.as_chunks().0,
+    fn from_node(x1: &'a [f64], x2: &'a [f64], first: usize) -> Self {
+        GivenInput {
+            x1: x1.as_chunks().0,
+            x2: x2.as_chunks().0,
             first,
         }
     }
 }
 
-impl NodeInput for NewmarkInput<'_> {
+impl NodeInput for GivenInput<'_> {
     #[inline(always)]
     fn predictors(&self, i: usize) -> ([F2; 3], [F2; 3]) {
-        let (m, c) = (self.p.m.map(F2::splat), self.p.c.map(F2::splat));
-        let mut x1 = [F2::splat(0.0); 3];
-        let mut x2 = [F2::splat(0.0); 3];
         let k = i - self.first;
-        let (un, vn, an) = (&self.u[k], &self.v[k], &self.a[k]);
-        for (k, off) in [RAIL, SLAB, TUNNEL].into_iter().enumerate() {
-            let (u, v, a) = (at(un, off), at(vn, off), at(an, off));
-            x1[k] = m[0].mul(u).add(m[1].mul(v)).add(m[2].mul(a));
-            x2[k] = c[0].mul(u).add(c[1].mul(v)).add(c[2].mul(a));
-        }
-        (x1, x2)
+        let p = |x: &[f64; DOF_PER_NODE]| [at(x, RAIL), at(x, SLAB), at(x, TUNNEL)];
+        (p(&self.x1[k]), p(&self.x2[k]))
     }
 }
 
@@ -484,14 +447,19 @@ impl TrackModel {
     /// The four global rail DOFs of element `e`.
     #[inline]
     pub fn rail_dofs(&self, e: usize) -> [usize; 4] {
-        let i = e * DOF_PER_NODE + RAIL;
+        self.beam_dofs(e, RAIL)
+    }
+
+    /// The four DOFs of element `e` of the beam at offset `off` (RAIL, SLAB, TUNNEL).
+    #[inline]
+    pub fn beam_dofs(&self, e: usize, off: usize) -> [usize; 4] {
+        let i = e * DOF_PER_NODE + off;
         [i, i + 1, i + DOF_PER_NODE, i + DOF_PER_NODE + 1]
     }
 
     #[inline]
     pub fn beam_values(&self, u: &[f64], e: usize, off: usize) -> [f64; 4] {
-        let i = e * DOF_PER_NODE + off;
-        [u[i], u[i + 1], u[i + DOF_PER_NODE], u[i + DOF_PER_NODE + 1]]
+        self.beam_dofs(e, off).map(|i| u[i])
     }
 
     pub fn section(&self, off: usize) -> BeamSection {
@@ -540,14 +508,7 @@ impl TrackModel {
     /// matrices, without reading the assembled matrices: the Newmark right-hand side.
     /// Equal to the assembled product (tested); about three times fewer operations.
     pub fn apply_mass_damping(&self, x1: &[f64], x2: &[f64], y: &mut [f64]) {
-        self.mass_damping_kernel(&GivenInput { x1, x2 }, y);
-    }
-
-    /// The Newmark right-hand side M x1 + C x2 with the predictors x1 = p.m . (u, v, a)
-    /// and x2 = p.c . (u, v, a) formed on the fly: one streaming pass over the nodes, no
-    /// intermediate vectors (docs/performance.md).
-    pub fn newmark_rhs(&self, p: &Predictor, u: &[f64], v: &[f64], a: &[f64], y: &mut [f64]) {
-        self.mass_damping_kernel(&NewmarkInput::new(p, u, v, a), y);
+        self.mass_damping_kernel(&GivenInput::new(x1, x2), y);
     }
 
     /// y = M x1 + C x2, element by element from the uniform-mesh element matrices.
@@ -706,38 +667,35 @@ impl TrackModel {
         }
     }
 
-    /// Solve `K_eff y = M x1 + C x2` for the Newmark predictors of (u, v, a), with the
-    /// right-hand side streamed into the forward sweep of `factor` node by node: the same
-    /// numbers as `newmark_rhs` followed by `factor.solve_in_place`, in one pass less.
+    /// Solve `K_eff y = M x1 + C x2`, with the right-hand side streamed into the
+    /// forward sweep of `factor` node by node: the same numbers as `apply_mass_damping`
+    /// followed by `factor.solve_in_place`, in one pass less.
     pub fn newmark_rhs_solve(
         &self,
-        p: &Predictor,
-        u: &[f64],
-        v: &[f64],
-        a: &[f64],
+        x1: &[f64],
+        x2: &[f64],
         factor: &crate::analysis::band::BandCholesky,
         y: &mut [f64],
     ) {
         let mut sol = factor.streamed::<DOF_PER_NODE>(y);
-        self.mass_damping_stream(&NewmarkInput::new(p, u, v, a), |i, out| sol.push(i, out));
+        self.mass_damping_stream(&GivenInput::new(x1, x2), |i, out| sol.push(i, out));
         sol.finish();
     }
 
     /// The top part of a split step (`analysis::split`): the right-hand side of the
     /// nodes before the separator streamed into the top forward sweep, and that of the
-    /// separator's two nodes into `rm`. Reads u, v, a up to the first node after the
+    /// separator's two nodes into `rm`. Reads x1, x2 up to the first node after the
     /// separator. Returns the top solve, forward sweep done.
     pub(crate) fn split_top_forward<'r>(
         &self,
-        p: &Predictor,
-        [u, v, a]: [&[f64]; 3],
+        [x1, x2]: [&[f64]; 2],
         split: &'r SplitSolver,
         rt: &'r mut [f64],
         rm: &mut [f64],
     ) -> Streamed<'r, DOF_PER_NODE> {
         let node = split.node();
         let mut sol = split.top_streamed(rt);
-        let input = NewmarkInput::new(p, u, v, a);
+        let input = GivenInput::new(x1, x2);
         self.mass_damping_stream_nodes(&input, 0..node + 2, |i, out| {
             if i < node {
                 sol.push(i, out);
@@ -752,19 +710,18 @@ impl TrackModel {
 
     /// The bottom part of a split step: the right-hand side of the nodes after the
     /// separator, laid out in reverse row order as the bottom factor takes it
-    /// (`analysis::split`), and its forward sweep. `u`, `v`, `a` start at the
+    /// (`analysis::split`), and its forward sweep. `x1`, `x2` start at the
     /// separator's second node (the first node whose values it reads).
     pub(crate) fn split_bottom_forward<'r>(
         &self,
-        p: &Predictor,
-        [u, v, a]: [&[f64]; 3],
+        [x1, x2]: [&[f64]; 2],
         split: &'r SplitSolver,
         rb: &'r mut [f64],
     ) -> Streamed<'r, DOF_PER_NODE> {
         let first = split.node() + 2;
         let d = DOF_PER_NODE;
         let m = rb.len();
-        let input = NewmarkInput::from_node(p, u, v, a, first - 1);
+        let input = GivenInput::from_node(x1, x2, first - 1);
         self.mass_damping_stream_nodes(&input, first..self.n_nodes, |i, out| {
             let k = (i - first) * d;
             for (x, o) in rb[m - k - d..m - k].iter_mut().zip(out.iter().rev()) {
@@ -776,24 +733,22 @@ impl TrackModel {
         sol
     }
 
-    /// `newmark_rhs_solve` for the predictors of `nm`, with the Newmark update of `v` and
-    /// `a` done in the backward sweep as each new displacement of `y` is final
-    /// (`Newmark::provisional_update`): one pass over the state a step instead of two.
-    /// Returns false if a new acceleration is not finite.
+    /// One Newmark solve of the track in predictor form (`PredictorState`): `y` =
+    /// K_eff^-1 (M x1 + C x2), the right-hand side streamed into the forward sweep, and
+    /// the update of x1 and x2 done in the backward sweep as each new displacement is
+    /// final (`Newmark::provisional_update`): one pass over the state a step. Returns
+    /// false if a new value is not finite.
     pub fn newmark_solve_update(
         &self,
         nm: &crate::analysis::newmark::Newmark,
-        u: &[f64],
-        v: &mut [f64],
-        a: &mut [f64],
+        x1: &mut [f64],
+        x2: &mut [f64],
         factor: &crate::analysis::band::BandCholesky,
         y: &mut [f64],
     ) -> bool {
-        let p = nm.predictor();
         let mut sol = factor.streamed::<DOF_PER_NODE>(y);
-        let input = NewmarkInput::new(&p, u, v, a);
-        self.mass_damping_stream(&input, |i, out| sol.push(i, out));
-        let mut update = nm.provisional_update(u, v, a);
+        self.mass_damping_stream(&GivenInput::new(x1, x2), |i, out| sol.push(i, out));
+        let mut update = nm.provisional_update(x1, x2);
         sol.finish_with(&mut update);
         update.finite()
     }
