@@ -149,12 +149,22 @@ impl<'a> PredictorState<'a> {
     /// Velocity of DOF i.
     #[inline]
     pub fn velocity(&self, i: usize) -> f64 {
-        self.x2[i] - self.a1 * self.u[i]
+        self.velocity_of(self.u[i], self.x2[i])
     }
     /// Acceleration of DOF i.
     #[inline]
     pub fn acceleration(&self, i: usize) -> f64 {
-        self.x1[i] - self.a2 * self.x2[i] + self.a0 * self.u[i]
+        self.acceleration_of(self.u[i], self.x1[i], self.x2[i])
+    }
+    /// The velocity of a DOF with displacement `u` and predictor `x2`.
+    #[inline(always)]
+    pub fn velocity_of(&self, u: f64, x2: f64) -> f64 {
+        x2 - self.a1 * u
+    }
+    /// The acceleration of a DOF with displacement `u` and predictors `x1`, `x2`.
+    #[inline(always)]
+    pub fn acceleration_of(&self, u: f64, x1: f64, x2: f64) -> f64 {
+        x1 - self.a2 * x2 + self.a0 * u
     }
     /// Every velocity (allocates; for tests and reports).
     pub fn velocities(&self) -> Vec<f64> {

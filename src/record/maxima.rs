@@ -71,6 +71,9 @@ pub struct MaximaRecorder<'a> {
     m: [f64; 16],
     pub envelope: Envelope,
     moments: Vec<f64>,
+    /// The mat's stiffness and damping per unit area at each node (`TrackModel::node_zone`).
+    mat_k: Vec<f64>,
+    mat_c: Vec<f64>,
     /// The nodal moment of an interior node as a linear stencil over the six DOFs
     /// (w, theta of nodes i-1, i, i+1) of the rail and of the slab: the same average of
     /// the two elements' end moments as `TrackModel::nodal_moment`, without its loops.
@@ -123,6 +126,12 @@ impl<'a> MaximaRecorder<'a> {
                 tunnel_acceleration: vec![0.0; nn],
             },
             moments: vec![0.0; nn],
+            mat_k: (0..nn)
+                .map(|i| track.node_zone(i).stiffness_n_per_m3)
+                .collect(),
+            mat_c: (0..nn)
+                .map(|i| track.node_zone(i).damping_n_s_per_m3)
+                .collect(),
             stencil: [moment_stencil(track, RAIL), moment_stencil(track, SLAB)],
             in_contact: vec![true; nw],
             loss_time: vec![0.0; nw],
@@ -192,7 +201,7 @@ fn up(m: &mut f64, v: f64) {
 }
 
 /// `TrackModel::nodal_moment` through the stencil at interior nodes.
-#[inline]
+#[inline(always)]
 fn moment_at(tr: &TrackModel, stencil: &[[f64; 6]; 2], u: &[f64], i: usize, off: usize) -> f64 {
     if i == 0 || i + 1 >= tr.n_nodes {
         return tr.nodal_moment(u, i, off);
@@ -317,35 +326,45 @@ impl Observer for MaximaRecorder<'_> {
         }
         let kf = tr.spec.fastener.stiffness_n_per_m;
         let cf = tr.spec.fastener.damping_n_s_per_m;
+        // The window's nodes in one pass over node-sized chunks of the state, the
+        // envelopes and the moments cut to the window (no bounds checks in the loop).
+        let (n0, n1) = (nodes.start, nodes.end);
+        let (un, _) = u[n0 * d..n1 * d].as_chunks::<6>();
+        let (x1n, _) = k.x1[n0 * d..n1 * d].as_chunks::<6>();
+        let (x2n, _) = k.x2[n0 * d..n1 * d].as_chunks::<6>();
+        let len = un.len().min(x1n.len()).min(x2n.len()).min(n1 - n0);
         let env = &mut self.envelope;
-        for i in nodes.clone() {
-            let b = i * d;
-            let mr = self.moments[i];
-            up(&mut self.m[RMP], mr);
-            up(&mut self.m[RMN], -mr);
+        let rd = &mut env.rail_displacement[n0..n0 + len];
+        let ra = &mut env.rail_acceleration[n0..n0 + len];
+        let sa = &mut env.slab_acceleration[n0..n0 + len];
+        let ta = &mut env.tunnel_acceleration[n0..n0 + len];
+        let smx = &mut env.slab_moment_max[n0..n0 + len];
+        let smn = &mut env.slab_moment_min[n0..n0 + len];
+        let mst = &mut env.mat_stress[n0..n0 + len];
+        let rm = &self.moments[n0..n0 + len];
+        let (mk, mcd) = (&self.mat_k[n0..n0 + len], &self.mat_c[n0..n0 + len]);
+        let (mut rmp, mut rmn, mut mc) = (self.m[RMP], self.m[RMN], self.m[MC]);
+        for j in 0..len {
+            let (uj, x1j, x2j) = (&un[j], &x1n[j], &x2n[j]);
+            let mr = rm[j];
+            up(&mut rmp, mr);
+            up(&mut rmn, -mr);
             // Envelope only; `maxima` folds it over the window.
-            up(&mut env.rail_displacement[i], u[b + RAIL]);
-            up(
-                &mut env.rail_acceleration[i],
-                k.acceleration(b + RAIL).abs(),
-            );
-            up(
-                &mut env.slab_acceleration[i],
-                k.acceleration(b + SLAB).abs(),
-            );
-            up(
-                &mut env.tunnel_acceleration[i],
-                k.acceleration(b + TUNNEL).abs(),
-            );
-            let ms = moment_at(tr, &self.stencil, u, i, SLAB);
-            up(&mut env.slab_moment_max[i], ms);
-            up(&mut env.slab_moment_min[i], -ms);
-            let comp = u[b + SLAB] - u[b + TUNNEL];
-            let rate = k.velocity(b + SLAB) - k.velocity(b + TUNNEL);
-            let st = mat::stress(tr.node_zone(i), comp, rate);
-            up(&mut env.mat_stress[i], st);
-            up(&mut self.m[MC], comp);
+            up(&mut rd[j], uj[RAIL]);
+            let acc = |o: usize| k.acceleration_of(uj[o], x1j[o], x2j[o]).abs();
+            up(&mut ra[j], acc(RAIL));
+            up(&mut sa[j], acc(SLAB));
+            up(&mut ta[j], acc(TUNNEL));
+            let ms = moment_at(tr, &self.stencil, u, n0 + j, SLAB);
+            up(&mut smx[j], ms);
+            up(&mut smn[j], -ms);
+            let comp = uj[SLAB] - uj[TUNNEL];
+            let rate = k.velocity_of(uj[SLAB], x2j[SLAB]) - k.velocity_of(uj[TUNNEL], x2j[TUNNEL]);
+            let st = mat::stress_with(mk[j], mcd[j], comp, rate);
+            up(&mut mst[j], st);
+            up(&mut mc, comp);
         }
+        (self.m[RMP], self.m[RMN], self.m[MC]) = (rmp, rmn, mc);
         if tr.spec.fastener.model == crate::track::FastenerModel::Discrete {
             for &i in &tr.fastener_nodes {
                 if i < nodes.start || i >= nodes.end {

@@ -17,5 +17,16 @@ pub struct MatZone {
 /// compression rate (the force the layer transmits per unit area).
 #[inline]
 pub fn stress(zone: &MatZone, compression: f64, rate: f64) -> f64 {
-    zone.stiffness_n_per_m3 * compression + zone.damping_n_s_per_m3 * rate
+    stress_with(
+        zone.stiffness_n_per_m3,
+        zone.damping_n_s_per_m3,
+        compression,
+        rate,
+    )
+}
+
+/// `stress` for the zone's stiffness `k` (N/m^3) and damping `c` (N s/m^3).
+#[inline]
+pub fn stress_with(k: f64, c: f64, compression: f64, rate: f64) -> f64 {
+    k * compression + c * rate
 }
