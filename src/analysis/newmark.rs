@@ -224,6 +224,65 @@ impl SolvedRows for ProvisionalUpdate<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The predictor form (`PredictorState`) is Newmark's map in other coordinates. Two
+    /// damped, forced single-DOF oscillators (one pair of lanes) integrated 5000 steps
+    /// with `update` and with the simulation's two-part update in predictor form (the
+    /// backward-sweep sink for part of the new displacement, `add_displacement` for the
+    /// rest) agree in u, v and a to 1e-9 of their amplitudes. Rounding of the recovery
+    /// is about 1e-16 a0 |u| / |a| = 1e-12 here; a wrong coefficient in the recursion
+    /// is off by far more (a relative error of 1e-7 in one fails it).
+    #[test]
+    fn predictor_form_equals_newmark() {
+        let (m, c) = (2.0, 0.8);
+        let k = [3.0e3, 7.0e4];
+        let dt = 1e-3;
+        let nm = Newmark::average_acceleration(dt);
+        let f = |t: f64, l: usize| 10.0 * ((7.0 + l as f64) * t).sin();
+        let keff = k.map(|k| k + nm.a0 * m + nm.a1 * c);
+        let (u0, v0) = ([0.01, -0.002], [0.2, 0.5]);
+        let a0: [f64; 2] = std::array::from_fn(|l| (f(0.0, l) - c * v0[l] - k[l] * u0[l]) / m);
+        let (mut u, mut v, mut a) = (u0, v0, a0);
+        let (mut up, mut x1, mut x2) = (u0, [0.0; 2], [0.0; 2]);
+        for l in 0..2 {
+            (x1[l], x2[l]) = nm.to_predictors(u0[l], v0[l], a0[l]);
+        }
+        let (mut amp_u, mut amp_v, mut amp_a) = (0.0f64, 0.0f64, 0.0f64);
+        for s in 1..=5000 {
+            let t = s as f64 * dt;
+            let (mut p1, mut p2) = ([0.0; 2], [0.0; 2]);
+            nm.predictors(&u, &v, &a, &mut p1, &mut p2);
+            let un: [f64; 2] = std::array::from_fn(|l| (f(t, l) + m * p1[l] + c * p2[l]) / keff[l]);
+            let uo = u;
+            nm.update(&un, &uo, &mut v, &mut a);
+            u = un;
+            // Predictor form: the "known loads" part from x1, x2, then the force part.
+            let known: [f64; 2] = std::array::from_fn(|l| (m * x1[l] + c * x2[l]) / keff[l]);
+            let forced: [f64; 2] = std::array::from_fn(|l| f(t, l) / keff[l]);
+            {
+                let mut upd = nm.provisional_update(&mut x1, &mut x2);
+                upd.pair(0, F2::new(known[0], known[1]));
+                assert!(upd.finite());
+            }
+            for l in 0..2 {
+                let (y1, y2) = (&mut x1[l], &mut x2[l]);
+                nm.add_displacement(forced[l], y1, y2);
+                up[l] = known[l] + forced[l];
+            }
+            amp_u = amp_u.max(u[0].abs().max(u[1].abs()));
+            amp_v = amp_v.max(v[0].abs().max(v[1].abs()));
+            amp_a = amp_a.max(a[0].abs().max(a[1].abs()));
+        }
+        let st = PredictorState::new(&nm, &up, &x1, &x2);
+        for l in 0..2 {
+            assert!((st.u[l] - u[l]).abs() < 1e-9 * amp_u, "u lane {l}");
+            assert!((st.velocity(l) - v[l]).abs() < 1e-9 * amp_v, "v lane {l}");
+            assert!(
+                (st.acceleration(l) - a[l]).abs() < 1e-9 * amp_a,
+                "a lane {l}"
+            );
+        }
+    }
     /// Single-DOF oscillator: no amplitude decay; period error ~ (omega dt)^2 / 12.
     #[test]
     fn sdof_amplitude_and_period() {
