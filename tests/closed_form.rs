@@ -516,12 +516,21 @@ fn matrices_symmetric_and_operators_agree() {
                 r2[i]
             );
         }
-        // The paired sweeps and the row-by-row ones, and the right-hand side streamed into
-        // the forward sweep and formed first: the same numbers, bit for bit (each is a
-        // re-arrangement of the same operations in the same order).
+        // The 2x2-block sweeps and the row-by-row ones: the same solve to rounding (1e-14
+        // of the largest entry; the blocks eliminate each row's partner first, which
+        // reorders a few products per row, and the effective matrix is well conditioned).
         let mut r3 = x1.clone();
         band.solve_rowwise(&mut r3);
-        assert!(r1.iter().zip(&r3).all(|(a, b)| a.to_bits() == b.to_bits()));
+        let worst = r1
+            .iter()
+            .zip(&r3)
+            .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+        assert!(
+            worst <= 1e-14 * s,
+            "block against row-wise sweeps: {worst:e} of {s:e}"
+        );
+        // The right-hand side streamed into the forward sweep and formed first: the same
+        // numbers, bit for bit (the same operations in the same order).
         let (mut s1, mut s2) = (vec![0.0; n], vec![0.0; n]);
         tr.apply_mass_damping(&x1, &x2, &mut s1);
         band.solve_in_place(&mut s1);

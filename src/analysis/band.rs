@@ -6,8 +6,11 @@
 //! D = diag(L)^2). The unit form matters for speed, not accuracy: a triangular sweep is
 //! bound by the chain from one solved unknown to the next, and with a unit diagonal that
 //! chain is one multiply and one subtract instead of three operations
-//! (docs/performance.md). The factor is checked against faer's sparse Cholesky in the
-//! tests.
+//! (docs/performance.md). For half-bandwidth 9 the sweeps go two rows at a time in 2x2
+//! blocks, each row's partner eliminated beforehand (`pair_blocks`), so that the chain
+//! runs from one pair of unknowns to the next instead of through every row: half the
+//! time of the row-by-row sweeps. The factor is checked against faer's sparse Cholesky
+//! in the tests.
 
 use super::linalg::{FactorError, SymPattern};
 use super::pair::{at, F2};
@@ -30,8 +33,8 @@ pub struct BandCholesky {
     u: Vec<f64>,
     /// 1 / D_i.
     inv_d: Vec<f64>,
-    /// For half-bandwidth 9: the rows of L1 and of L1^T regrouped in pairs that line up
-    /// with pairs of unknowns, 10 values a row (see `pair_rows`).
+    /// For half-bandwidth 9: the factor in 2x2 blocks for the paired forward and
+    /// backward sweeps (`pair_blocks`).
     lp: Vec<f64>,
     up: Vec<f64>,
 }
@@ -147,7 +150,7 @@ impl BandCholesky {
             }
         }
         let (lp, up) = if b == 9 {
-            pair_rows(n, &l, &u)
+            pair_blocks(n, &l, &inv_d)
         } else {
             (Vec::new(), Vec::new())
         };
@@ -308,121 +311,94 @@ impl BandCholesky {
         }
     }
 
-    /// `forward_rows::<9>` with the row products in packed pairs: rows i (even) and i+1
-    /// are solved together, and the ten most recent unknowns stay in five registers of
-    /// two, so nothing just stored is read back. Every product and sum is the one of
-    /// `forward_rows::<9>`, in the same order: the results are the same bit for bit.
-    /// `i0` must be even.
+    /// The forward sweep for half-bandwidth 9 in 2x2 blocks: rows i (even) and i+1 are
+    /// solved together as one packed pair, row i+1 with z_i eliminated beforehand
+    /// (`pair_blocks`), so both depend only on the nine unknowns before i. The nine are
+    /// kept in registers, each duplicated in both lanes, and the pair is
+    /// (z_i, z_i+1) = R - C9 z_i-9 - .. - C1 z_i-1, oldest first. The chain from one
+    /// pair to the next is then one multiply and two subtracts (13 cycles for two rows,
+    /// against 26 when row i+1 waited for z_i); the rest runs beside it. The lanes repeat
+    /// the scalar operations in a fixed order, so the numbers do not depend on the
+    /// machine. `i0` must be even; an odd `i1` must be the last row.
     #[inline(always)]
     fn forward_pairs(&self, r: &mut [f64], i0: usize, i1: usize, st: &mut ForwardState) {
         debug_assert!(i0.is_multiple_of(2));
-        let mut i = i0;
-        // Rows before 10 (the band cut by the matrix edge) one at a time.
-        if i < 10 {
-            let e = i1.min(10);
-            self.forward_rows::<9>(r, i, e, st);
-            i = e;
-            if i < i1 {
-                st.win = [
-                    [r[0], r[1]],
-                    [r[2], r[3]],
-                    [r[4], r[5]],
-                    [r[6], r[7]],
-                    [r[8], r[9]],
-                ];
-            }
-        }
-        if i >= i1 {
+        debug_assert!(i1.is_multiple_of(2) || i1 == self.n);
+        if i0 >= i1 {
             return;
         }
-        let lp = &self.lp[..self.n * 10];
-        let [mut w5, mut w4, mut w3, mut w2, mut w1] = st.win.map(|p| F2::load(&p));
-        // Rows i and i+1 with their 20 factor values, as fixed-size chunks so that the
-        // loop carries no bounds checks.
-        let end = i + ((i1 - i) & !1);
-        let rows = lp[i * 10..end * 10].chunks_exact(20);
-        for (rr, zz) in rows.zip(r[i..end].chunks_exact_mut(2)) {
-            let (ra, rb) = rr.split_at(10);
-            // Row i: pairs against (z[i-10], z[i-9]) .. (z[i-4], z[i-3]).
-            let a = pair_dot([w5, w4, w3, w2], ra);
-            // Row i+1: pairs against (z[i-8], z[i-7]) .. (z[i-2], z[i-1]).
-            let b = pair_dot([w4, w3, w2, w1], rb);
-            let za = ((zz[0] - (a.hi() + a.lo())) - ra[8] * w1.lo()) - ra[9] * w1.hi();
-            let zb = ((zz[1] - (b.lo() + b.hi())) - rb[8] * w1.hi()) - rb[9] * za;
-            zz[0] = za;
-            zz[1] = zb;
-            w5 = w4;
-            w4 = w3;
-            w3 = w2;
-            w2 = w1;
-            w1 = F2::new(za, zb);
+        // dm = (z_i-m, z_i-m), in registers (written out: an array would live on the
+        // stack).
+        let [mut d1, mut d2, mut d3, mut d4, mut d5, mut d6, mut d7, mut d8, mut d9] =
+            st.win.map(F2::splat);
+        let end = i0 + ((i1 - i0) & !1);
+        let blocks = self.lp[i0 * 10..end * 10].chunks_exact(FWD_BLOCK);
+        for (c, zz) in blocks.zip(r[i0..end].chunks_exact_mut(2)) {
+            let c: &[f64; FWD_BLOCK] = c.try_into().unwrap();
+            let zz: &mut [f64; 2] = zz.try_into().unwrap();
+            let rr = F2::load(zz);
+            let acc = rr.sub(at(c, 18).mul(rr.dup_lo()));
+            let acc = acc.sub(at(c, 0).mul(d9)).sub(at(c, 2).mul(d8));
+            let acc = acc.sub(at(c, 4).mul(d7)).sub(at(c, 6).mul(d6));
+            let acc = acc.sub(at(c, 8).mul(d5)).sub(at(c, 10).mul(d4));
+            let acc = acc.sub(at(c, 12).mul(d3)).sub(at(c, 14).mul(d2));
+            let acc = acc.sub(at(c, 16).mul(d1));
+            acc.store(zz);
+            (d9, d8, d7, d6, d5, d4, d3) = (d7, d6, d5, d4, d3, d2, d1);
+            (d2, d1) = (acc.dup_lo(), acc.dup_hi());
         }
-        i = end;
-        for (k, w) in [w5, w4, w3, w2, w1].into_iter().enumerate() {
-            w.store(&mut st.win[k]);
+        let mut d = [d1, d2, d3, d4, d5, d6, d7, d8, d9];
+        if end < i1 {
+            // The last row alone: lane 0 of a block.
+            let c = &self.lp[end * 10..end * 10 + 18];
+            let mut z = r[end];
+            for m in (1..=9).rev() {
+                z -= c[2 * (9 - m)] * d[m - 1].lo();
+            }
+            r[end] = z;
+            d = [F2::splat(z), d[0], d[1], d[2], d[3], d[4], d[5], d[6], d[7]];
         }
-        st.p2 = w1.lo();
-        st.p1 = w1.hi();
-        if i < i1 {
-            // An odd end: the last row alone.
-            self.forward_rows::<9>(r, i, i1, st);
-        }
+        st.win = d.map(|x| x.lo());
     }
 
-    /// `backward_fixed::<9>` with the row products in packed pairs, rows i+1 and i (i
-    /// even) together; the same numbers bit for bit (see `forward_pairs`).
+    /// The backward sweep for half-bandwidth 9 in 2x2 blocks (see `forward_pairs`):
+    /// rows i+1 and i (i even) together, row i with x_i+1 eliminated beforehand, from
+    /// the last row to the first; each pair goes to `sink` as it is final.
     #[inline(always)]
     fn backward_pairs<S: SolvedRows>(&self, r: &mut [f64], sink: &mut S) {
         let n = self.n;
-        let inv_d = &self.inv_d[..n];
-        let u = &self.u[..n * 9];
-        let up = &self.up[..n * 10];
-        // Rows from the end down to the first even pair whose window is inside the
-        // matrix (i + 11 <= n - 1) take the row-by-row form.
-        let top = (n - 12) & !1;
-        for i in (top + 2..n).rev() {
-            if i >= n - 9 {
-                let m = n - 1 - i;
-                let row = &u[i * 9..i * 9 + m];
-                let s: f64 = row.iter().zip(&r[i + 1..n]).map(|(a, b)| a * b).sum();
-                r[i] = r[i] * inv_d[i] - s;
-            } else {
-                let row: &[f64; 9] = u[i * 9..i * 9 + 9].try_into().unwrap();
-                let old = &r[i + 3..i + 10];
-                let [a0, a1] = lanes_dot(&row[2..], old);
-                r[i] = ((r[i] * inv_d[i] - (a0 + a1)) - row[1] * r[i + 2]) - row[0] * r[i + 1];
-            }
-            sink.row(i, r[i]);
+        let r = &mut r[..n];
+        // dm = (x_i+1+m, x_i+1+m) for the pair (i, i+1), in registers.
+        let z = F2::splat(0.0);
+        let (mut d1, mut d2, mut d3, mut d4, mut d5, mut d6, mut d7, mut d8, mut d9) =
+            (z, z, z, z, z, z, z, z, z);
+        let mut top = n;
+        if !n.is_multiple_of(2) {
+            let i = n - 1;
+            let x = r[i] * self.inv_d[i];
+            r[i] = x;
+            sink.row(i, x);
+            d1 = F2::splat(x);
+            top = i;
         }
-        let (mut q1, mut q2, mut q3, mut q4, mut q5) = (
-            at(r, top + 2),
-            at(r, top + 4),
-            at(r, top + 6),
-            at(r, top + 8),
-            at(r, top + 10),
-        );
-        // Rows i and i+1 (i = top, top-2, .., 0) with their factor values and 1/D, as
-        // fixed-size chunks so that the loop carries no bounds checks.
-        let rows = up[..(top + 2) * 10].chunks_exact(20).rev();
-        let diag = inv_d[..top + 2].chunks_exact(2).rev();
-        let xs = r[..top + 2].chunks_exact_mut(2).rev();
-        for (k, ((rr, dd), xx)) in rows.zip(diag).zip(xs).enumerate() {
-            let i = top - 2 * k;
-            let (ra, rb) = rr.split_at(10);
-            // Row i+1: pairs against (x[i+4], x[i+5]) .. (x[i+10], x[i+11]).
-            let b = pair_dot([q2, q3, q4, q5], rb);
-            // Row i: pairs against (x[i+2], x[i+3]) .. (x[i+8], x[i+9]).
-            let a = pair_dot([q1, q2, q3, q4], ra);
-            let xb = ((xx[1] * dd[1] - (b.lo() + b.hi())) - rb[8] * q1.hi()) - rb[9] * q1.lo();
-            let xa = ((xx[0] * dd[0] - (a.hi() + a.lo())) - ra[8] * q1.lo()) - ra[9] * xb;
-            xx[0] = xa;
-            xx[1] = xb;
-            q5 = q4;
-            q4 = q3;
-            q3 = q2;
-            q2 = q1;
-            q1 = F2::new(xa, xb);
-            sink.pair(i, q1);
+        let np = top / 2;
+        let blocks = self.up[..np * BWD_BLOCK].chunks_exact(BWD_BLOCK).rev();
+        let xs = r[..top].chunks_exact_mut(2).rev();
+        for (k, (c, xx)) in blocks.zip(xs).enumerate() {
+            let c: &[f64; BWD_BLOCK] = c.try_into().unwrap();
+            let xx: &mut [f64; 2] = xx.try_into().unwrap();
+            let i = top - 2 - 2 * k;
+            let sc = F2::load(xx).mul(at(c, 18));
+            let acc = sc.sub(at(c, 20).mul(sc.dup_hi()));
+            let acc = acc.sub(at(c, 0).mul(d9)).sub(at(c, 2).mul(d8));
+            let acc = acc.sub(at(c, 4).mul(d7)).sub(at(c, 6).mul(d6));
+            let acc = acc.sub(at(c, 8).mul(d5)).sub(at(c, 10).mul(d4));
+            let acc = acc.sub(at(c, 12).mul(d3)).sub(at(c, 14).mul(d2));
+            let acc = acc.sub(at(c, 16).mul(d1));
+            acc.store(xx);
+            sink.pair(i, acc);
+            (d9, d8, d7, d6, d5, d4, d3) = (d7, d6, d5, d4, d3, d2, d1);
+            (d1, d2) = (acc.dup_lo(), acc.dup_hi());
         }
     }
 
@@ -654,54 +630,76 @@ impl SolvedRows for () {
     fn row(&mut self, _: usize, _: f64) {}
 }
 
-/// The two most recently solved unknowns of a forward sweep.
+/// What a forward sweep carries from one range of rows to the next.
 #[derive(Default)]
 struct ForwardState {
+    /// The two most recent unknowns (`forward_rows`).
     p2: f64,
     p1: f64,
-    /// The ten most recent unknowns in pairs, oldest first (`forward_pairs`).
-    win: [[f64; 2]; 5],
+    /// The nine most recent unknowns, newest first (`forward_pairs`).
+    win: [f64; 9],
 }
 
-/// The rows of L1 (`l`, width 10) and of L1^T (`u`, width 9) of a half-bandwidth-9
-/// factor regrouped for the paired sweeps, 10 values a row: four coefficient pairs that
-/// line up with pairs of unknowns (even, odd), then the two coefficients of the chain.
-/// With Lj = L1[i][i-j] and Uj = L1[i+j][i]:
-/// - forward, even row:  (0, L9) (L8, L7) (L6, L5) (L4, L3) | L2 L1
-/// - forward, odd row:   (L9, L8) (L7, L6) (L5, L4) (L3, 0) | L2 L1
-/// - backward, even row: (0, U3) (U4, U5) (U6, U7) (U8, U9) | U2 U1
-/// - backward, odd row:  (U3, U4) (U5, U6) (U7, U8) (U9, 0) | U2 U1
-fn pair_rows(n: usize, l: &[f64], u: &[f64]) -> (Vec<f64>, Vec<f64>) {
-    let mut lp = vec![0.0; n * 10];
-    let mut up = vec![0.0; n * 10];
-    for i in 0..n {
-        let lj = |j: usize| if i >= j { l[i * 10 + (9 - j)] } else { 0.0 };
-        let uj = |j: usize| if i + j < n { u[i * 9 + (j - 1)] } else { 0.0 };
-        let f = &mut lp[i * 10..i * 10 + 10];
-        let g = &mut up[i * 10..i * 10 + 10];
-        if i % 2 == 0 {
-            f[..8].copy_from_slice(&[0.0, lj(9), lj(8), lj(7), lj(6), lj(5), lj(4), lj(3)]);
-            g[..8].copy_from_slice(&[0.0, uj(3), uj(4), uj(5), uj(6), uj(7), uj(8), uj(9)]);
+/// Values a 2x2 block of the forward sweep reads (`pair_blocks`).
+const FWD_BLOCK: usize = 20;
+/// Values a 2x2 block of the backward sweep reads.
+const BWD_BLOCK: usize = 22;
+
+/// The factor of half-bandwidth 9 regrouped in 2x2 blocks for the paired sweeps, one
+/// block for rows i = 2k and i + 1 (the last one alone if n is odd). With
+/// a_m = L1[i][i-m], b_m = L1[i+1][i-m] and b1 = L1[i+1][i], the forward block is
+/// (a_m, b_m - b1 a_m) for m = 9 down to 1, then (0, b1):
+///   z_i   = r_i - sum a_m z_i-m,
+///   z_i+1 = (r_i+1 - b1 r_i) - sum (b_m - b1 a_m) z_i-m.
+/// With U = L1^T, alpha_m = U[i][i+1+m], beta_m = U[i+1][i+1+m], u1 = U[i][i+1] and
+/// e = 1/D, the backward block is (alpha_m - u1 beta_m, beta_m) for m = 9 down to 1,
+/// then (e_i, e_i+1) and (u1, 0):
+///   x_i+1 = e_i+1 r_i+1 - sum beta_m x_i+1+m,
+///   x_i   = (e_i r_i - u1 e_i+1 r_i+1) - sum (alpha_m - u1 beta_m) x_i+1+m.
+/// Entries outside the matrix are zero, so the first and last blocks need no special
+/// form.
+fn pair_blocks(n: usize, l: &[f64], inv_d: &[f64]) -> (Vec<f64>, Vec<f64>) {
+    let np = n.div_ceil(2);
+    let mut fp = vec![0.0; np * FWD_BLOCK];
+    let mut bp = vec![0.0; np * BWD_BLOCK];
+    // L1[i][j] for j < i within the band, zero elsewhere (rows from n on included).
+    let l1 = |i: usize, j: usize| -> f64 {
+        if i >= n || j >= i || i - j > 9 {
+            0.0
         } else {
-            f[..8].copy_from_slice(&[lj(9), lj(8), lj(7), lj(6), lj(5), lj(4), lj(3), 0.0]);
-            g[..8].copy_from_slice(&[uj(3), uj(4), uj(5), uj(6), uj(7), uj(8), uj(9), 0.0]);
+            l[i * 10 + (j + 9 - i)]
         }
-        f[8] = lj(2);
-        f[9] = lj(1);
-        g[8] = uj(2);
-        g[9] = uj(1);
+    };
+    for k in 0..np {
+        let i = 2 * k;
+        let f = &mut fp[k * FWD_BLOCK..(k + 1) * FWD_BLOCK];
+        let b1 = l1(i + 1, i);
+        for m in 1..=9 {
+            let (a, b) = if i >= m {
+                (l1(i, i - m), l1(i + 1, i - m))
+            } else {
+                (0.0, 0.0)
+            };
+            f[2 * (9 - m)] = a;
+            f[2 * (9 - m) + 1] = b - b1 * a;
+        }
+        f[18] = 0.0;
+        f[19] = b1;
+        let g = &mut bp[k * BWD_BLOCK..(k + 1) * BWD_BLOCK];
+        // U[p][q] = L1[q][p].
+        let u1 = l1(i + 1, i);
+        for m in 1..=9 {
+            let alpha = l1(i + 1 + m, i);
+            let beta = l1(i + 1 + m, i + 1);
+            g[2 * (9 - m)] = alpha - u1 * beta;
+            g[2 * (9 - m) + 1] = beta;
+        }
+        g[18] = inv_d[i];
+        g[19] = if i + 1 < n { inv_d[i + 1] } else { 0.0 };
+        g[20] = u1;
+        g[21] = 0.0;
     }
-    (lp, up)
-}
-
-/// The four coefficient pairs of a regrouped factor row (`pair_rows`) against four
-/// pairs of unknowns, summed in order: p0 r[0..2] + p1 r[2..4] + p2 r[4..6] + p3 r[6..8].
-#[inline(always)]
-fn pair_dot(p: [F2; 4], row: &[f64]) -> F2 {
-    p[0].mul(at(row, 0))
-        .add(p[1].mul(at(row, 2)))
-        .add(p[2].mul(at(row, 4)))
-        .add(p[3].mul(at(row, 6)))
+    (fp, bp)
 }
 
 /// Two-lane dot product: lane 0 sums the even terms, lane 1 the odd ones, each in
