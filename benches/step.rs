@@ -21,8 +21,14 @@ fn bench(c: &mut Criterion) {
         g.bench_function("rhs_and_solve_fused", |b| {
             b.iter(|| sim.bench_rhs_solve(true))
         });
-        // Steps advance the train; a few thousand steps stay well within the track.
+        // Steps advance the train (about 50 m in a benchmark's 30 000 steps), so each
+        // coupled benchmark starts from a fresh simulation, with the train in the same
+        // place.
         g.bench_function("coupled_step", |b| b.iter(|| sim.step().expect("step")));
+        g.finish();
+    });
+    trackdyn::run::with_reference_simulation(|sim| {
+        let mut g = c.benchmark_group("paper-case3");
         // The same step with the split solve's bottom part on a second thread.
         g.bench_function("coupled_step_two_threads", |b| {
             sim.with_helper(|sim, ex| b.iter(|| sim.step_with(ex).expect("step")))

@@ -74,5 +74,17 @@ fn main() {
             split1 * 1e6,
             split2 * 1e6
         );
+        let long2 = sim.with_helper(|sim, ex| {
+            let t = Instant::now();
+            for _ in 0..extra {
+                sim.step_with(ex).expect("step");
+            }
+            t.elapsed().as_secs_f64() / extra as f64
+        });
+        println!(
+            "{} steps in a row on two threads: {:.1} us a step",
+            extra,
+            long2 * 1e6
+        );
     });
 }
