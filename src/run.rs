@@ -485,6 +485,15 @@ pub fn execute_threads(
                 t.observe(s);
             }
         }
+        fn hand_over_nodes(
+            &mut self,
+            first: usize,
+        ) -> Option<Box<dyn crate::analysis::NodeObserver>> {
+            self.m.hand_over_nodes(first)
+        }
+        fn take_back_nodes(&mut self, part: Box<dyn crate::analysis::NodeObserver>) {
+            self.m.take_back_nodes(part)
+        }
     }
     {
         let mut both = Both {
@@ -520,7 +529,7 @@ pub fn execute_threads(
         statics,
         solver,
         contact_loss: maxima.loss.clone(),
-        envelope: maxima.envelope.clone(),
+        envelope: maxima.envelope().clone(),
         node_x: track.node_x.clone(),
         timeseries: ts.map(|t| (t.header.clone(), t.rows)),
         profile: prof,

@@ -822,3 +822,71 @@ fn two_threads_give_the_same_numbers_as_one() {
         "{differ} values differ between one and two threads"
     );
 }
+
+/// In a two-thread run the maxima recorder hands the window nodes of the helper's rows
+/// to the helper, which records them after its part of each step
+/// (`Observer::hand_over_nodes`). The maxima and every envelope value must equal those
+/// of a one-thread run bit for bit, and so must `--threads auto`'s, which records them
+/// on whichever thread runs the step: the window (40–160 m) spans the split at 100 m,
+/// and the run (25 m, 15 000 steps) is long enough for auto to use both modes.
+#[test]
+fn recording_on_two_threads_gives_the_same_maxima_and_envelopes() {
+    use trackdyn::analysis::Threads;
+    let sets: Vec<String> = [
+        "run.run_distance_m=25",
+        "evaluation.start_time_s=0.02",
+        "evaluation.window_start_m=40",
+        "evaluation.window_end_m=160",
+        "output.timeseries=false",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    let (sc, base) = trackdyn::scenario::load(None, &sets).unwrap();
+    let run = |threads: Threads| {
+        let stop = AtomicBool::new(false);
+        let r = trackdyn::run::execute_threads(&sc, &base, &stop, &mut |_, _| {}, threads).unwrap();
+        let e = &r.envelope;
+        let mut bits: Vec<u64> = serde_json::to_value(&r.maxima)
+            .unwrap()
+            .as_object()
+            .unwrap()
+            .values()
+            .map(|v| v.as_f64().unwrap().to_bits())
+            .collect();
+        for v in [
+            &e.rail_displacement,
+            &e.rail_acceleration,
+            &e.slab_acceleration,
+            &e.slab_moment_max,
+            &e.slab_moment_min,
+            &e.fastener_compression,
+            &e.fastener_tension,
+            &e.mat_stress,
+            &e.tunnel_acceleration,
+        ] {
+            bits.extend(v.iter().map(|x| x.to_bits()));
+        }
+        (
+            bits,
+            r.solver.two_thread_step_fraction,
+            e.tunnel_acceleration.clone(),
+        )
+    };
+    let (one, _, env) = run(Threads::One);
+    // The envelope is recorded on both sides of the split.
+    let split_node = env.len() / 2;
+    assert!(env[split_node + 10] > 0.0 && env[split_node - 10] > 0.0);
+    for threads in [Threads::Two, Threads::Auto] {
+        let (other, fraction, _) = run(threads);
+        if std::thread::available_parallelism().map_or(1, |n| n.get()) >= 2 {
+            assert!(fraction > 0.0, "{threads:?} used no second thread");
+        }
+        assert_eq!(one.len(), other.len());
+        let differ = one.iter().zip(&other).filter(|(a, b)| a != b).count();
+        assert_eq!(
+            differ, 0,
+            "{differ} values differ between one thread and {threads:?}"
+        );
+    }
+}

@@ -120,6 +120,48 @@ pub struct StepView<'a> {
 
 pub trait Observer {
     fn observe(&mut self, s: &StepView<'_>);
+    /// Hand the recording of the track nodes from `first` on to a `NodeObserver`, which
+    /// the simulation runs on the thread that owns those nodes' rows in a two-thread run
+    /// (so that no state moves between the cores' caches to be recorded); `observe` then
+    /// leaves those nodes out until `take_back_nodes`. None (the default): `observe`
+    /// records every node.
+    fn hand_over_nodes(&mut self, _first: usize) -> Option<Box<dyn NodeObserver>> {
+        None
+    }
+    /// Merge back what `hand_over_nodes` gave out; `observe` records every node again.
+    fn take_back_nodes(&mut self, _part: Box<dyn NodeObserver>) {}
+}
+
+/// What a `NodeObserver` sees after each step: the track's state and the wheels.
+pub struct NodeView<'a> {
+    pub step: usize,
+    pub time_s: f64,
+    pub u: &'a [f64],
+    pub track: PredictorState<'a>,
+    pub wheel_x_m: &'a [f64],
+    pub contact_force_n: &'a [f64],
+}
+
+impl StepView<'_> {
+    /// The part of the view a `NodeObserver` sees.
+    pub fn node_view(&self) -> NodeView<'_> {
+        NodeView {
+            step: self.step,
+            time_s: self.time_s,
+            u: self.u,
+            track: self.track,
+            wheel_x_m: self.wheel_x_m,
+            contact_force_n: self.contact_force_n,
+        }
+    }
+}
+
+/// The node-wise part of an observer (`Observer::hand_over_nodes`): it owns what it
+/// records, so it can run on the solver's second thread.
+pub trait NodeObserver: Send + std::any::Any {
+    fn observe_nodes(&mut self, s: &NodeView<'_>);
+    /// For `take_back_nodes`, to recover the concrete type.
+    fn into_any(self: Box<Self>) -> Box<dyn std::any::Any>;
 }
 
 struct WheelInfo {
@@ -445,6 +487,8 @@ pub struct Simulation<'a> {
     pub column_solves: u64,
     /// Steps whose split solve had its bottom part on the second thread.
     pub two_thread_steps: u64,
+    /// The last step done with the helper (0: none).
+    helper_step: usize,
 }
 
 /// How the time loop uses the machine's cores.
@@ -568,6 +612,7 @@ impl<'a> Simulation<'a> {
             iterations_max: 0,
             column_solves: 0,
             two_thread_steps: 0,
+            helper_step: 0,
         };
         // The track in two parts whenever it is long enough, on one thread or two: the
         // numbers then do not depend on the threads. On one thread the split solve costs
@@ -800,6 +845,8 @@ impl<'a> Simulation<'a> {
             return f(self, None);
         };
         let ex = Exchange::new();
+        // Steps done with an earlier helper are not this one's to wait for.
+        self.helper_step = 0;
         let (tr, nm) = (self.model.track, self.nm);
         std::thread::scope(|scope| {
             let (sp, exr) = (&*sp, &ex);
@@ -978,7 +1025,7 @@ impl<'a> Simulation<'a> {
         match (ex, self.split.as_deref()) {
             (Some(ex), Some(sp)) => {
                 let sb = sp.s() + SEP;
-                ex.post_superposition(step, &sup);
+                ex.post_superposition(step, &sup, t, &ws.wx);
                 sup.apply(
                     nm,
                     0..sb,
@@ -1024,6 +1071,9 @@ impl<'a> Simulation<'a> {
             });
         }
         self.step = step;
+        if ex.is_some() && self.split.is_some() {
+            self.helper_step = step;
+        }
         Ok(iters)
     }
 
@@ -1077,19 +1127,52 @@ impl<'a> Simulation<'a> {
     ) -> Result<(), AnalysisError> {
         let end = self.cfg.steps;
         match threads {
-            Threads::One => self.run_steps(end, None, obs, stop, progress),
-            Threads::Two => self.with_helper(|sim, ex| sim.run_steps(end, ex, obs, stop, progress)),
+            Threads::One => self.run_steps(end, None, None, obs, stop, progress),
+            Threads::Two => self.with_helper(|sim, ex| match ex {
+                Some(ex) => sim.with_node_part(ex, obs, |sim, obs| {
+                    sim.run_steps(end, Some(ex), Some(ex), obs, stop, progress)
+                }),
+                None => sim.run_steps(end, None, None, obs, stop, progress),
+            }),
             Threads::Auto => {
                 let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
                 if cores < 2 {
-                    return self.run_steps(end, None, obs, stop, progress);
+                    return self.run_steps(end, None, None, obs, stop, progress);
                 }
                 self.with_helper(|sim, ex| match ex {
-                    Some(ex) => sim.run_auto(ex, adapt, obs, stop, progress),
-                    None => sim.run_steps(end, None, obs, stop, progress),
+                    Some(ex) => sim.with_node_part(ex, obs, |sim, obs| {
+                        sim.run_auto(ex, adapt, obs, stop, progress)
+                    }),
+                    None => sim.run_steps(end, None, None, obs, stop, progress),
                 })
             }
         }
+    }
+
+    /// Run `f` with the observer's nodes of the helper's rows handed to the helper of
+    /// `ex` (`Observer::hand_over_nodes`: the helper records them after its part of
+    /// each step, so that their state never moves to this thread's core), and taken
+    /// back however `f` ends.
+    fn with_node_part<R>(
+        &mut self,
+        ex: &Exchange,
+        obs: &mut dyn Observer,
+        f: impl FnOnce(&mut Self, &mut dyn Observer) -> R,
+    ) -> R {
+        // The helper's rows start at the separator's second node + 1; a node's moment
+        // stencil reads its neighbours, so its nodes start one further on.
+        let Some(first) = self.split.as_deref().map(|sp| sp.node() + 3) else {
+            return f(self, obs);
+        };
+        if let Some(part) = obs.hand_over_nodes(first) {
+            ex.set_nodes(part);
+        }
+        let r = f(self, obs);
+        ex.wait_recorded(self.helper_step);
+        if let Some(part) = ex.take_nodes() {
+            obs.take_back_nodes(part);
+        }
+        r
     }
 
     /// `Threads::Auto` with its helper: windows of steps in the mode that measured
@@ -1120,7 +1203,7 @@ impl<'a> Simulation<'a> {
             let (first, t) = (self.step, std::time::Instant::now());
             let end = (first + window).min(self.cfg.steps);
             let ex_mode = (mode == 1).then_some(ex);
-            self.run_steps(end, ex_mode, obs, stop, progress)?;
+            self.run_steps(end, ex_mode, Some(ex), obs, stop, progress)?;
             let dt = t.elapsed().as_secs_f64() / (end - first) as f64;
             est[mode] = if est[mode].is_nan() {
                 dt
@@ -1141,15 +1224,23 @@ impl<'a> Simulation<'a> {
     }
 
     /// Steps up to step `end`, the split solve's bottom part on the helper of `ex` if
-    /// given.
+    /// given. `nodes_ex`: the exchange that may hold the observer's handed-over nodes
+    /// (`with_node_part`), which this thread records itself in steps without the helper.
     fn run_steps(
         &mut self,
         end: usize,
         ex: Option<&Exchange>,
+        nodes_ex: Option<&Exchange>,
         obs: &mut dyn Observer,
         stop: &AtomicBool,
         progress: &mut dyn FnMut(usize),
     ) -> Result<(), AnalysisError> {
+        let alone = if ex.is_none() { nodes_ex } else { None };
+        if let Some(nx) = alone {
+            // Steps on this thread write the helper's rows: its recording of the last
+            // step it did must be over.
+            nx.wait_recorded(self.helper_step);
+        }
         while self.step < end {
             if stop.load(Ordering::Relaxed) {
                 return Err(AnalysisError::Interrupted {
@@ -1158,7 +1249,11 @@ impl<'a> Simulation<'a> {
                 });
             }
             let it = self.step_with(ex)?;
-            obs.observe(&self.view(it));
+            let view = self.view(it);
+            obs.observe(&view);
+            if let Some(nx) = alone {
+                nx.record_here(&view.node_view());
+            }
             if self.step.is_multiple_of(256) {
                 progress(self.step);
             }

@@ -7,6 +7,6 @@ pub mod newmark;
 pub(crate) mod pair;
 pub mod split;
 pub use coupled::{
-    Adapt, AnalysisError, CoupledModel, Observer, RunConfig, Simulation, StaticState, StepView,
-    Threads,
+    Adapt, AnalysisError, CoupledModel, NodeObserver, NodeView, Observer, RunConfig, Simulation,
+    StaticState, StepView, Threads,
 };

@@ -30,8 +30,10 @@ use std::time::{Duration, Instant};
 
 use super::band::{BandCholesky, ReversedRows, RowOrder, SolvedRows, Streamed};
 use super::coupled::Superposition;
+use super::coupled::{NodeObserver, NodeView};
 use super::linalg::{FactorError, SymPattern};
 use super::newmark::Newmark;
+use super::newmark::PredictorState;
 use super::pair::{at, F2};
 use crate::track::{TrackModel, DOF_PER_NODE};
 
@@ -325,6 +327,12 @@ pub struct Exchange {
     sup: Mutex<SupJob>,
     /// The helper panicked.
     failed: AtomicBool,
+    /// The observer's nodes of the helper's rows (`Observer::hand_over_nodes`), which
+    /// the helper records after its part of each step; `nodes_done`: the last step it
+    /// has recorded (or had nothing to record).
+    nodes: Mutex<Option<Box<dyn NodeObserver>>>,
+    has_nodes: AtomicBool,
+    nodes_done: AtomicUsize,
     /// The helper is asleep on `wake`, waiting for `go` to change: set when it has spun
     /// for `IDLE_SPIN` without a step (the first thread then does its steps alone,
     /// `Threads::Auto`).
@@ -342,6 +350,9 @@ const IDLE_SPIN: Duration = Duration::from_micros(200);
 struct SupJob {
     cols: *const f64,
     n: usize,
+    /// The step's time and wheel positions, for the helper's recording.
+    time_s: f64,
+    wx: Vec<f64>,
     nshape: Vec<[f64; 4]>,
     p: Vec<f64>,
     range: Vec<[(usize, usize); 4]>,
@@ -388,12 +399,17 @@ impl Exchange {
             sup_go: AtomicUsize::new(0),
             sup_done: AtomicUsize::new(0),
             failed: AtomicBool::new(false),
+            nodes: Mutex::new(None),
+            has_nodes: AtomicBool::new(false),
+            nodes_done: AtomicUsize::new(0),
             sleeping: AtomicBool::new(false),
             park: Mutex::new(()),
             wake: Condvar::new(),
             sup: Mutex::new(SupJob {
                 cols: std::ptr::null(),
                 n: 0,
+                time_s: 0.0,
+                wx: Vec::new(),
                 nshape: Vec::new(),
                 p: Vec::new(),
                 range: Vec::new(),
@@ -403,11 +419,20 @@ impl Exchange {
 
     /// Hand the helper the contact forces of `step` (no allocation once the buffers
     /// have the number of wheels).
-    pub(crate) fn post_superposition(&self, step: usize, sup: &Superposition<'_>) {
+    pub(crate) fn post_superposition(
+        &self,
+        step: usize,
+        sup: &Superposition<'_>,
+        time_s: f64,
+        wx: &[f64],
+    ) {
         {
             let mut j = self.sup.lock().unwrap_or_else(|e| e.into_inner());
             j.cols = sup.cols.as_ptr();
             j.n = sup.n;
+            j.time_s = time_s;
+            j.wx.clear();
+            j.wx.extend_from_slice(wx);
             j.nshape.clear();
             j.nshape.extend_from_slice(sup.nshape);
             j.p.clear();
@@ -420,6 +445,45 @@ impl Exchange {
 
     pub(crate) fn superposition_done(&self, step: usize) {
         self.wait_helper(&self.sup_done, step);
+    }
+
+    /// Give the helper the observer's nodes of its rows to record.
+    pub(crate) fn set_nodes(&self, part: Box<dyn NodeObserver>) {
+        *self.nodes.lock().unwrap_or_else(|e| e.into_inner()) = Some(part);
+        self.has_nodes.store(true, Ordering::Release);
+    }
+
+    /// Take the nodes back (wait for `wait_recorded` first).
+    pub(crate) fn take_nodes(&self) -> Option<Box<dyn NodeObserver>> {
+        self.has_nodes.store(false, Ordering::Release);
+        self.nodes.lock().unwrap_or_else(|e| e.into_inner()).take()
+    }
+
+    /// Wait until the helper has recorded step `step` or a later one (0: nothing to
+    /// wait for). Panics, like `wait_helper`, if the helper has failed.
+    pub(crate) fn wait_recorded(&self, step: usize) {
+        if step > 0 {
+            let c = &self.nodes_done;
+            spin_until(|| c.load(Ordering::Acquire) >= step || self.failed.load(Ordering::Acquire));
+            assert!(
+                c.load(Ordering::Acquire) >= step,
+                "the solver's helper thread failed"
+            );
+        }
+    }
+
+    /// Record the handed-over nodes on this thread (a step done without the helper).
+    pub(crate) fn record_here(&self, view: &NodeView<'_>) {
+        if self.has_nodes.load(Ordering::Acquire) {
+            if let Some(part) = self
+                .nodes
+                .lock()
+                .unwrap_or_else(|e| e.into_inner())
+                .as_mut()
+            {
+                part.observe_nodes(view);
+            }
+        }
     }
 
     /// The first thread's wait for the helper: panics (with the helper's panic then
@@ -584,6 +648,7 @@ pub(crate) fn helper(tr: &TrackModel, sp: &SplitSolver, nm: Newmark, ex: &Exchan
         }
         {
             let j = ex.sup.lock().unwrap_or_else(|e| e.into_inner());
+            let j = &*j;
             // SAFETY: the columns are not written between `sup_go` and `sup_done`; rows
             // sb..n of r, x1 and x2 are this thread's until `sup_done`.
             let cols = unsafe { std::slice::from_raw_parts(j.cols, j.nshape.len() * 4 * j.n) };
@@ -602,8 +667,36 @@ pub(crate) fn helper(tr: &TrackModel, sp: &SplitSolver, nm: Newmark, ex: &Exchan
                 range: &j.range,
             };
             sup.apply(nm, sb..n, r, x1, x2);
+            ex.sup_done.store(step, Ordering::Release);
+            // The observer's nodes of this thread's rows, while the first thread goes
+            // on to record its own and to start the next step.
+            if ex.has_nodes.load(Ordering::Acquire) {
+                let mut g = ex.nodes.lock().unwrap_or_else(|e| e.into_inner());
+                if let Some(part) = g.as_mut() {
+                    // SAFETY: until this thread posts the next step's `cb_ready`, nobody
+                    // writes this step's displacement (r) or x1 and x2: the first thread
+                    // only reads them (its next forward sweep writes the other
+                    // displacement buffer).
+                    let (u, x1, x2) = unsafe {
+                        (
+                            std::slice::from_raw_parts(job.r as *const f64, n),
+                            std::slice::from_raw_parts(job.x1 as *const f64, n),
+                            std::slice::from_raw_parts(job.x2 as *const f64, n),
+                        )
+                    };
+                    let view = NodeView {
+                        step,
+                        time_s: j.time_s,
+                        u,
+                        track: PredictorState::new(&nm, u, x1, x2),
+                        wheel_x_m: &j.wx,
+                        contact_force_n: &j.p,
+                    };
+                    part.observe_nodes(&view);
+                }
+            }
+            ex.nodes_done.store(step, Ordering::Release);
         }
-        ex.sup_done.store(step, Ordering::Release);
     }
 }
 

@@ -2,8 +2,8 @@
 
 use serde::Serialize;
 
-use crate::analysis::{Observer, StepView};
-use crate::track::{beam, fastener, mat, TrackModel, RAIL, SLAB, TUNNEL};
+use crate::analysis::{NodeObserver, NodeView, Observer, StepView};
+use crate::track::{beam, fastener, mat, Mesh, TrackModel, RAIL, SLAB, TUNNEL};
 use crate::vehicle::{Consist, DofRole};
 
 /// Table 5 maxima, in the units of the key names. Displacements positive downward,
@@ -62,25 +62,48 @@ pub struct ContactLoss {
 pub struct MaximaRecorder<'a> {
     track: &'a TrackModel,
     consist: &'a Consist,
+    /// The window's nodes.
     nodes: std::ops::Range<usize>,
     window: (f64, f64),
     dt: f64,
     /// Steps before this time enter no maximum (the start-up transient, docs/model.md).
     start_time_s: f64,
-    // SI running maxima
+    // SI running maxima of the vehicles and wheels (the node-wise ones are in `own`)
     m: [f64; 16],
-    pub envelope: Envelope,
-    moments: Vec<f64>,
-    /// The mat's stiffness and damping per unit area at each node (`TrackModel::node_zone`).
-    mat_k: Vec<f64>,
-    mat_c: Vec<f64>,
-    /// The nodal moment of an interior node as a linear stencil over the six DOFs
-    /// (w, theta of nodes i-1, i, i+1) of the rail and of the slab: the same average of
-    /// the two elements' end moments as `TrackModel::nodal_moment`, without its loops.
-    stencil: [[f64; 6]; 2],
+    /// The node-wise maxima of the window nodes this recorder records itself: all of
+    /// them, except while some are handed over (`Observer::hand_over_nodes`).
+    own: NodeMaxima,
     in_contact: Vec<bool>,
     loss_time: Vec<f64>,
     pub loss: ContactLoss,
+}
+
+/// The node-wise maxima of a range of window nodes: the envelopes (one running maximum
+/// a node) and the moments and mat compression over the range. It owns everything it
+/// needs (no borrow of the track model), so that the solver's second thread can record
+/// the nodes whose rows it owns (`analysis::NodeObserver`).
+pub struct NodeMaxima {
+    mesh: Mesh,
+    /// Bending stiffness of the rail and of the slab.
+    ei: [f64; 2],
+    nodes: std::ops::Range<usize>,
+    start_time_s: f64,
+    /// The nodal moment of an interior node as a linear stencil over the six DOFs
+    /// (w, theta of nodes i-1, i, i+1) of the rail and of the slab: the same average of
+    /// the two elements' end moments as `Mesh::nodal_moment`, without its loops.
+    stencil: [[f64; 6]; 2],
+    /// The mat's stiffness and damping per unit area at each node (`TrackModel::node_zone`).
+    mat_k: Vec<f64>,
+    mat_c: Vec<f64>,
+    /// Nodes with a discrete fastener (none for smeared fasteners), its stiffness and
+    /// damping.
+    fasteners: Vec<usize>,
+    kf: f64,
+    cf: f64,
+    envelope: Envelope,
+    moments: Vec<f64>,
+    /// Rail positive and negative moment and mat compression over the nodes.
+    m: [f64; 3],
 }
 
 // indices into m
@@ -104,35 +127,16 @@ const MC: usize = 15;
 impl<'a> MaximaRecorder<'a> {
     pub fn new(track: &'a TrackModel, consist: &'a Consist, window: (f64, f64), dt: f64) -> Self {
         let nodes = track.nodes_in(window.0, window.1);
-        let nn = track.n_nodes;
         let nw = consist.count * consist.vehicle.wheels.len();
         MaximaRecorder {
             track,
             consist,
+            own: NodeMaxima::new(track, nodes.clone()),
             nodes,
             window,
             dt,
             start_time_s: 0.0,
             m: [0.0; 16],
-            envelope: Envelope {
-                rail_displacement: vec![0.0; nn],
-                rail_acceleration: vec![0.0; nn],
-                slab_acceleration: vec![0.0; nn],
-                slab_moment_max: vec![0.0; nn],
-                slab_moment_min: vec![0.0; nn],
-                fastener_compression: vec![0.0; nn],
-                fastener_tension: vec![0.0; nn],
-                mat_stress: vec![0.0; nn],
-                tunnel_acceleration: vec![0.0; nn],
-            },
-            moments: vec![0.0; nn],
-            mat_k: (0..nn)
-                .map(|i| track.node_zone(i).stiffness_n_per_m3)
-                .collect(),
-            mat_c: (0..nn)
-                .map(|i| track.node_zone(i).damping_n_s_per_m3)
-                .collect(),
-            stencil: [moment_stencil(track, RAIL), moment_stencil(track, SLAB)],
             in_contact: vec![true; nw],
             loss_time: vec![0.0; nw],
             loss: ContactLoss::default(),
@@ -143,7 +147,13 @@ impl<'a> MaximaRecorder<'a> {
     /// still counted from the start).
     pub fn with_start_time(mut self, t: f64) -> Self {
         self.start_time_s = t;
+        self.own.start_time_s = t;
         self
+    }
+
+    /// The envelopes along the track (complete once handed-over nodes are taken back).
+    pub fn envelope(&self) -> &Envelope {
+        &self.own.envelope
     }
 
     fn inside(&self, x: f64) -> bool {
@@ -155,7 +165,10 @@ impl<'a> MaximaRecorder<'a> {
         // run (one running maximum a node instead of two); their maxima over the
         // window are folded in here.
         let mut m = self.m;
-        let env = &self.envelope;
+        up(&mut m[RMP], self.own.m[0]);
+        up(&mut m[RMN], self.own.m[1]);
+        up(&mut m[MC], self.own.m[2]);
+        let env = &self.own.envelope;
         for i in self.nodes.clone() {
             up(&mut m[RD], env.rail_displacement[i]);
             up(&mut m[RA], env.rail_acceleration[i]);
@@ -200,13 +213,21 @@ fn up(m: &mut f64, v: f64) {
     }
 }
 
-/// `TrackModel::nodal_moment` through the stencil at interior nodes.
+/// `Mesh::nodal_moment` through the stencil at interior nodes.
 #[inline(always)]
-fn moment_at(tr: &TrackModel, stencil: &[[f64; 6]; 2], u: &[f64], i: usize, off: usize) -> f64 {
-    if i == 0 || i + 1 >= tr.n_nodes {
-        return tr.nodal_moment(u, i, off);
+fn moment_at(
+    mesh: &Mesh,
+    ei: &[f64; 2],
+    stencil: &[[f64; 6]; 2],
+    u: &[f64],
+    i: usize,
+    off: usize,
+) -> f64 {
+    let k = if off == RAIL { 0 } else { 1 };
+    if i == 0 || i + 1 >= mesh.n_nodes {
+        return mesh.nodal_moment(ei[k], u, i, off);
     }
-    let st = &stencil[if off == RAIL { 0 } else { 1 }];
+    let st = &stencil[k];
     let d = crate::track::DOF_PER_NODE;
     let b = (i - 1) * d + off;
     let v: &[f64] = &u[b..b + 2 * d + 2];
@@ -236,6 +257,187 @@ fn moment_stencil(track: &TrackModel, off: usize) -> [f64; 6] {
     st
 }
 
+impl NodeMaxima {
+    fn new(track: &TrackModel, nodes: std::ops::Range<usize>) -> Self {
+        let nn = track.n_nodes;
+        let zero = || vec![0.0; nn];
+        let discrete = track.spec.fastener.model == crate::track::FastenerModel::Discrete;
+        NodeMaxima {
+            mesh: track.mesh(),
+            ei: [track.spec.rail.ei, track.spec.slab.ei],
+            nodes,
+            start_time_s: 0.0,
+            stencil: [moment_stencil(track, RAIL), moment_stencil(track, SLAB)],
+            mat_k: (0..nn)
+                .map(|i| track.node_zone(i).stiffness_n_per_m3)
+                .collect(),
+            mat_c: (0..nn)
+                .map(|i| track.node_zone(i).damping_n_s_per_m3)
+                .collect(),
+            fasteners: if discrete {
+                track.fastener_nodes.clone()
+            } else {
+                Vec::new()
+            },
+            kf: track.spec.fastener.stiffness_n_per_m,
+            cf: track.spec.fastener.damping_n_s_per_m,
+            envelope: Envelope {
+                rail_displacement: zero(),
+                rail_acceleration: zero(),
+                slab_acceleration: zero(),
+                slab_moment_max: zero(),
+                slab_moment_min: zero(),
+                fastener_compression: zero(),
+                fastener_tension: zero(),
+                mat_stress: zero(),
+                tunnel_acceleration: zero(),
+            },
+            moments: zero(),
+            m: [0.0; 3],
+        }
+    }
+
+    /// A recorder of the nodes `nodes` with the same model and no maxima yet.
+    fn part(&self, nodes: std::ops::Range<usize>) -> Self {
+        let nn = self.mesh.n_nodes;
+        let zero = || vec![0.0; nn];
+        NodeMaxima {
+            mesh: self.mesh,
+            ei: self.ei,
+            nodes,
+            start_time_s: self.start_time_s,
+            stencil: self.stencil,
+            mat_k: self.mat_k.clone(),
+            mat_c: self.mat_c.clone(),
+            fasteners: self.fasteners.clone(),
+            kf: self.kf,
+            cf: self.cf,
+            envelope: Envelope {
+                rail_displacement: zero(),
+                rail_acceleration: zero(),
+                slab_acceleration: zero(),
+                slab_moment_max: zero(),
+                slab_moment_min: zero(),
+                fastener_compression: zero(),
+                fastener_tension: zero(),
+                mat_stress: zero(),
+                tunnel_acceleration: zero(),
+            },
+            moments: zero(),
+            m: [0.0; 3],
+        }
+    }
+
+    /// Fold in the maxima of `o` (a part of the same window).
+    fn merge(&mut self, o: &NodeMaxima) {
+        for k in 0..3 {
+            up(&mut self.m[k], o.m[k]);
+        }
+        let (e, f) = (&mut self.envelope, &o.envelope);
+        for i in o.nodes.clone() {
+            up(&mut e.rail_displacement[i], f.rail_displacement[i]);
+            up(&mut e.rail_acceleration[i], f.rail_acceleration[i]);
+            up(&mut e.slab_acceleration[i], f.slab_acceleration[i]);
+            up(&mut e.slab_moment_max[i], f.slab_moment_max[i]);
+            up(&mut e.slab_moment_min[i], f.slab_moment_min[i]);
+            up(&mut e.fastener_compression[i], f.fastener_compression[i]);
+            up(&mut e.fastener_tension[i], f.fastener_tension[i]);
+            up(&mut e.mat_stress[i], f.mat_stress[i]);
+            up(&mut e.tunnel_acceleration[i], f.tunnel_acceleration[i]);
+        }
+    }
+
+    /// Record the nodes of this part for one step.
+    fn record(&mut self, s: &NodeView<'_>) {
+        if s.time_s < self.start_time_s {
+            return;
+        }
+        let nodes = self.nodes.clone();
+        let (n0, n1) = (nodes.start, nodes.end);
+        if n0 >= n1 {
+            return;
+        }
+        let (mesh, h) = (&self.mesh, self.mesh.h);
+        let (u, k) = (s.u, &s.track);
+        let d = crate::track::DOF_PER_NODE;
+        // Rail moments at the nodes: Hermite average, plus the exact interior correction
+        // of the elements that carry a wheel.
+        for i in nodes.clone() {
+            self.moments[i] = moment_at(mesh, &self.ei, &self.stencil, u, i, RAIL);
+        }
+        let ne = mesh.n_nodes - 1;
+        for j in 0..s.wheel_x_m.len() {
+            let (e, xi) = mesh.locate(s.wheel_x_m[j]);
+            let p = s.contact_force_n[j];
+            let aj = xi * h;
+            for (node, xloc) in [(e, 0.0), (e + 1, h)] {
+                if nodes.contains(&node) {
+                    let cnt = if node == 0 || node == ne { 1.0 } else { 2.0 };
+                    self.moments[node] += beam::fixed_fixed_moment(h, aj, p, xloc) / cnt;
+                }
+            }
+        }
+        // The nodes in one pass over node-sized chunks of the state, the envelopes and
+        // the moments cut to the range (no bounds checks in the loop).
+        let (un, _) = u[n0 * d..n1 * d].as_chunks::<6>();
+        let (x1n, _) = k.x1[n0 * d..n1 * d].as_chunks::<6>();
+        let (x2n, _) = k.x2[n0 * d..n1 * d].as_chunks::<6>();
+        let len = un.len().min(x1n.len()).min(x2n.len()).min(n1 - n0);
+        let env = &mut self.envelope;
+        let rd = &mut env.rail_displacement[n0..n0 + len];
+        let ra = &mut env.rail_acceleration[n0..n0 + len];
+        let sa = &mut env.slab_acceleration[n0..n0 + len];
+        let ta = &mut env.tunnel_acceleration[n0..n0 + len];
+        let smx = &mut env.slab_moment_max[n0..n0 + len];
+        let smn = &mut env.slab_moment_min[n0..n0 + len];
+        let mst = &mut env.mat_stress[n0..n0 + len];
+        let rm = &self.moments[n0..n0 + len];
+        let (mk, mcd) = (&self.mat_k[n0..n0 + len], &self.mat_c[n0..n0 + len]);
+        let [mut rmp, mut rmn, mut mc] = self.m;
+        for j in 0..len {
+            let (uj, x1j, x2j) = (&un[j], &x1n[j], &x2n[j]);
+            let mr = rm[j];
+            up(&mut rmp, mr);
+            up(&mut rmn, -mr);
+            // Envelope only; `maxima` folds it over the window.
+            up(&mut rd[j], uj[RAIL]);
+            let acc = |o: usize| k.acceleration_of(uj[o], x1j[o], x2j[o]).abs();
+            up(&mut ra[j], acc(RAIL));
+            up(&mut sa[j], acc(SLAB));
+            up(&mut ta[j], acc(TUNNEL));
+            let ms = moment_at(mesh, &self.ei, &self.stencil, u, n0 + j, SLAB);
+            up(&mut smx[j], ms);
+            up(&mut smn[j], -ms);
+            let comp = uj[SLAB] - uj[TUNNEL];
+            let rate = k.velocity_of(uj[SLAB], x2j[SLAB]) - k.velocity_of(uj[TUNNEL], x2j[TUNNEL]);
+            let st = mat::stress_with(mk[j], mcd[j], comp, rate);
+            up(&mut mst[j], st);
+            up(&mut mc, comp);
+        }
+        self.m = [rmp, rmn, mc];
+        let f0 = self.fasteners.partition_point(|&i| i < n0);
+        for &i in &self.fasteners[f0..] {
+            if i >= n1 {
+                break;
+            }
+            let b = i * d;
+            let (vr, vs) = (k.velocity(b + RAIL), k.velocity(b + SLAB));
+            let f = fastener::force(self.kf, self.cf, u[b + RAIL], u[b + SLAB], vr, vs);
+            up(&mut env.fastener_compression[i], f);
+            up(&mut env.fastener_tension[i], -f);
+        }
+    }
+}
+
+impl NodeObserver for NodeMaxima {
+    fn observe_nodes(&mut self, s: &NodeView<'_>) {
+        self.record(s);
+    }
+    fn into_any(self: Box<Self>) -> Box<dyn std::any::Any> {
+        self
+    }
+}
+
 impl Observer for MaximaRecorder<'_> {
     fn observe(&mut self, s: &StepView<'_>) {
         if s.time_s < self.start_time_s {
@@ -251,10 +453,7 @@ impl Observer for MaximaRecorder<'_> {
             }
             return;
         }
-        let tr = self.track;
-        let (u, k) = (s.u, &s.track);
-        let d = crate::track::DOF_PER_NODE;
-        let h = tr.h;
+        let (tr, u) = (self.track, s.u);
         // Vehicles: while the car-body centre is inside the window; wheels while the
         // wheel is inside.
         let veh = &self.consist.vehicle;
@@ -291,91 +490,42 @@ impl Observer for MaximaRecorder<'_> {
             }
             self.in_contact[j] = c;
         }
-        // Rail moments at nodes: Hermite average, plus the exact interior correction of
-        // the elements that carry a wheel.
-        let nodes = self.nodes.clone();
-        let lo = nodes.start.saturating_sub(1);
-        let hi = (nodes.end + 1).min(tr.n_nodes);
-        for i in lo..hi {
-            self.moments[i] = moment_at(tr, &self.stencil, u, i, RAIL);
-        }
-        let ne = tr.n_nodes - 1;
+        // The moment under each wheel in the window, with the exact interior
+        // correction of the wheels on its element.
+        let h = tr.h;
         for j in 0..s.wheel_x_m.len() {
+            if !self.inside(s.wheel_x_m[j]) {
+                continue;
+            }
             let (e, xi) = tr.locate(s.wheel_x_m[j]);
-            let p = s.contact_force_n[j];
             let aj = xi * h;
-            for (node, xloc) in [(e, 0.0), (e + 1, h)] {
-                if node >= lo && node < hi {
-                    let cnt = if node == 0 || node == ne { 1.0 } else { 2.0 };
-                    self.moments[node] += beam::fixed_fixed_moment(h, aj, p, xloc) / cnt;
+            let mut mw = beam::moment_hermite(tr.spec.rail.ei, h, xi, &tr.beam_values(u, e, RAIL));
+            for k in 0..s.wheel_x_m.len() {
+                let (ek, xik) = tr.locate(s.wheel_x_m[k]);
+                if ek == e {
+                    mw += beam::fixed_fixed_moment(h, xik * h, s.contact_force_n[k], aj);
                 }
             }
-            // Moment under the wheel.
-            if self.inside(s.wheel_x_m[j]) {
-                let mut mw =
-                    beam::moment_hermite(tr.spec.rail.ei, h, xi, &tr.beam_values(u, e, RAIL));
-                for k in 0..s.wheel_x_m.len() {
-                    let (ek, xik) = tr.locate(s.wheel_x_m[k]);
-                    if ek == e {
-                        mw += beam::fixed_fixed_moment(h, xik * h, s.contact_force_n[k], aj);
-                    }
-                }
-                up(&mut self.m[RMP], mw);
-                up(&mut self.m[RMN], -mw);
-            }
+            up(&mut self.m[RMP], mw);
+            up(&mut self.m[RMN], -mw);
         }
-        let kf = tr.spec.fastener.stiffness_n_per_m;
-        let cf = tr.spec.fastener.damping_n_s_per_m;
-        // The window's nodes in one pass over node-sized chunks of the state, the
-        // envelopes and the moments cut to the window (no bounds checks in the loop).
-        let (n0, n1) = (nodes.start, nodes.end);
-        let (un, _) = u[n0 * d..n1 * d].as_chunks::<6>();
-        let (x1n, _) = k.x1[n0 * d..n1 * d].as_chunks::<6>();
-        let (x2n, _) = k.x2[n0 * d..n1 * d].as_chunks::<6>();
-        let len = un.len().min(x1n.len()).min(x2n.len()).min(n1 - n0);
-        let env = &mut self.envelope;
-        let rd = &mut env.rail_displacement[n0..n0 + len];
-        let ra = &mut env.rail_acceleration[n0..n0 + len];
-        let sa = &mut env.slab_acceleration[n0..n0 + len];
-        let ta = &mut env.tunnel_acceleration[n0..n0 + len];
-        let smx = &mut env.slab_moment_max[n0..n0 + len];
-        let smn = &mut env.slab_moment_min[n0..n0 + len];
-        let mst = &mut env.mat_stress[n0..n0 + len];
-        let rm = &self.moments[n0..n0 + len];
-        let (mk, mcd) = (&self.mat_k[n0..n0 + len], &self.mat_c[n0..n0 + len]);
-        let (mut rmp, mut rmn, mut mc) = (self.m[RMP], self.m[RMN], self.m[MC]);
-        for j in 0..len {
-            let (uj, x1j, x2j) = (&un[j], &x1n[j], &x2n[j]);
-            let mr = rm[j];
-            up(&mut rmp, mr);
-            up(&mut rmn, -mr);
-            // Envelope only; `maxima` folds it over the window.
-            up(&mut rd[j], uj[RAIL]);
-            let acc = |o: usize| k.acceleration_of(uj[o], x1j[o], x2j[o]).abs();
-            up(&mut ra[j], acc(RAIL));
-            up(&mut sa[j], acc(SLAB));
-            up(&mut ta[j], acc(TUNNEL));
-            let ms = moment_at(tr, &self.stencil, u, n0 + j, SLAB);
-            up(&mut smx[j], ms);
-            up(&mut smn[j], -ms);
-            let comp = uj[SLAB] - uj[TUNNEL];
-            let rate = k.velocity_of(uj[SLAB], x2j[SLAB]) - k.velocity_of(uj[TUNNEL], x2j[TUNNEL]);
-            let st = mat::stress_with(mk[j], mcd[j], comp, rate);
-            up(&mut mst[j], st);
-            up(&mut mc, comp);
+        self.own.record(&s.node_view());
+    }
+
+    fn hand_over_nodes(&mut self, first: usize) -> Option<Box<dyn NodeObserver>> {
+        let w = self.nodes.clone();
+        if first <= w.start || first >= w.end || self.own.nodes != w {
+            return None;
         }
-        (self.m[RMP], self.m[RMN], self.m[MC]) = (rmp, rmn, mc);
-        if tr.spec.fastener.model == crate::track::FastenerModel::Discrete {
-            for &i in &tr.fastener_nodes {
-                if i < nodes.start || i >= nodes.end {
-                    continue;
-                }
-                let b = i * d;
-                let (vr, vs) = (k.velocity(b + RAIL), k.velocity(b + SLAB));
-                let f = fastener::force(kf, cf, u[b + RAIL], u[b + SLAB], vr, vs);
-                up(&mut env.fastener_compression[i], f);
-                up(&mut env.fastener_tension[i], -f);
-            }
+        let part = self.own.part(first..w.end);
+        self.own.nodes = w.start..first;
+        Some(Box::new(part))
+    }
+
+    fn take_back_nodes(&mut self, part: Box<dyn NodeObserver>) {
+        if let Ok(p) = part.into_any().downcast::<NodeMaxima>() {
+            self.own.merge(&p);
+            self.own.nodes = self.nodes.clone();
         }
     }
 }

@@ -65,6 +65,53 @@ impl NodeInput for GivenInput<'_> {
     }
 }
 
+/// The uniform mesh of the track: node spacing and number of nodes, with the geometry
+/// that needs nothing else (a small copy, for recorders that run apart from the model).
+#[derive(Clone, Copy, Debug)]
+pub struct Mesh {
+    pub h: f64,
+    pub n_nodes: usize,
+}
+
+impl Mesh {
+    /// The element containing x and the local coordinate xi in [0, 1].
+    pub fn locate(&self, x: f64) -> (usize, f64) {
+        let ne = self.n_nodes - 1;
+        let e = ((x / self.h).floor().max(0.0) as usize).min(ne - 1);
+        let xi = (x - e as f64 * self.h) / self.h;
+        (e, xi.clamp(0.0, 1.0))
+    }
+
+    /// The four DOFs of element `e` of the beam at offset `off` (RAIL, SLAB, TUNNEL).
+    #[inline]
+    pub fn beam_dofs(e: usize, off: usize) -> [usize; 4] {
+        let i = e * DOF_PER_NODE + off;
+        [i, i + 1, i + DOF_PER_NODE, i + DOF_PER_NODE + 1]
+    }
+
+    #[inline]
+    pub fn beam_values(u: &[f64], e: usize, off: usize) -> [f64; 4] {
+        Self::beam_dofs(e, off).map(|i| u[i])
+    }
+
+    /// Sagging moment at node `i` of the beam at offset `off` with bending stiffness
+    /// `ei`, averaged over the adjacent elements (each from its Hermite interpolation).
+    pub fn nodal_moment(&self, ei: f64, u: &[f64], i: usize, off: usize) -> f64 {
+        let ne = self.n_nodes - 1;
+        let mut s = 0.0;
+        let mut cnt = 0.0;
+        if i > 0 {
+            s += beam::moment_hermite(ei, self.h, 1.0, &Self::beam_values(u, i - 1, off));
+            cnt += 1.0;
+        }
+        if i < ne {
+            s += beam::moment_hermite(ei, self.h, 0.0, &Self::beam_values(u, i, off));
+            cnt += 1.0;
+        }
+        s / cnt
+    }
+}
+
 /// Bending stiffness and mass per length of one beam.
 #[derive(Clone, Copy, Debug)]
 pub struct BeamSection {
@@ -438,10 +485,15 @@ impl TrackModel {
     /// Element containing `x` and the local coordinate in [0, 1].
     #[inline]
     pub fn locate(&self, x: f64) -> (usize, f64) {
-        let ne = self.n_nodes - 1;
-        let e = ((x / self.h).floor().max(0.0) as usize).min(ne - 1);
-        let xi = (x - e as f64 * self.h) / self.h;
-        (e, xi.clamp(0.0, 1.0))
+        self.mesh().locate(x)
+    }
+
+    /// The uniform mesh: what the node-wise quantities need of the model.
+    pub fn mesh(&self) -> Mesh {
+        Mesh {
+            h: self.h,
+            n_nodes: self.n_nodes,
+        }
     }
 
     /// The four global rail DOFs of element `e`.
@@ -453,13 +505,12 @@ impl TrackModel {
     /// The four DOFs of element `e` of the beam at offset `off` (RAIL, SLAB, TUNNEL).
     #[inline]
     pub fn beam_dofs(&self, e: usize, off: usize) -> [usize; 4] {
-        let i = e * DOF_PER_NODE + off;
-        [i, i + 1, i + DOF_PER_NODE, i + DOF_PER_NODE + 1]
+        Mesh::beam_dofs(e, off)
     }
 
     #[inline]
     pub fn beam_values(&self, u: &[f64], e: usize, off: usize) -> [f64; 4] {
-        self.beam_dofs(e, off).map(|i| u[i])
+        Mesh::beam_values(u, e, off)
     }
 
     pub fn section(&self, off: usize) -> BeamSection {
@@ -473,19 +524,7 @@ impl TrackModel {
     /// Sagging moment at node `i` of beam `off`, averaged over the adjacent elements
     /// (each evaluated from its Hermite interpolation).
     pub fn nodal_moment(&self, u: &[f64], i: usize, off: usize) -> f64 {
-        let ei = self.section(off).ei;
-        let ne = self.n_nodes - 1;
-        let mut s = 0.0;
-        let mut cnt = 0.0;
-        if i > 0 {
-            s += beam::moment_hermite(ei, self.h, 1.0, &self.beam_values(u, i - 1, off));
-            cnt += 1.0;
-        }
-        if i < ne {
-            s += beam::moment_hermite(ei, self.h, 0.0, &self.beam_values(u, i, off));
-            cnt += 1.0;
-        }
-        s / cnt
+        self.mesh().nodal_moment(self.section(off).ei, u, i, off)
     }
 
     /// Zone of the mat at node `i` (the zone of the element to its right, or left at the end).
