@@ -50,6 +50,24 @@ pub struct Envelope {
     pub tunnel_acceleration: Vec<f64>,
 }
 
+impl Envelope {
+    /// Zero envelopes for `n` nodes.
+    pub fn zeros(n: usize) -> Self {
+        let zero = || vec![0.0; n];
+        Envelope {
+            rail_displacement: zero(),
+            rail_acceleration: zero(),
+            slab_acceleration: zero(),
+            slab_moment_max: zero(),
+            slab_moment_min: zero(),
+            fastener_compression: zero(),
+            fastener_tension: zero(),
+            mat_stress: zero(),
+            tunnel_acceleration: zero(),
+        }
+    }
+}
+
 /// Contact-loss statistics.
 #[derive(Clone, Debug, Default, Serialize)]
 pub struct ContactLoss {
@@ -260,7 +278,6 @@ fn moment_stencil(track: &TrackModel, off: usize) -> [f64; 6] {
 impl NodeMaxima {
     fn new(track: &TrackModel, nodes: std::ops::Range<usize>) -> Self {
         let nn = track.n_nodes;
-        let zero = || vec![0.0; nn];
         let discrete = track.spec.fastener.model == crate::track::FastenerModel::Discrete;
         NodeMaxima {
             mesh: track.mesh(),
@@ -281,18 +298,8 @@ impl NodeMaxima {
             },
             kf: track.spec.fastener.stiffness_n_per_m,
             cf: track.spec.fastener.damping_n_s_per_m,
-            envelope: Envelope {
-                rail_displacement: zero(),
-                rail_acceleration: zero(),
-                slab_acceleration: zero(),
-                slab_moment_max: zero(),
-                slab_moment_min: zero(),
-                fastener_compression: zero(),
-                fastener_tension: zero(),
-                mat_stress: zero(),
-                tunnel_acceleration: zero(),
-            },
-            moments: zero(),
+            envelope: Envelope::zeros(nn),
+            moments: vec![0.0; nn],
             m: [0.0; 3],
         }
     }
@@ -300,7 +307,6 @@ impl NodeMaxima {
     /// A recorder of the nodes `nodes` with the same model and no maxima yet.
     fn part(&self, nodes: std::ops::Range<usize>) -> Self {
         let nn = self.mesh.n_nodes;
-        let zero = || vec![0.0; nn];
         NodeMaxima {
             mesh: self.mesh,
             ei: self.ei,
@@ -312,18 +318,8 @@ impl NodeMaxima {
             fasteners: self.fasteners.clone(),
             kf: self.kf,
             cf: self.cf,
-            envelope: Envelope {
-                rail_displacement: zero(),
-                rail_acceleration: zero(),
-                slab_acceleration: zero(),
-                slab_moment_max: zero(),
-                slab_moment_min: zero(),
-                fastener_compression: zero(),
-                fastener_tension: zero(),
-                mat_stress: zero(),
-                tunnel_acceleration: zero(),
-            },
-            moments: zero(),
+            envelope: Envelope::zeros(nn),
+            moments: vec![0.0; nn],
             m: [0.0; 3],
         }
     }
