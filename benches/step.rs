@@ -29,9 +29,12 @@ fn bench(c: &mut Criterion) {
     });
     trackdyn::run::with_reference_simulation(|sim| {
         let mut g = c.benchmark_group("paper-case3");
-        // The same step with the split solve's bottom part on a second thread.
-        g.bench_function("coupled_step_two_threads", |b| {
-            sim.with_helper(|sim, ex| b.iter(|| sim.step_with(ex).expect("step")))
+        // The same step with the split solve's bottom part on a second thread, one
+        // helper for the whole benchmark (criterion calls the routine once a sample).
+        sim.with_helper(|sim, ex| {
+            g.bench_function("coupled_step_two_threads", |b| {
+                b.iter(|| sim.step_with(ex).expect("step"))
+            });
         });
         g.finish();
     });
