@@ -338,11 +338,7 @@ impl BandCholesky {
             let zz: &mut [f64; 2] = zz.try_into().unwrap();
             let rr = F2::load(zz);
             let acc = rr.sub(at(c, 18).mul(rr.dup_lo()));
-            let acc = acc.sub(at(c, 0).mul(d9)).sub(at(c, 2).mul(d8));
-            let acc = acc.sub(at(c, 4).mul(d7)).sub(at(c, 6).mul(d6));
-            let acc = acc.sub(at(c, 8).mul(d5)).sub(at(c, 10).mul(d4));
-            let acc = acc.sub(at(c, 12).mul(d3)).sub(at(c, 14).mul(d2));
-            let acc = acc.sub(at(c, 16).mul(d1));
+            let acc = block_window(acc, c, &[d1, d2, d3, d4, d5, d6, d7, d8, d9]);
             acc.store(zz);
             (d9, d8, d7, d6, d5, d4, d3) = (d7, d6, d5, d4, d3, d2, d1);
             (d2, d1) = (acc.dup_lo(), acc.dup_hi());
@@ -390,11 +386,7 @@ impl BandCholesky {
             let i = top - 2 - 2 * k;
             let sc = F2::load(xx).mul(at(c, 18));
             let acc = sc.sub(at(c, 20).mul(sc.dup_hi()));
-            let acc = acc.sub(at(c, 0).mul(d9)).sub(at(c, 2).mul(d8));
-            let acc = acc.sub(at(c, 4).mul(d7)).sub(at(c, 6).mul(d6));
-            let acc = acc.sub(at(c, 8).mul(d5)).sub(at(c, 10).mul(d4));
-            let acc = acc.sub(at(c, 12).mul(d3)).sub(at(c, 14).mul(d2));
-            let acc = acc.sub(at(c, 16).mul(d1));
+            let acc = block_window(acc, c, &[d1, d2, d3, d4, d5, d6, d7, d8, d9]);
             acc.store(xx);
             sink.pair(i, acc);
             (d9, d8, d7, d6, d5, d4, d3) = (d7, d6, d5, d4, d3, d2, d1);
@@ -638,6 +630,18 @@ struct ForwardState {
     p1: f64,
     /// The nine most recent unknowns, newest first (`forward_pairs`).
     win: [f64; 9],
+}
+
+/// The older unknowns' part of a 2x2 block: acc - C9 d9 - C8 d8 - .. - C1 d1, oldest
+/// first, with Cm the coefficient pair at c[2 (9 - m)] and d = [d1, .., d9] the nine
+/// unknowns before the block, each in both lanes. Inlined, the array stays in registers.
+#[inline(always)]
+fn block_window(acc: F2, c: &[f64], d: &[F2; 9]) -> F2 {
+    let acc = acc.sub(at(c, 0).mul(d[8])).sub(at(c, 2).mul(d[7]));
+    let acc = acc.sub(at(c, 4).mul(d[6])).sub(at(c, 6).mul(d[5]));
+    let acc = acc.sub(at(c, 8).mul(d[4])).sub(at(c, 10).mul(d[3]));
+    let acc = acc.sub(at(c, 12).mul(d[2])).sub(at(c, 14).mul(d[1]));
+    acc.sub(at(c, 16).mul(d[0]))
 }
 
 /// Values a 2x2 block of the forward sweep reads (`pair_blocks`).
