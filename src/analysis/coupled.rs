@@ -389,7 +389,7 @@ impl<'a> CoupledModel<'a> {
 }
 
 /// A vector whose data starts at a chosen address modulo 4096 bytes. The step streams
-/// u, v and a while it writes r, node by node: if two of them started at nearly the same
+/// the state vectors while it writes r, node by node: if two of them started at nearly the same
 /// address modulo 4 KiB, each load would look to the processor as if it depended on the
 /// store just before it ("4K aliasing") and wait for it. Where the allocator puts them is
 /// a matter of chance (in one build it made the run 8 % slower while the benchmark, with
@@ -722,9 +722,9 @@ impl<'a> Simulation<'a> {
         self.step_with(None)
     }
 
-    /// u0 = K_eff^-1 (M x1 + C x2) into r, with the provisional Newmark update of v
-    /// and a: split in two parts when the track is long (on two threads if `ex` is
-    /// given), else in one piece. Returns false if an acceleration is not finite.
+    /// u0 = K_eff^-1 (M x1 + C x2) into r, with the provisional Newmark update of x1
+    /// and x2: split in two parts when the track is long (on two threads if `ex` is
+    /// given), else in one piece. Returns false if a new value is not finite.
     fn solve_track(&mut self, ex: Option<&Exchange>) -> bool {
         let Some(sp) = self.split.clone() else {
             let ws = &mut self.ws;
@@ -902,8 +902,8 @@ impl<'a> Simulation<'a> {
         // 2. Track: u0 = K_eff^-1 (M x1 + C x2).
         // Constrained DOFs stay exactly zero in u, x1 and x2.
         // The right-hand side is streamed into the forward sweeps node by node.
-        // The Newmark update of v and a for u0 is done in the backward sweeps; step 5 adds
-        // the part of the contact forces.
+        // The Newmark update of x1 and x2 for u0 is done in the backward sweeps; step 5
+        // adds the part of the contact forces.
         if ex.is_some() && self.split.is_some() {
             self.two_thread_steps += 1;
         }
