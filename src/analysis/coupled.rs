@@ -562,14 +562,8 @@ impl<'a> Simulation<'a> {
             fixed[d] = true;
         }
         // At rest: v = a = 0.
-        let x1: Vec<f64> =
-            st.u.iter()
-                .map(|&u| nm.to_predictors(u, 0.0, 0.0).0)
-                .collect();
-        let x2: Vec<f64> =
-            st.u.iter()
-                .map(|&u| nm.to_predictors(u, 0.0, 0.0).1)
-                .collect();
+        let (x1, x2): (Vec<f64>, Vec<f64>) =
+            st.u.iter().map(|&u| nm.to_predictors(u, 0.0, 0.0)).unzip();
         let ws = Workspace {
             u: Staggered::new(&st.u, 0),
             x2: Staggered::new(&x2, 1),
