@@ -442,7 +442,7 @@ impl Default for RunSection {
     fn default() -> Self {
         RunSection {
             speed_km_h: 300.0,
-            time_step_s: 2.0e-5,
+            time_step_s: 8.0e-6,
             start_position_m: 40.0,
             run_distance_m: 110.0,
             contact_tolerance: 1e-10,
@@ -488,7 +488,7 @@ impl Default for OutputSection {
         OutputSection {
             observation_points_m: vec![100.0],
             timeseries: true,
-            timeseries_every_steps: 2,
+            timeseries_every_steps: 5,
             envelopes: true,
         }
     }
