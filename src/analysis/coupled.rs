@@ -99,19 +99,14 @@ pub struct StaticState {
     pub iterations: usize,
 }
 
-/// What an observer sees after each step.
+/// What an observer sees after each step: the part a `NodeObserver` sees (`nodes`,
+/// whose fields `s.u`, `s.track`, ... reach through `Deref`), the vehicles and the
+/// contact.
 pub struct StepView<'a> {
-    pub step: usize,
-    pub time_s: f64,
-    pub u: &'a [f64],
-    /// The track's velocities and accelerations (`PredictorState::velocity`,
-    /// `acceleration`), and its state as the simulation keeps it.
-    pub track: PredictorState<'a>,
+    pub nodes: NodeView<'a>,
     pub q: &'a [f64],
     pub qd: &'a [f64],
     pub qdd: &'a [f64],
-    pub wheel_x_m: &'a [f64],
-    pub contact_force_n: &'a [f64],
     /// Rail displacement at each contact point, element interior included.
     pub rail_contact_m: &'a [f64],
     pub irregularity_m: &'a [f64],
@@ -133,26 +128,22 @@ pub trait Observer {
 }
 
 /// What a `NodeObserver` sees after each step: the track's state and the wheels.
+#[derive(Clone, Copy)]
 pub struct NodeView<'a> {
     pub step: usize,
     pub time_s: f64,
     pub u: &'a [f64],
+    /// The track's velocities and accelerations (`PredictorState::velocity`,
+    /// `acceleration`), and its state as the simulation keeps it.
     pub track: PredictorState<'a>,
     pub wheel_x_m: &'a [f64],
     pub contact_force_n: &'a [f64],
 }
 
-impl StepView<'_> {
-    /// The part of the view a `NodeObserver` sees.
-    pub fn node_view(&self) -> NodeView<'_> {
-        NodeView {
-            step: self.step,
-            time_s: self.time_s,
-            u: self.u,
-            track: self.track,
-            wheel_x_m: self.wheel_x_m,
-            contact_force_n: self.contact_force_n,
-        }
+impl<'a> std::ops::Deref for StepView<'a> {
+    type Target = NodeView<'a>;
+    fn deref(&self) -> &NodeView<'a> {
+        &self.nodes
     }
 }
 
@@ -1074,15 +1065,17 @@ impl<'a> Simulation<'a> {
     pub fn view(&self, iters: usize) -> StepView<'_> {
         let ws = &self.ws;
         StepView {
-            step: self.step,
-            time_s: self.time_s(),
-            u: &ws.u,
-            track: PredictorState::new(&self.nm, &ws.u, &ws.x1, &ws.x2),
+            nodes: NodeView {
+                step: self.step,
+                time_s: self.time_s(),
+                u: &ws.u,
+                track: PredictorState::new(&self.nm, &ws.u, &ws.x1, &ws.x2),
+                wheel_x_m: &ws.wx,
+                contact_force_n: &ws.p,
+            },
             q: &ws.q,
             qd: &ws.qd,
             qdd: &ws.qdd,
-            wheel_x_m: &ws.wx,
-            contact_force_n: &ws.p,
             rail_contact_m: &ws.rail_c,
             irregularity_m: &ws.z0,
             contact_iterations: iters,
@@ -1246,7 +1239,7 @@ impl<'a> Simulation<'a> {
             let view = self.view(it);
             obs.observe(&view);
             if let Some(nx) = alone {
-                nx.record_here(&view.node_view());
+                nx.record_here(&view.nodes);
             }
             if self.step.is_multiple_of(256) {
                 progress(self.step);

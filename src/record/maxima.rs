@@ -505,7 +505,7 @@ impl Observer for MaximaRecorder<'_> {
             up(&mut self.m[RMP], mw);
             up(&mut self.m[RMN], -mw);
         }
-        self.own.record(&s.node_view());
+        self.own.record(&s.nodes);
     }
 
     fn hand_over_nodes(&mut self, first: usize) -> Option<Box<dyn NodeObserver>> {
