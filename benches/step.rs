@@ -21,10 +21,27 @@ fn bench(c: &mut Criterion) {
         g.bench_function("rhs_and_solve_fused", |b| {
             b.iter(|| sim.bench_rhs_solve(true))
         });
+        // The split factor's back-substitution on one thread: its two parts one after
+        // the other, and side by side in one AVX register (band::Dual; the same as in
+        // turn where the machine has no AVX).
+        g.bench_function("split_back_substitution_parts_in_turn", |b| {
+            b.iter(|| sim.bench_split_back_substitution(false))
+        });
+        g.bench_function("split_back_substitution_side_by_side", |b| {
+            b.iter(|| sim.bench_split_back_substitution(true))
+        });
         // Steps advance the train (about 50 m in a benchmark's 30 000 steps), so each
         // coupled benchmark starts from a fresh simulation, with the train in the same
-        // place.
+        // place. One thread, both parts side by side (the default).
         g.bench_function("coupled_step", |b| b.iter(|| sim.step().expect("step")));
+        g.finish();
+    });
+    trackdyn::run::with_reference_simulation(|sim| {
+        let mut g = c.benchmark_group("paper-case3");
+        sim.set_paired_sweeps(false);
+        g.bench_function("coupled_step_parts_in_turn", |b| {
+            b.iter(|| sim.step().expect("step"))
+        });
         g.finish();
     });
     trackdyn::run::with_reference_simulation(|sim| {

@@ -74,6 +74,36 @@ fn main() {
             split1 * 1e6,
             split2 * 1e6
         );
+        // One thread: the split solve's two parts swept one after the other, and side
+        // by side in one AVX register (band::Dual), alone and within a step.
+        let (mut q1, mut q2, mut s1, mut s2) =
+            (f64::INFINITY, f64::INFINITY, f64::INFINITY, f64::INFINITY);
+        let (mut h1, mut h2) = (f64::INFINITY, f64::INFINITY);
+        for _ in 0..10 {
+            h1 = h1.min(min_time(|| sim.bench_split_rhs(false)));
+            h2 = h2.min(min_time(|| sim.bench_split_rhs(true)));
+            q1 = q1.min(min_time(|| sim.bench_split_back_substitution(false)));
+            q2 = q2.min(min_time(|| sim.bench_split_back_substitution(true)));
+            sim.set_paired_sweeps(false);
+            s1 = s1.min(min_time(|| {
+                sim.step().expect("step");
+            }));
+            sim.set_paired_sweeps(true);
+            s2 = s2.min(min_time(|| {
+                sim.step().expect("step");
+            }));
+        }
+        println!(
+            "one thread, split parts one after the other / side by side: right-hand side {:.1} / {:.1} us, back-substitution {:.1} / {:.1} us, step {:.1} / {:.1} us (step / plain back-substitution {:.2} / {:.2})",
+            h1 * 1e6,
+            h2 * 1e6,
+            q1 * 1e6,
+            q2 * 1e6,
+            s1 * 1e6,
+            s2 * 1e6,
+            s1 / bs,
+            s2 / bs
+        );
         let long2 = sim.with_helper(|sim, ex| {
             let t = Instant::now();
             for _ in 0..extra {

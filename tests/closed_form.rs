@@ -737,6 +737,44 @@ fn split_solve_matches_plain_solve() {
     }
 }
 
+/// The split solve with both parts swept side by side in one AVX register
+/// (`band::Dual`) gives the numbers of the parts swept one after the other, bit for bit:
+/// every lane does the same IEEE operations in the same order. Split at the middle node
+/// (the bottom part three blocks longer) and 20 nodes lower (the top part longer), so
+/// that either part's extra blocks are swept alone. On a machine without AVX there is
+/// nothing to compare, and the test says so.
+#[test]
+fn dual_split_solve_equals_sequential_bit_for_bit() {
+    let sc = trackdyn::scenario::Scenario::default();
+    let tr = TrackModel::build(&sc.track_spec()).unwrap();
+    let nm = trackdyn::analysis::newmark::Newmark::average_acceleration(sc.run.time_step_s);
+    let mid = trackdyn::analysis::split::SplitSolver::middle_node(tr.n_nodes).unwrap();
+    let n = tr.ndof();
+    let r: Vec<f64> = (0..n)
+        .map(|i| ((i * 7919) % 1000) as f64 * 1e-3 - 0.5 + (i as f64 * 0.001).sin())
+        .collect();
+    for node in [mid, mid + 20] {
+        let split =
+            trackdyn::analysis::split::SplitSolver::new(&tr.matrices, node, 1.0, nm.a0, nm.a1)
+                .unwrap();
+        let (mut x1, mut x2) = (r.clone(), r.clone());
+        split.solve_in_place(&mut x1);
+        if !split.solve_in_place_dual(&mut x2) {
+            eprintln!("no AVX on this machine: the paired sweeps are not used");
+            return;
+        }
+        let differ = x1
+            .iter()
+            .zip(&x2)
+            .filter(|(a, b)| a.to_bits() != b.to_bits())
+            .count();
+        assert_eq!(
+            differ, 0,
+            "split at node {node}: {differ} of {n} rows differ"
+        );
+    }
+}
+
 /// `--threads auto` shares the steps between the two modes of the split solve as the
 /// measured times decide; whatever the sharing, the numbers are those of the split solve
 /// on one thread, bit for bit. Windows of 7 steps with a probe every other window make
@@ -786,26 +824,36 @@ fn auto_threads_give_the_same_numbers_however_the_steps_are_shared() {
 }
 
 /// A run on two threads (the split solve's bottom part on a helper) gives the same
-/// numbers as the split solve on one thread, bit for bit: 600 steps of the reference
-/// scenario, every state vector compared with `to_bits`. (The one-piece solve differs
-/// from both by rounding: `split_solve_matches_plain_solve`.)
+/// numbers as the split solve on one thread, bit for bit, and so does one thread with
+/// both parts swept side by side (`band::Dual`, the one-thread default where the machine
+/// has AVX): 600 steps of the reference scenario, every state vector compared with
+/// `to_bits`. (The one-piece solve differs from all three by rounding:
+/// `split_solve_matches_plain_solve`.)
 #[test]
 fn two_threads_give_the_same_numbers_as_one() {
-    let states = |two: bool| {
+    #[derive(Clone, Copy, Debug)]
+    enum Mode {
+        OneThreadPartsInTurn,
+        OneThreadSideBySide,
+        TwoThreads,
+    }
+    let states = |mode: Mode| {
         trackdyn::run::with_reference_simulation(|sim| {
             fn go(sim: &mut Simulation<'_>, ex: Option<&trackdyn::analysis::split::Exchange>) {
                 for _ in 0..600 {
                     sim.step_with(ex).unwrap();
                 }
             }
-            if two {
-                sim.with_helper(|sim, ex| {
+            match mode {
+                Mode::TwoThreads => sim.with_helper(|sim, ex| {
                     assert!(ex.is_some(), "the reference track is split");
                     go(sim, ex)
-                });
-            } else {
-                assert!(sim.enable_split());
-                go(sim, None);
+                }),
+                Mode::OneThreadPartsInTurn | Mode::OneThreadSideBySide => {
+                    assert!(sim.enable_split());
+                    sim.set_paired_sweeps(matches!(mode, Mode::OneThreadSideBySide));
+                    go(sim, None);
+                }
             }
             let s = sim.view(0);
             [s.u, s.track.x1, s.track.x2, s.q, s.contact_force_n]
@@ -814,13 +862,16 @@ fn two_threads_give_the_same_numbers_as_one() {
                 .collect::<Vec<u64>>()
         })
     };
-    let (one, two) = (states(false), states(true));
-    assert_eq!(one.len(), two.len());
-    let differ = one.iter().zip(&two).filter(|(a, b)| a != b).count();
-    assert_eq!(
-        differ, 0,
-        "{differ} values differ between one and two threads"
-    );
+    let one = states(Mode::OneThreadPartsInTurn);
+    for mode in [Mode::OneThreadSideBySide, Mode::TwoThreads] {
+        let other = states(mode);
+        assert_eq!(one.len(), other.len());
+        let differ = one.iter().zip(&other).filter(|(a, b)| a != b).count();
+        assert_eq!(
+            differ, 0,
+            "{differ} values differ between {mode:?} and one thread"
+        );
+    }
 }
 
 /// In a two-thread run the maxima recorder hands the window nodes of the helper's rows

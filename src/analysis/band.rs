@@ -13,6 +13,8 @@
 //! in the tests.
 
 use super::linalg::{FactorError, SymPattern};
+#[cfg(target_arch = "x86_64")]
+use super::pair::quad::F4;
 use super::pair::{at, F2};
 
 /// The order in which `BandCholesky::new_block` numbers the rows of its block.
@@ -364,26 +366,45 @@ impl BandCholesky {
     fn backward_pairs<S: SolvedRows>(&self, r: &mut [f64], sink: &mut S) {
         let n = self.n;
         let r = &mut r[..n];
-        // dm = (x_i+1+m, x_i+1+m) for the pair (i, i+1), in registers.
-        let z = F2::splat(0.0);
-        let (mut d1, mut d2, mut d3, mut d4, mut d5, mut d6, mut d7, mut d8, mut d9) =
-            (z, z, z, z, z, z, z, z, z);
+        let mut win = [0.0; 9];
         let mut top = n;
         if !n.is_multiple_of(2) {
             let i = n - 1;
             let x = r[i] * self.inv_d[i];
             r[i] = x;
             sink.row(i, x);
-            d1 = F2::splat(x);
+            win[0] = x;
             top = i;
         }
-        let np = top / 2;
-        let blocks = self.up[..np * BWD_BLOCK].chunks_exact(BWD_BLOCK).rev();
-        let xs = r[..top].chunks_exact_mut(2).rev();
+        self.backward_pair_range(r, 0, top / 2, &mut win, sink);
+    }
+
+    /// The backward sweep over the pairs `p1 - 1` down to `p0` (pair p: rows 2p and
+    /// 2p + 1), `win` the nine unknowns after them (x_2p1, x_2p1+1, ..), carried in and
+    /// out.
+    #[inline(always)]
+    fn backward_pair_range<S: SolvedRows>(
+        &self,
+        r: &mut [f64],
+        p0: usize,
+        p1: usize,
+        win: &mut [f64; 9],
+        sink: &mut S,
+    ) {
+        if p0 >= p1 {
+            return;
+        }
+        // dm = (x_i+1+m, x_i+1+m) for the pair (i, i+1), in registers.
+        let [mut d1, mut d2, mut d3, mut d4, mut d5, mut d6, mut d7, mut d8, mut d9] =
+            win.map(F2::splat);
+        let blocks = self.up[p0 * BWD_BLOCK..p1 * BWD_BLOCK]
+            .chunks_exact(BWD_BLOCK)
+            .rev();
+        let xs = r[2 * p0..2 * p1].chunks_exact_mut(2).rev();
         for (k, (c, xx)) in blocks.zip(xs).enumerate() {
             let c: &[f64; BWD_BLOCK] = c.try_into().unwrap();
             let xx: &mut [f64; 2] = xx.try_into().unwrap();
-            let i = top - 2 - 2 * k;
+            let i = 2 * (p1 - 1 - k);
             let sc = F2::load(xx).mul(at(c, 18));
             let acc = sc.sub(at(c, 20).mul(sc.dup_hi()));
             let acc = block_window(acc, c, &[d1, d2, d3, d4, d5, d6, d7, d8, d9]);
@@ -392,6 +413,7 @@ impl BandCholesky {
             (d9, d8, d7, d6, d5, d4, d3) = (d7, d6, d5, d4, d3, d2, d1);
             (d1, d2) = (acc.dup_lo(), acc.dup_hi());
         }
+        *win = [d1, d2, d3, d4, d5, d6, d7, d8, d9].map(|x| x.lo());
     }
 
     /// Forward sweep L1 z = r over rows `i0..i1`, the rows before `i0` already solved
@@ -514,6 +536,21 @@ impl<'r, const BLOCK: usize> Streamed<'r, BLOCK> {
     pub fn push(&mut self, k: usize, block: &[f64; BLOCK]) {
         let i0 = k * BLOCK;
         self.r[i0..i0 + BLOCK].copy_from_slice(block);
+        if self.fixed9 && i0 + BLOCK - self.swept >= STREAM_ROWS {
+            self.sweep_to(i0 + BLOCK);
+        }
+    }
+
+    /// `push` with the block given as its pairs of rows (`P` pairs, `2 P = BLOCK`),
+    /// stored straight from the registers.
+    #[inline(always)]
+    pub fn push_pairs<const P: usize>(&mut self, k: usize, block: [F2; P]) {
+        debug_assert_eq!(2 * P, BLOCK);
+        let i0 = k * BLOCK;
+        let (rows, _) = self.r[i0..i0 + BLOCK].as_chunks_mut::<2>();
+        for (x, r) in block.into_iter().zip(rows) {
+            x.store(r);
+        }
         if self.fixed9 && i0 + BLOCK - self.swept >= STREAM_ROWS {
             self.sweep_to(i0 + BLOCK);
         }
@@ -723,6 +760,218 @@ fn lanes_dot(a: &[f64], b: &[f64]) -> [f64; 2] {
         acc[0] += a[k] * b[k];
     }
     acc
+}
+
+/// Two factors of half-bandwidth 9 swept side by side, on x86-64 with AVX: each step
+/// of the loop does a 2x2 block of both in one 256-bit register, the first factor's
+/// pair in the low half and the second's in the high half. A sweep is bound by the
+/// chain from one block to the next (`forward_pairs`), and the two chains are
+/// independent, so both sweeps take little more than the time of one
+/// (docs/performance.md). The blocks the two factors have in common are stored here
+/// once more, interleaved, so that each coefficient pair of both is one 256-bit load.
+/// Lane by lane the operations are those of `forward_pairs` and `backward_pairs`, so the
+/// results equal theirs bit for bit; where the factors differ in length, the longer
+/// one's extra blocks go through those functions.
+pub(crate) struct Dual {
+    /// Blocks both factors have.
+    np: usize,
+    /// For block k, the forward block values of both, two of the first factor then two
+    /// of the second: `lp[k*2*FWD_BLOCK + 4q ..]` = a[2q], a[2q+1], b[2q], b[2q+1].
+    lp: Vec<f64>,
+    /// The same for the backward blocks.
+    up: Vec<f64>,
+    na: usize,
+    nb: usize,
+}
+
+impl Dual {
+    /// The paired sweeps of `a` and `b`, if this machine has AVX and both factors
+    /// have half-bandwidth 9 and an even number of rows.
+    pub(crate) fn new(a: &BandCholesky, b: &BandCholesky) -> Option<Self> {
+        let fits = |f: &BandCholesky| f.fixed_width_applies::<9>() && f.n.is_multiple_of(2);
+        if !(avx_available() && fits(a) && fits(b)) {
+            return None;
+        }
+        let np = a.n.min(b.n) / 2;
+        let weave = |fa: &[f64], fb: &[f64], w: usize| -> Vec<f64> {
+            let mut v = Vec::with_capacity(np * 2 * w);
+            for (ba, bb) in fa[..np * w]
+                .chunks_exact(w)
+                .zip(fb[..np * w].chunks_exact(w))
+            {
+                for q in (0..w).step_by(2) {
+                    v.extend_from_slice(&[ba[q], ba[q + 1], bb[q], bb[q + 1]]);
+                }
+            }
+            v
+        };
+        Some(Dual {
+            np,
+            lp: weave(&a.lp, &b.lp, FWD_BLOCK),
+            up: weave(&a.up, &b.up, BWD_BLOCK),
+            na: a.n,
+            nb: b.n,
+        })
+    }
+
+    /// The forward sweeps L1 z = r of both factors (the ones given to `new`) over all
+    /// their rows.
+    pub(crate) fn forward(
+        &self,
+        a: &BandCholesky,
+        ra: &mut [f64],
+        b: &BandCholesky,
+        rb: &mut [f64],
+    ) {
+        assert!(
+            a.n == self.na && b.n == self.nb,
+            "paired sweeps of other factors"
+        );
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: `Dual::new` checked that the machine has AVX.
+        unsafe {
+            self.forward_avx(a, &mut ra[..a.n], b, &mut rb[..b.n])
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            let _ = (ra, rb);
+            unreachable!("no paired sweeps without AVX")
+        }
+    }
+
+    /// The backward sweeps of both factors, handing each pair of unknowns to `sa` or
+    /// `sb` as it is final (as `Streamed::finish_with` does).
+    pub(crate) fn backward<SA: SolvedRows, SB: SolvedRows>(
+        &self,
+        a: &BandCholesky,
+        [ra, rb]: [&mut [f64]; 2],
+        b: &BandCholesky,
+        sa: &mut SA,
+        sb: &mut SB,
+    ) {
+        assert!(
+            a.n == self.na && b.n == self.nb,
+            "paired sweeps of other factors"
+        );
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: `Dual::new` checked that the machine has AVX.
+        unsafe {
+            self.backward_avx(a, &mut ra[..a.n], sa, b, &mut rb[..b.n], sb)
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            let _ = (ra, sa, rb, sb);
+            unreachable!("no paired sweeps without AVX")
+        }
+    }
+
+    /// `forward`.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    fn forward_avx(&self, a: &BandCholesky, ra: &mut [f64], b: &BandCholesky, rb: &mut [f64]) {
+        let np = self.np;
+        let z = F4::zero();
+        let [mut d1, mut d2, mut d3, mut d4, mut d5, mut d6, mut d7, mut d8, mut d9] = [z; 9];
+        let blocks = self.lp[..np * 2 * FWD_BLOCK].chunks_exact(2 * FWD_BLOCK);
+        let zs = ra[..2 * np]
+            .chunks_exact_mut(2)
+            .zip(rb[..2 * np].chunks_exact_mut(2));
+        for (c, (za, zb)) in blocks.zip(zs) {
+            let c: &[f64; 2 * FWD_BLOCK] = c.try_into().unwrap();
+            let (za, zb): (&mut [f64; 2], &mut [f64; 2]) =
+                (za.try_into().unwrap(), zb.try_into().unwrap());
+            let rr = F4::load2(za, zb);
+            let acc = rr.sub(F4::at(c, 36).mul(rr.dup_lo()));
+            let acc = dual_window(acc, c, &[d1, d2, d3, d4, d5, d6, d7, d8, d9]);
+            acc.store2(za, zb);
+            (d9, d8, d7, d6, d5, d4, d3) = (d7, d6, d5, d4, d3, d2, d1);
+            (d2, d1) = (acc.dup_lo(), acc.dup_hi());
+        }
+        let d = [d1, d2, d3, d4, d5, d6, d7, d8, d9];
+        let mut sa = ForwardState {
+            win: d.map(|x| x.first().lo()),
+            ..ForwardState::default()
+        };
+        let mut sb = ForwardState {
+            win: d.map(|x| x.second().lo()),
+            ..ForwardState::default()
+        };
+        a.forward_pairs(ra, 2 * np, a.n, &mut sa);
+        b.forward_pairs(rb, 2 * np, b.n, &mut sb);
+    }
+
+    /// `backward`.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    fn backward_avx<SA: SolvedRows, SB: SolvedRows>(
+        &self,
+        a: &BandCholesky,
+        ra: &mut [f64],
+        sa: &mut SA,
+        b: &BandCholesky,
+        rb: &mut [f64],
+        sb: &mut SB,
+    ) {
+        let np = self.np;
+        // The longer factor's last blocks alone, then both together down to the first.
+        let (mut wa, mut wb) = ([0.0; 9], [0.0; 9]);
+        a.backward_pair_range(ra, np, a.n / 2, &mut wa, sa);
+        b.backward_pair_range(rb, np, b.n / 2, &mut wb, sb);
+        let [mut d1, mut d2, mut d3, mut d4, mut d5, mut d6, mut d7, mut d8, mut d9]: [F4; 9] =
+            std::array::from_fn(|m| F4::pairs(F2::splat(wa[m]), F2::splat(wb[m])));
+        let blocks = self.up[..np * 2 * BWD_BLOCK]
+            .chunks_exact(2 * BWD_BLOCK)
+            .rev();
+        let xs = ra[..2 * np]
+            .chunks_exact_mut(2)
+            .zip(rb[..2 * np].chunks_exact_mut(2))
+            .rev();
+        for (k, (c, (xa, xb))) in blocks.zip(xs).enumerate() {
+            let c: &[f64; 2 * BWD_BLOCK] = c.try_into().unwrap();
+            let (xa, xb): (&mut [f64; 2], &mut [f64; 2]) =
+                (xa.try_into().unwrap(), xb.try_into().unwrap());
+            let i = 2 * (np - 1 - k);
+            let sc = F4::load2(xa, xb).mul(F4::at(c, 36));
+            let acc = sc.sub(F4::at(c, 40).mul(sc.dup_hi()));
+            let acc = dual_window(acc, c, &[d1, d2, d3, d4, d5, d6, d7, d8, d9]);
+            acc.store2(xa, xb);
+            sa.pair(i, acc.first());
+            sb.pair(i, acc.second());
+            (d9, d8, d7, d6, d5, d4, d3) = (d7, d6, d5, d4, d3, d2, d1);
+            (d1, d2) = (acc.dup_lo(), acc.dup_hi());
+        }
+    }
+}
+
+/// Whether the paired sweeps of `Dual` can run here: x86-64 with AVX, detected once at
+/// run time (the build itself targets baseline x86-64). `TRACKDYN_NO_AVX=1` turns them
+/// off, to compare both paths on one machine.
+pub(crate) fn avx_available() -> bool {
+    use std::sync::OnceLock;
+    static AVX: OnceLock<bool> = OnceLock::new();
+    *AVX.get_or_init(|| {
+        #[cfg(target_arch = "x86_64")]
+        let has = std::is_x86_feature_detected!("avx");
+        #[cfg(not(target_arch = "x86_64"))]
+        let has = false;
+        has && std::env::var_os("TRACKDYN_NO_AVX").is_none_or(|v| v.is_empty() || v == "0")
+    })
+}
+
+/// `block_window` for two interleaved blocks (`Dual`).
+#[cfg(target_arch = "x86_64")]
+#[inline]
+#[target_feature(enable = "avx")]
+fn dual_window(acc: F4, c: &[f64], d: &[F4; 9]) -> F4 {
+    let acc = acc.sub(F4::at(c, 0).mul(d[8])).sub(F4::at(c, 4).mul(d[7]));
+    let acc = acc.sub(F4::at(c, 8).mul(d[6])).sub(F4::at(c, 12).mul(d[5]));
+    let acc = acc
+        .sub(F4::at(c, 16).mul(d[4]))
+        .sub(F4::at(c, 20).mul(d[3]));
+    let acc = acc
+        .sub(F4::at(c, 24).mul(d[2]))
+        .sub(F4::at(c, 28).mul(d[1]));
+    acc.sub(F4::at(c, 32).mul(d[0]))
 }
 
 #[cfg(test)]

@@ -22,7 +22,7 @@ use nalgebra::DMatrix;
 
 use std::sync::Arc;
 
-use super::band::BandCholesky;
+use super::band::{BandCholesky, Dual};
 use super::linalg::FactorError;
 use super::newmark::{Newmark, PredictorState};
 use super::split::{helper, separator_rows, Exchange, Job, SplitSolver, SEP};
@@ -480,6 +480,8 @@ pub struct Simulation<'a> {
     pub two_thread_steps: u64,
     /// The last step done with the helper (0: none).
     helper_step: usize,
+    /// One-thread split steps sweep both parts side by side (`set_paired_sweeps`).
+    paired_sweeps: bool,
 }
 
 /// How the time loop uses the machine's cores.
@@ -588,6 +590,7 @@ impl<'a> Simulation<'a> {
             nm,
             factor,
             split: None,
+            paired_sweeps: true,
             veh_inv,
             wheels,
             ws,
@@ -614,6 +617,44 @@ impl<'a> Simulation<'a> {
     /// right-hand-side buffer (for the benchmark that compares a step with it).
     pub fn bench_back_substitution(&mut self) {
         self.factor.solve_in_place(&mut self.ws.r);
+    }
+
+    /// One back-substitution of the split factor (`analysis::split`) on one thread,
+    /// its two parts one after the other or, with `side_by_side` and where the machine
+    /// can, both at once (`band::Dual`). Benchmark of the sweeps a one-thread step does.
+    pub fn bench_split_back_substitution(&mut self, side_by_side: bool) {
+        self.enable_split();
+        if let Some(sp) = &self.split {
+            if !(side_by_side && sp.solve_in_place_dual(&mut self.ws.r)) {
+                sp.solve_in_place(&mut self.ws.r);
+            }
+        }
+    }
+
+    /// The right-hand sides of a one-thread split step (`analysis::split`): top and
+    /// bottom part one after the other or, with `side_by_side` and where the machine
+    /// can, their nodes side by side in one AVX register (benchmark).
+    #[doc(hidden)]
+    pub fn bench_split_rhs(&mut self, side_by_side: bool) {
+        self.enable_split();
+        let Some(sp) = self.split.clone() else {
+            return;
+        };
+        let tr = self.model.track;
+        let ws = &mut self.ws;
+        let (s, n) = (sp.s(), sp.n());
+        let (rt, rest) = ws.r[..n].split_at_mut(s);
+        let (rm, rb) = rest.split_at_mut(SEP);
+        match sp.dual() {
+            Some(dual) if side_by_side => {
+                tr.split_rhs_dual([&ws.x1, &ws.x2], &sp, [rt, rm, rb], dual)
+            }
+            _ => {
+                tr.split_top_rhs([&ws.x1, &ws.x2], &sp, rt, rm);
+                let lo = (sp.node() + 1) * crate::track::DOF_PER_NODE;
+                tr.split_bottom_rhs([&ws.x1[lo..], &ws.x2[lo..]], &sp, rb);
+            }
+        }
     }
 
     /// The same with the row-by-row sweeps (benchmark of the paired ones).
@@ -731,6 +772,11 @@ impl<'a> Simulation<'a> {
     /// backward sweeps with the updates of the separator, the top and the bottom rows,
     /// in the order the two-thread version does them.
     fn solve_split(&mut self, sp: &SplitSolver) -> bool {
+        if self.paired_sweeps {
+            if let Some(dual) = sp.dual() {
+                return self.solve_split_dual(sp, dual);
+            }
+        }
         let tr = self.model.track;
         let ws = &mut self.ws;
         let (s, n) = (sp.s(), sp.n());
@@ -752,6 +798,36 @@ impl<'a> Simulation<'a> {
         let mut upd = self.nm.provisional_update(x1b, x2b);
         sp.finish_bottom(bot, &mut upd);
         ok && upd.finite()
+    }
+
+    /// `solve_split` with both parts' sweeps side by side (`SplitSolver::solve_dual`):
+    /// the right-hand sides of both parts first, then both sweeps at once. The same
+    /// numbers.
+    fn solve_split_dual(&mut self, sp: &SplitSolver, dual: &Dual) -> bool {
+        let tr = self.model.track;
+        let ws = &mut self.ws;
+        let (s, n) = (sp.s(), sp.n());
+        let (rt, rest) = ws.r[..n].split_at_mut(s);
+        let (rm, rb) = rest.split_at_mut(SEP);
+        tr.split_rhs_dual([&ws.x1, &ws.x2], sp, [rt, rm, rb], dual);
+        let sb = s + SEP;
+        let (x1tm, x1b) = ws.x1[..n].split_at_mut(sb);
+        let (x2tm, x2b) = ws.x2[..n].split_at_mut(sb);
+        let (x1t, x1m) = x1tm.split_at_mut(s);
+        let (x2t, x2m) = x2tm.split_at_mut(s);
+        let mut upd_t = self.nm.provisional_update(x1t, x2t);
+        let mut upd_b = self.nm.provisional_update(x1b, x2b);
+        let xm = sp.solve_dual(dual, [rt, rm, rb], &mut upd_t, &mut upd_b);
+        let mut upd_m = self.nm.provisional_update(x1m, x2m);
+        separator_rows(&xm, &mut upd_m);
+        upd_t.finite() && upd_b.finite() && upd_m.finite()
+    }
+
+    /// Whether one-thread split steps sweep both parts side by side where the machine
+    /// can (`band::Dual`; the default). The numbers are the same either way; the switch
+    /// is for benchmarks and tests.
+    pub fn set_paired_sweeps(&mut self, on: bool) {
+        self.paired_sweeps = on;
     }
 
     /// The split solve with the bottom part on the helper thread of `ex`.

@@ -76,6 +76,14 @@ mod imp {
             // SAFETY: `s` is two writable f64; the store has no alignment requirement.
             unsafe { _mm_storeu_pd(s.as_mut_ptr(), self.0) }
         }
+        #[inline(always)]
+        pub(in crate::analysis::pair) fn raw(self) -> __m128d {
+            self.0
+        }
+        #[inline(always)]
+        pub(in crate::analysis::pair) fn from_raw(x: __m128d) -> F2 {
+            F2(x)
+        }
     }
 }
 
@@ -141,8 +149,158 @@ mod imp {
 
 pub use imp::F2;
 
+/// The lane-by-lane operations that kernels written once for `F2` and for
+/// `quad::F4` use (`track::TrackModel::mass_damping_stream_nodes`).
+pub trait Lanes: Copy {
+    fn add(self, o: Self) -> Self;
+    fn sub(self, o: Self) -> Self;
+    fn mul(self, o: Self) -> Self;
+    /// Each pair's lo in both its lanes.
+    fn dup_lo(self) -> Self;
+    /// Each pair's hi in both its lanes.
+    fn dup_hi(self) -> Self;
+}
+
+impl Lanes for F2 {
+    #[inline(always)]
+    fn add(self, o: Self) -> Self {
+        F2::add(self, o)
+    }
+    #[inline(always)]
+    fn sub(self, o: Self) -> Self {
+        F2::sub(self, o)
+    }
+    #[inline(always)]
+    fn mul(self, o: Self) -> Self {
+        F2::mul(self, o)
+    }
+    #[inline(always)]
+    fn dup_lo(self) -> Self {
+        F2::dup_lo(self)
+    }
+    #[inline(always)]
+    fn dup_hi(self) -> Self {
+        F2::dup_hi(self)
+    }
+}
+
 /// Two values of a slice starting at `k`, as a pair.
 #[inline(always)]
 pub fn at(s: &[f64], k: usize) -> F2 {
     F2::load(s[k..k + 2].try_into().unwrap())
+}
+
+/// Two pairs side by side in one AVX register: the lanes (lo, hi) of a first pair and
+/// (lo, hi) of a second, for running two independent sweeps in one instruction stream
+/// (`band::dual_forward`, `band::dual_backward`). Every operation works pair by pair,
+/// and lane by lane the same IEEE operation as `F2`'s, so a pair computed here equals,
+/// bit for bit, the same pair computed with `F2`. Only callable from code compiled with
+/// AVX, which the callers check at run time.
+#[cfg(target_arch = "x86_64")]
+pub mod quad {
+    use super::F2;
+    use core::arch::x86_64::*;
+
+    #[derive(Clone, Copy)]
+    pub struct F4(__m256d);
+
+    impl F4 {
+        #[inline]
+        #[target_feature(enable = "avx")]
+        pub fn zero() -> F4 {
+            F4(_mm256_setzero_pd())
+        }
+        /// (a.lo, a.hi, b.lo, b.hi) from two slices of two.
+        #[inline]
+        #[target_feature(enable = "avx")]
+        pub fn load2(a: &[f64; 2], b: &[f64; 2]) -> F4 {
+            // SAFETY: `a` and `b` are two readable f64 each; no alignment is required.
+            F4(unsafe { _mm256_loadu2_m128d(b.as_ptr(), a.as_ptr()) })
+        }
+        /// Four values: the first pair, then the second.
+        #[inline]
+        #[target_feature(enable = "avx")]
+        pub fn load(s: &[f64; 4]) -> F4 {
+            // SAFETY: `s` is four readable f64; no alignment is required.
+            F4(unsafe { _mm256_loadu_pd(s.as_ptr()) })
+        }
+        /// Four values of a slice starting at `k`.
+        #[inline]
+        #[target_feature(enable = "avx")]
+        pub fn at(s: &[f64], k: usize) -> F4 {
+            F4::load(s[k..k + 4].try_into().unwrap())
+        }
+        #[inline]
+        #[target_feature(enable = "avx")]
+        pub fn pairs(a: F2, b: F2) -> F4 {
+            F4(_mm256_set_m128d(b.raw(), a.raw()))
+        }
+        #[inline]
+        #[target_feature(enable = "avx")]
+        pub fn store2(self, a: &mut [f64; 2], b: &mut [f64; 2]) {
+            // SAFETY: `a` and `b` are two writable f64 each; no alignment is required.
+            unsafe { _mm256_storeu2_m128d(b.as_mut_ptr(), a.as_mut_ptr(), self.0) }
+        }
+        #[inline]
+        #[target_feature(enable = "avx")]
+        pub fn sub(self, o: F4) -> F4 {
+            F4(_mm256_sub_pd(self.0, o.0))
+        }
+        #[inline]
+        #[target_feature(enable = "avx")]
+        pub fn mul(self, o: F4) -> F4 {
+            F4(_mm256_mul_pd(self.0, o.0))
+        }
+        /// Each pair's lo in both its lanes.
+        #[inline]
+        #[target_feature(enable = "avx")]
+        pub fn dup_lo(self) -> F4 {
+            F4(_mm256_unpacklo_pd(self.0, self.0))
+        }
+        /// Each pair's hi in both its lanes.
+        #[inline]
+        #[target_feature(enable = "avx")]
+        pub fn dup_hi(self) -> F4 {
+            F4(_mm256_unpackhi_pd(self.0, self.0))
+        }
+        /// The first pair.
+        #[inline]
+        #[target_feature(enable = "avx")]
+        pub fn first(self) -> F2 {
+            F2::from_raw(_mm256_castpd256_pd128(self.0))
+        }
+        /// The second pair.
+        #[inline]
+        #[target_feature(enable = "avx")]
+        pub fn second(self) -> F2 {
+            F2::from_raw(_mm256_extractf128_pd::<1>(self.0))
+        }
+    }
+
+    // Trait methods cannot carry `target_feature`; these call the AVX intrinsics
+    // directly and are inlined into the AVX functions that use them.
+    // SAFETY (every block below): an `F4` only comes from the constructors above, which
+    // are AVX functions, so wherever one exists the machine has AVX.
+    impl super::Lanes for F4 {
+        #[inline(always)]
+        fn add(self, o: Self) -> Self {
+            F4(unsafe { _mm256_add_pd(self.0, o.0) })
+        }
+        #[inline(always)]
+        fn sub(self, o: Self) -> Self {
+            F4(unsafe { _mm256_sub_pd(self.0, o.0) })
+        }
+        #[inline(always)]
+        fn mul(self, o: Self) -> Self {
+            F4(unsafe { _mm256_mul_pd(self.0, o.0) })
+        }
+        #[inline(always)]
+        fn dup_lo(self) -> Self {
+            F4(unsafe { _mm256_unpacklo_pd(self.0, self.0) })
+        }
+        #[inline(always)]
+        fn dup_hi(self) -> Self {
+            F4(unsafe { _mm256_unpackhi_pd(self.0, self.0) })
+        }
+    }
 }

@@ -28,7 +28,7 @@ use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::sync::{Condvar, Mutex};
 use std::time::{Duration, Instant};
 
-use super::band::{BandCholesky, ReversedRows, RowOrder, SolvedRows, Streamed};
+use super::band::{BandCholesky, Dual, ReversedRows, RowOrder, SolvedRows, Streamed};
 use super::coupled::Superposition;
 use super::coupled::{NodeObserver, NodeView};
 use super::linalg::{FactorError, SymPattern};
@@ -59,6 +59,9 @@ pub struct SplitSolver {
     /// D of the T rows s-b .. s and of the reversed B rows m-lb .. m.
     d_t: Vec<f64>,
     d_b: Vec<f64>,
+    /// Both parts' factors interleaved for the one-thread paired sweeps, where the
+    /// machine has AVX.
+    dual: Option<Dual>,
 }
 
 impl SplitSolver {
@@ -143,6 +146,7 @@ impl SplitSolver {
             })?
             .inverse();
         let s_inv = (0..SEP * SEP).map(|q| s_inv[(q / SEP, q % SEP)]).collect();
+        let dual = Dual::new(&top, &bot);
         Ok(SplitSolver {
             s,
             n,
@@ -155,6 +159,7 @@ impl SplitSolver {
             s_inv,
             d_t,
             d_b,
+            dual,
         })
     }
 
@@ -273,6 +278,51 @@ impl SplitSolver {
             }
             *z -= d * (c.lo() + c.hi());
         }
+    }
+
+    /// Both parts' sweeps side by side in one thread (`band::Dual`), where the machine
+    /// can: the same numbers as the parts one after the other.
+    pub(crate) fn dual(&self) -> Option<&Dual> {
+        self.dual.as_ref()
+    }
+
+    /// A one-thread solve with both parts swept side by side (`dual`): `rt`, `rm` and
+    /// `rb` hold the right-hand side of the top, separator and bottom rows, the bottom
+    /// ones in reverse order (`TrackModel::split_bottom_rhs`). Each pair of top unknowns
+    /// goes to `sink_t` and each pair of bottom ones to `sink_b`, under its row counted
+    /// from `s + SEP`, as it is final; the separator's unknowns are returned (and left in
+    /// `rm`), and `rb` is put back in order. The same numbers as `solve_in_place`.
+    pub(crate) fn solve_dual<ST: SolvedRows, SB: SolvedRows>(
+        &self,
+        dual: &Dual,
+        [rt, rm, rb]: [&mut [f64]; 3],
+        sink_t: &mut ST,
+        sink_b: &mut SB,
+    ) -> [f64; SEP] {
+        dual.forward(&self.top, rt, &self.bot, rb);
+        let ct = self.top_coupling(rt);
+        let cb = self.bottom_coupling(rb);
+        let xm = self.separator(rm, &ct, &cb);
+        rm.copy_from_slice(&xm);
+        self.correct_top(rt, &xm);
+        self.correct_bottom(rb, &xm);
+        let mut sink_b = ReversedRows::new(sink_b, self.m());
+        dual.backward(&self.top, [rt, rb], &self.bot, sink_t, &mut sink_b);
+        rb.reverse();
+        xm
+    }
+
+    /// `solve_in_place` with both parts swept side by side, if the machine can (false:
+    /// `r` untouched).
+    pub fn solve_in_place_dual(&self, r: &mut [f64]) -> bool {
+        let Some(dual) = self.dual() else {
+            return false;
+        };
+        let (rt, rest) = r[..self.n].split_at_mut(self.s);
+        let (rm, rb) = rest.split_at_mut(SEP);
+        rb.reverse();
+        self.solve_dual(dual, [rt, rm, rb], &mut (), &mut ());
+        true
     }
 
     /// Solve A x = r in place, one thread (for tests and set-up).

@@ -26,7 +26,7 @@ pub const RAIL: usize = 0;
 pub const SLAB: usize = 2;
 pub const TUNNEL: usize = 4;
 
-use crate::analysis::pair::{at, F2};
+use crate::analysis::pair::{at, Lanes, F2};
 
 /// Where the mass–damping product reads the two vectors it multiplies, node by node.
 pub(crate) trait NodeInput {
@@ -62,6 +62,131 @@ impl NodeInput for GivenInput<'_> {
         let k = i - self.first;
         let p = |x: &[f64; DOF_PER_NODE]| [at(x, RAIL), at(x, SLAB), at(x, TUNNEL)];
         (p(&self.x1[k]), p(&self.x2[k]))
+    }
+}
+
+/// The arithmetic of the mass–damping product (`mass_damping_stream_nodes`) in lanes
+/// `L`: one node's (w, theta) pairs with `F2`, or two nodes' side by side with
+/// `pair::quad::F4`. Every element matrix of M and of the distributed C is a multiple
+/// of the unit consistent matrix N0, so per node the multipliers are combined first and
+/// each element costs three 4x4 products.
+struct MassDamping<L> {
+    /// Columns of N0 split in two pairs of rows: top[c] = (N0[0][c], N0[1][c]) gives
+    /// the first two rows of a product, bot[c] = (N0[2][c], N0[3][c]) the last two.
+    top: [L; 4],
+    bot: [L; 4],
+    /// Masses per metre of rail, slab and tunnel, and the smeared fastener damping.
+    mr: L,
+    ms: L,
+    mt: L,
+    cfs: L,
+}
+
+impl MassDamping<F2> {
+    #[inline(always)]
+    fn of(tr: &TrackModel) -> Self {
+        let s = &tr.spec;
+        let n0 = beam::consistent(1.0, tr.h);
+        let cfs = if s.fastener.model == FastenerModel::Smeared {
+            s.fastener.damping_n_s_per_m / s.fastener.spacing_m
+        } else {
+            0.0
+        };
+        MassDamping {
+            top: std::array::from_fn(|c| F2::new(n0[0][c], n0[1][c])),
+            bot: std::array::from_fn(|c| F2::new(n0[2][c], n0[3][c])),
+            mr: F2::splat(s.rail.mass_per_m),
+            ms: F2::splat(s.slab.mass_per_m),
+            mt: F2::splat(s.tunnel.mass_per_m),
+            cfs: F2::splat(cfs),
+        }
+    }
+
+    /// The same coefficients for two nodes side by side.
+    #[cfg(target_arch = "x86_64")]
+    #[inline]
+    #[target_feature(enable = "avx")]
+    fn widen(&self) -> MassDamping<crate::analysis::pair::quad::F4> {
+        use crate::analysis::pair::quad::F4;
+        let w = |x: F2| F4::pairs(x, x);
+        MassDamping {
+            top: self.top.map(w),
+            bot: self.bot.map(w),
+            mr: w(self.mr),
+            ms: w(self.ms),
+            mt: w(self.mt),
+            cfs: w(self.cfs),
+        }
+    }
+}
+
+impl<L: Lanes> MassDamping<L> {
+    /// Per node, from its predictors x1 and x2 as (w, theta) pairs of rail, slab and
+    /// tunnel: the rail, slab and tunnel multipliers without the mat term, the
+    /// slab-minus-tunnel velocity the mat damps, the tunnel velocity the foundation
+    /// damps; and the rail-minus-slab velocity (its w lane feeds the fastener).
+    #[inline(always)]
+    fn node(&self, [r1, s1, t1]: [L; 3], [r2, s2, t2]: [L; 3]) -> ([L; 5], L) {
+        let drs = r2.sub(s2);
+        let q = [
+            self.mr.mul(r1).add(self.cfs.mul(drs)),
+            self.ms.mul(s1).sub(self.cfs.mul(drs)),
+            self.mt.mul(t1),
+            s2.sub(t2),
+            t2,
+        ];
+        (q, drs)
+    }
+
+    /// N0 [p; n] for the (w, theta) pairs p and n of an element's two nodes, as the
+    /// pairs of its first and last two rows; each row summed in column order.
+    #[inline(always)]
+    fn n0_times(&self, p: L, n: L) -> (L, L) {
+        let (p0, p1, n0, n1) = (p.dup_lo(), p.dup_hi(), n.dup_lo(), n.dup_hi());
+        let rows = |c: &[L; 4]| {
+            p0.mul(c[0])
+                .add(p1.mul(c[1]))
+                .add(n0.mul(c[2]))
+                .add(n1.mul(c[3]))
+        };
+        (rows(&self.top), rows(&self.bot))
+    }
+
+    /// The element between two nodes with the multipliers `prev` and `next` (`node`),
+    /// mat damping `ce` and foundation damping `cf` per metre: its (w, theta) pairs for
+    /// the first node (top rows) and the second (bottom rows), rail, slab and tunnel.
+    #[inline(always)]
+    fn element(&self, ce: L, cf: L, prev: &[L; 5], next: &[L; 5]) -> ([L; 3], [L; 3]) {
+        let [pr, ps, pt, pst, ptv] = *prev;
+        let [nr, ns, nt, nst, ntv] = *next;
+        let vs = (ps.add(ce.mul(pst)), ns.add(ce.mul(nst)));
+        let vt = (
+            pt.sub(ce.mul(pst)).add(cf.mul(ptv)),
+            nt.sub(ce.mul(nst)).add(cf.mul(ntv)),
+        );
+        let yr = self.n0_times(pr, nr);
+        let ys = self.n0_times(vs.0, vs.1);
+        let yt = self.n0_times(vt.0, vt.1);
+        ([yr.0, ys.0, yt.0], [yr.1, ys.1, yt.1])
+    }
+}
+
+/// A node's six entries, given as its three (w, theta) pairs, into `dst` (six rows).
+#[inline(always)]
+fn store_node(out: [F2; 3], dst: &mut [f64]) {
+    let (dst, _) = dst.as_chunks_mut::<2>();
+    for (o, d) in out.into_iter().zip(&mut dst[..3]) {
+        o.store(d);
+    }
+}
+
+/// The same in reverse row order (the bottom part of a split solve): the tunnel's
+/// theta first.
+#[inline(always)]
+fn store_node_reversed(out: [F2; 3], dst: &mut [f64]) {
+    let (dst, _) = dst.as_chunks_mut::<2>();
+    for (o, d) in out.into_iter().rev().zip(&mut dst[..3]) {
+        o.swap().store(d);
     }
 }
 
@@ -555,11 +680,13 @@ impl TrackModel {
     fn mass_damping_kernel<X: NodeInput>(&self, x: &X, y: &mut [f64]) {
         let d = DOF_PER_NODE;
         let y = &mut y[..self.n_nodes * d];
-        self.mass_damping_stream(x, |i, out| y[i * d..i * d + d].copy_from_slice(out));
+        self.mass_damping_stream(x, |i, out| store_node(out, &mut y[i * d..i * d + d]));
     }
 
     /// The product M x1 + C x2 streamed node by node: `sink(i, y_i)` receives the six
-    /// finished entries of node i, nodes in increasing order. Every element matrix of M
+    /// finished entries of node i as its rail, slab and tunnel (w, theta) pairs (kept
+    /// in registers: a store of pairs read back whole would stall on store forwarding),
+    /// nodes in increasing order. Every element matrix of M
     /// and of the distributed C is a multiple of the unit consistent matrix N0, so per
     /// node the multipliers are combined first and each element costs three 4x4
     /// products. The fastener damping and the constrained DOFs are applied to a node
@@ -572,7 +699,7 @@ impl TrackModel {
     pub(crate) fn mass_damping_stream<X, S>(&self, x: &X, sink: S)
     where
         X: NodeInput,
-        S: FnMut(usize, &[f64; 6]),
+        S: FnMut(usize, [F2; 3]),
     {
         self.mass_damping_stream_nodes(x, 0..self.n_nodes, sink);
     }
@@ -587,83 +714,24 @@ impl TrackModel {
         mut sink: S,
     ) where
         X: NodeInput,
-        S: FnMut(usize, &[f64; 6]),
+        S: FnMut(usize, [F2; 3]),
     {
-        let h = self.h;
         let ne = self.n_nodes - 1;
-        let d = DOF_PER_NODE;
-        let s = &self.spec;
-        let n0 = beam::consistent(1.0, h);
-        // Columns of N0 split in two pairs of rows: top[c] = (N0[0][c], N0[1][c]) gives
-        // the first two rows of a product, bot[c] = (N0[2][c], N0[3][c]) the last two.
-        let top: [F2; 4] = std::array::from_fn(|c| F2::new(n0[0][c], n0[1][c]));
-        let bot: [F2; 4] = std::array::from_fn(|c| F2::new(n0[2][c], n0[3][c]));
-        let cfs = if s.fastener.model == FastenerModel::Smeared {
-            s.fastener.damping_n_s_per_m / s.fastener.spacing_m
-        } else {
-            0.0
+        let k = MassDamping::<F2>::of(self);
+        let node = |i: usize| {
+            let (x1, x2) = x.predictors(i);
+            k.node(x1, x2)
         };
-        let cd = s.fastener.damping_n_s_per_m;
-        let (mr, ms, mt) = (
-            F2::splat(s.rail.mass_per_m),
-            F2::splat(s.slab.mass_per_m),
-            F2::splat(s.tunnel.mass_per_m),
-        );
-        let cfs = F2::splat(cfs);
-        // Per node, as (w, theta) pairs: the rail, slab and tunnel multipliers without the
-        // mat term, the slab-minus-tunnel velocity the mat damps, the tunnel velocity the
-        // foundation damps; and the rail-minus-slab velocity of w for the fastener.
-        let node = |i: usize| -> ([F2; 5], f64) {
-            let ([r1, s1, t1], [r2, s2, t2]) = x.predictors(i);
-            let drs = r2.sub(s2);
-            let q = [
-                mr.mul(r1).add(cfs.mul(drs)),
-                ms.mul(s1).sub(cfs.mul(drs)),
-                mt.mul(t1),
-                s2.sub(t2),
-                t2,
-            ];
-            (q, drs.lo())
-        };
-        // N0 [p; n] for the (w, theta) pairs p and n of an element's two nodes, as the
-        // pairs of its first and last two rows; each row summed in column order.
-        #[inline(always)]
-        fn mul(top: &[F2; 4], bot: &[F2; 4], p: F2, n: F2) -> (F2, F2) {
-            let (p0, p1, n0, n1) = (p.dup_lo(), p.dup_hi(), n.dup_lo(), n.dup_hi());
-            let rows = |c: &[F2; 4]| {
-                p0.mul(c[0])
-                    .add(p1.mul(c[1]))
-                    .add(n0.mul(c[2]))
-                    .add(n1.mul(c[3]))
-            };
-            (rows(top), rows(bot))
-        }
-        // The element between nodes e and e+1: its (w, theta) pairs for node e (top
-        // rows) and node e+1 (bottom rows), rail, slab and tunnel.
-        let element = |e: usize, prev: &[F2; 5], next: &[F2; 5]| -> ([F2; 3], [F2; 3]) {
+        let element = |e: usize, prev: &[F2; 5], next: &[F2; 5]| {
             let ce = F2::splat(self.element_mat_damping[e]);
             let cf = F2::splat(self.element_foundation_damping[e]);
-            let [pr, ps, pt, pst, ptv] = *prev;
-            let [nr, ns, nt, nst, ntv] = *next;
-            let vs = (ps.add(ce.mul(pst)), ns.add(ce.mul(nst)));
-            let vt = (
-                pt.sub(ce.mul(pst)).add(cf.mul(ptv)),
-                nt.sub(ce.mul(nst)).add(cf.mul(ntv)),
-            );
-            let yr = mul(&top, &bot, pr, nr);
-            let ys = mul(&top, &bot, vs.0, vs.1);
-            let yt = mul(&top, &bot, vt.0, vt.1);
-            ([yr.0, ys.0, yt.0], [yr.1, ys.1, yt.1])
+            k.element(ce, cf, prev, next)
         };
-        // Discrete fastener dampers and constrained DOFs, both sorted: cursors.
         let (n0, n1) = (nodes.start, nodes.end.min(self.n_nodes));
         if n0 >= n1 {
             return;
         }
-        let fast = &self.fastener_nodes;
-        let cons = &self.constrained;
-        let mut fi = fast.partition_point(|&i| i < n0);
-        let mut ci = cons.partition_point(|&c| c / d < n0);
+        let mut cur = self.node_cursors(n0);
         let (mut prev, mut prev_drs) = node(n0);
         // Contributions of element e-1 to node e: rail, slab, tunnel pairs.
         let mut carry = if n0 > 0 {
@@ -688,21 +756,181 @@ impl TrackModel {
             } else {
                 carry
             };
-            let mut flat = [0.0f64; 6];
-            for (k, o) in out.into_iter().enumerate() {
-                o.store((&mut flat[2 * k..2 * k + 2]).try_into().unwrap());
+            sink(e, self.finish_node(e, drs_e.lo(), out, &mut cur));
+        }
+    }
+
+    /// The cursors of `finish_node` for a pass that starts at node `n0`.
+    #[inline(always)]
+    fn node_cursors(&self, n0: usize) -> [usize; 2] {
+        [
+            self.fastener_nodes.partition_point(|&i| i < n0),
+            self.constrained.partition_point(|&c| c / DOF_PER_NODE < n0),
+        ]
+    }
+
+    /// Node `e`'s six entries of the mass–damping product from its (w, theta) pairs
+    /// `out` of the distributed terms: the discrete fastener damper of the node (with
+    /// `drs`, the rail-minus-slab velocity multiplier of w) added and the constrained
+    /// DOFs zeroed, lane by lane in registers. `cur` are the sorted lists' cursors
+    /// (`node_cursors`), the nodes taken in increasing order.
+    #[inline(always)]
+    fn finish_node(&self, e: usize, drs: f64, mut out: [F2; 3], cur: &mut [usize; 2]) -> [F2; 3] {
+        let (fast, cons) = (&self.fastener_nodes, &self.constrained);
+        let [fi, ci] = cur;
+        while *fi < fast.len() && fast[*fi] == e {
+            let f = self.spec.fastener.damping_n_s_per_m * drs;
+            let (r, sl) = (out[RAIL / 2], out[SLAB / 2]);
+            out[RAIL / 2] = F2::new(r.lo() + f, r.hi());
+            out[SLAB / 2] = F2::new(sl.lo() - f, sl.hi());
+            *fi += 1;
+        }
+        while *ci < cons.len() && cons[*ci] / DOF_PER_NODE == e {
+            let dof = cons[*ci] % DOF_PER_NODE;
+            let p = out[dof / 2];
+            out[dof / 2] = if dof.is_multiple_of(2) {
+                F2::new(0.0, p.hi())
+            } else {
+                F2::new(p.lo(), 0.0)
+            };
+            *ci += 1;
+        }
+        out
+    }
+
+    /// `mass_damping_stream_nodes` over two node ranges side by side, in one AVX
+    /// register a pair of each (`pair::quad::F4`): node `na.start + k` of `xa` with node
+    /// `nb.start + k` of `xb`, each handed to its own sink, in increasing order in
+    /// each range. Lane by lane the operations of the one-range pass, so the numbers
+    /// are the same bit for bit; the longer range's extra nodes, and the track's last
+    /// node (which has no element after it), go through that pass.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    fn mass_damping_stream_pair<XA, XB, SA, SB>(
+        &self,
+        (xa, na, mut sa): (&XA, std::ops::Range<usize>, SA),
+        (xb, nb, mut sb): (&XB, std::ops::Range<usize>, SB),
+    ) where
+        XA: NodeInput,
+        XB: NodeInput,
+        SA: FnMut(usize, [F2; 3]),
+        SB: FnMut(usize, [F2; 3]),
+    {
+        use crate::analysis::pair::quad::F4;
+        let ne = self.n_nodes - 1;
+        let (a0, a1) = (na.start, na.end.min(self.n_nodes));
+        let (b0, b1) = (nb.start, nb.end.min(self.n_nodes));
+        let mut len = a1.saturating_sub(a0).min(b1.saturating_sub(b0));
+        if len > 0 && (a0 + len - 1 == ne || b0 + len - 1 == ne) {
+            len -= 1;
+        }
+        if len > 0 {
+            let k2 = MassDamping::<F2>::of(self);
+            let k4 = k2.widen();
+            let both = |a: [F2; 3], b: [F2; 3]| -> [F4; 3] {
+                std::array::from_fn(|m| F4::pairs(a[m], b[m]))
+            };
+            let node = |ia: usize, ib: usize| {
+                let (a1, a2) = xa.predictors(ia);
+                let (b1, b2) = xb.predictors(ib);
+                k4.node(both(a1, b1), both(a2, b2))
+            };
+            let coef =
+                |v: &[f64], ea: usize, eb: usize| F4::pairs(F2::splat(v[ea]), F2::splat(v[eb]));
+            let element = |ea: usize, eb: usize, prev: &[F4; 5], next: &[F4; 5]| {
+                let ce = coef(&self.element_mat_damping, ea, eb);
+                let cf = coef(&self.element_foundation_damping, ea, eb);
+                k4.element(ce, cf, prev, next)
+            };
+            // The carry into the first node of each range, as the one-range pass makes it.
+            let carry_in = |x: &dyn Fn(usize) -> ([F2; 3], [F2; 3]), n0: usize| {
+                if n0 == 0 {
+                    return [F2::splat(0.0); 3];
+                }
+                let (p1, p2) = x(n0 - 1);
+                let (q1, q2) = x(n0);
+                let ce = F2::splat(self.element_mat_damping[n0 - 1]);
+                let cf = F2::splat(self.element_foundation_damping[n0 - 1]);
+                k2.element(ce, cf, &k2.node(p1, p2).0, &k2.node(q1, q2).0).1
+            };
+            let (ca, cb) = (
+                carry_in(&|i| xa.predictors(i), a0),
+                carry_in(&|i| xb.predictors(i), b0),
+            );
+            let mut carry = both(ca, cb);
+            let (mut cur_a, mut cur_b) = (self.node_cursors(a0), self.node_cursors(b0));
+            let (mut prev, mut prev_drs) = node(a0, b0);
+            for k in 0..len {
+                let (ea, eb) = (a0 + k, b0 + k);
+                let drs_e = prev_drs;
+                let (next, next_drs) = node(ea + 1, eb + 1);
+                let (y0, y1) = element(ea, eb, &prev, &next);
+                let o = [
+                    carry[0].add(y0[0]),
+                    carry[1].add(y0[1]),
+                    carry[2].add(y0[2]),
+                ];
+                carry = y1;
+                prev = next;
+                prev_drs = next_drs;
+                let first = o.map(|v| v.first());
+                let second = o.map(|v| v.second());
+                sa(
+                    ea,
+                    self.finish_node(ea, drs_e.first().lo(), first, &mut cur_a),
+                );
+                sb(
+                    eb,
+                    self.finish_node(eb, drs_e.second().lo(), second, &mut cur_b),
+                );
             }
-            while fi < fast.len() && fast[fi] == e {
-                let f = cd * drs_e;
-                flat[RAIL] += f;
-                flat[SLAB] -= f;
-                fi += 1;
-            }
-            while ci < cons.len() && cons[ci] / d == e {
-                flat[cons[ci] % d] = 0.0;
-                ci += 1;
-            }
-            sink(e, &flat);
+        }
+        self.mass_damping_stream_nodes(xa, a0 + len..a1, sa);
+        self.mass_damping_stream_nodes(xb, b0 + len..b1, sb);
+    }
+
+    /// The right-hand sides of a one-thread split step for the paired sweeps
+    /// (`SplitSolver::solve_dual`): `split_top_rhs` and `split_bottom_rhs` at once, the
+    /// top nodes side by side with the bottom ones (`mass_damping_stream_pair`). The
+    /// same numbers. `dual` vouches that the machine has AVX.
+    pub(crate) fn split_rhs_dual(
+        &self,
+        [x1, x2]: [&[f64]; 2],
+        split: &SplitSolver,
+        [rt, rm, rb]: [&mut [f64]; 3],
+        _dual: &crate::analysis::band::Dual,
+    ) {
+        let node = split.node();
+        let d = DOF_PER_NODE;
+        let first = node + 2;
+        let m = rb.len();
+        let lo = (node + 1) * d;
+        let top_in = GivenInput::new(x1, x2);
+        let bot_in = GivenInput::from_node(&x1[lo..], &x2[lo..], node + 1);
+        let top_sink = |i: usize, out: [F2; 3]| {
+            let (r, o) = if i < node {
+                (&mut *rt, i * d)
+            } else {
+                (&mut *rm, (i - node) * d)
+            };
+            store_node(out, &mut r[o..o + d]);
+        };
+        let bot_sink = |i: usize, out: [F2; 3]| {
+            let k = (i - first) * d;
+            store_node_reversed(out, &mut rb[m - k - d..m - k]);
+        };
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: a `Dual` exists only where the machine has AVX (`Dual::new`).
+        unsafe {
+            self.mass_damping_stream_pair(
+                (&top_in, 0..node + 2, top_sink),
+                (&bot_in, first..self.n_nodes, bot_sink),
+            )
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            let _ = (top_in, bot_in, top_sink, bot_sink);
+            unreachable!("no paired sweeps without AVX")
         }
     }
 
@@ -717,7 +945,7 @@ impl TrackModel {
         y: &mut [f64],
     ) {
         let mut sol = factor.streamed::<DOF_PER_NODE>(y);
-        self.mass_damping_stream(&GivenInput::new(x1, x2), |i, out| sol.push(i, out));
+        self.mass_damping_stream(&GivenInput::new(x1, x2), |i, out| sol.push_pairs(i, out));
         sol.finish();
     }
 
@@ -737,36 +965,65 @@ impl TrackModel {
         let input = GivenInput::new(x1, x2);
         self.mass_damping_stream_nodes(&input, 0..node + 2, |i, out| {
             if i < node {
-                sol.push(i, out);
+                sol.push_pairs(i, out);
             } else {
                 let o = (i - node) * DOF_PER_NODE;
-                rm[o..o + DOF_PER_NODE].copy_from_slice(out);
+                store_node(out, &mut rm[o..o + DOF_PER_NODE]);
             }
         });
         sol.forward_done();
         sol
     }
 
-    /// The bottom part of a split step: the right-hand side of the nodes after the
-    /// separator, laid out in reverse row order as the bottom factor takes it
-    /// (`analysis::split`), and its forward sweep. `x1`, `x2` start at the
-    /// separator's second node (the first node whose values it reads).
-    pub(crate) fn split_bottom_forward<'r>(
+    /// The right-hand side of the top part and the separator of a split step, as
+    /// `split_top_forward` makes it, without the sweep: into `rt` and `rm`.
+    pub(crate) fn split_top_rhs(
         &self,
         [x1, x2]: [&[f64]; 2],
-        split: &'r SplitSolver,
-        rb: &'r mut [f64],
-    ) -> Streamed<'r, DOF_PER_NODE> {
+        split: &SplitSolver,
+        rt: &mut [f64],
+        rm: &mut [f64],
+    ) {
+        let node = split.node();
+        let d = DOF_PER_NODE;
+        let input = GivenInput::new(x1, x2);
+        self.mass_damping_stream_nodes(&input, 0..node + 2, |i, out| {
+            let (r, o) = if i < node {
+                (&mut *rt, i * d)
+            } else {
+                (&mut *rm, (i - node) * d)
+            };
+            store_node(out, &mut r[o..o + d]);
+        });
+    }
+
+    /// The right-hand side of the nodes after the separator, laid out in reverse row
+    /// order as the bottom factor takes it (`analysis::split`). `x1`, `x2` start at the
+    /// separator's second node (the first node whose values it reads).
+    pub(crate) fn split_bottom_rhs(
+        &self,
+        [x1, x2]: [&[f64]; 2],
+        split: &SplitSolver,
+        rb: &mut [f64],
+    ) {
         let first = split.node() + 2;
         let d = DOF_PER_NODE;
         let m = rb.len();
         let input = GivenInput::from_node(x1, x2, first - 1);
         self.mass_damping_stream_nodes(&input, first..self.n_nodes, |i, out| {
             let k = (i - first) * d;
-            for (x, o) in rb[m - k - d..m - k].iter_mut().zip(out.iter().rev()) {
-                *x = *o;
-            }
+            store_node_reversed(out, &mut rb[m - k - d..m - k]);
         });
+    }
+
+    /// The bottom part of a split step: `split_bottom_rhs` and its forward sweep.
+    pub(crate) fn split_bottom_forward<'r>(
+        &self,
+        x: [&[f64]; 2],
+        split: &'r SplitSolver,
+        rb: &'r mut [f64],
+    ) -> Streamed<'r, DOF_PER_NODE> {
+        self.split_bottom_rhs(x, split, rb);
         let mut sol = split.bottom_streamed(rb);
         sol.forward_done();
         sol
@@ -786,7 +1043,7 @@ impl TrackModel {
         y: &mut [f64],
     ) -> bool {
         let mut sol = factor.streamed::<DOF_PER_NODE>(y);
-        self.mass_damping_stream(&GivenInput::new(x1, x2), |i, out| sol.push(i, out));
+        self.mass_damping_stream(&GivenInput::new(x1, x2), |i, out| sol.push_pairs(i, out));
         let mut update = nm.provisional_update(x1, x2);
         sol.finish_with(&mut update);
         update.finite()
