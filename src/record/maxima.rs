@@ -231,6 +231,16 @@ fn up(m: &mut f64, v: f64) {
     }
 }
 
+/// `v` if it is larger than `m`, else `m` (`up` as a value, without a branch).
+#[inline(always)]
+fn larger(m: f64, v: f64) -> f64 {
+    if v > m {
+        v
+    } else {
+        m
+    }
+}
+
 /// `Mesh::nodal_moment` through the stencil at interior nodes.
 #[inline(always)]
 fn moment_at(
@@ -389,26 +399,30 @@ impl NodeMaxima {
         let mst = &mut env.mat_stress[n0..n0 + len];
         let rm = &self.moments[n0..n0 + len];
         let (mk, mcd) = (&self.mat_k[n0..n0 + len], &self.mat_c[n0..n0 + len]);
-        let [mut rmp, mut rmn, mut mc] = self.m;
+        // Two passes with few arrays each, so that the values stay in registers: the
+        // state's own envelopes, then the moments and the mat.
         for j in 0..len {
             let (uj, x1j, x2j) = (&un[j], &x1n[j], &x2n[j]);
-            let mr = rm[j];
-            up(&mut rmp, mr);
-            up(&mut rmn, -mr);
-            // Envelope only; `maxima` folds it over the window.
-            up(&mut rd[j], uj[RAIL]);
             let acc = |o: usize| k.acceleration_of(uj[o], x1j[o], x2j[o]).abs();
-            up(&mut ra[j], acc(RAIL));
-            up(&mut sa[j], acc(SLAB));
-            up(&mut ta[j], acc(TUNNEL));
+            rd[j] = larger(rd[j], uj[RAIL]);
+            ra[j] = larger(ra[j], acc(RAIL));
+            sa[j] = larger(sa[j], acc(SLAB));
+            ta[j] = larger(ta[j], acc(TUNNEL));
+        }
+        let [mut rmp, mut rmn, mut mc] = self.m;
+        for j in 0..len {
+            let (uj, x2j) = (&un[j], &x2n[j]);
+            let mr = rm[j];
+            rmp = larger(rmp, mr);
+            rmn = larger(rmn, -mr);
             let ms = moment_at(mesh, &self.ei, &self.stencil, u, n0 + j, SLAB);
-            up(&mut smx[j], ms);
-            up(&mut smn[j], -ms);
+            smx[j] = larger(smx[j], ms);
+            smn[j] = larger(smn[j], -ms);
             let comp = uj[SLAB] - uj[TUNNEL];
             let rate = k.velocity_of(uj[SLAB], x2j[SLAB]) - k.velocity_of(uj[TUNNEL], x2j[TUNNEL]);
             let st = mat::stress_with(mk[j], mcd[j], comp, rate);
-            up(&mut mst[j], st);
-            up(&mut mc, comp);
+            mst[j] = larger(mst[j], st);
+            mc = larger(mc, comp);
         }
         self.m = [rmp, rmn, mc];
         let f0 = self.fasteners.partition_point(|&i| i < n0);
