@@ -961,8 +961,31 @@ impl TrackModel {
         rm: &mut [f64],
     ) -> Streamed<'r, DOF_PER_NODE> {
         let node = split.node();
-        let mut sol = split.top_streamed(rt);
         let input = GivenInput::new(x1, x2);
+        if let Some(dual) = split.dual() {
+            // The part's two halves of nodes side by side, then the whole sweep.
+            let d = DOF_PER_NODE;
+            let half = node / 2;
+            let (lo, hi) = rt.split_at_mut(half * d);
+            let sink_lo = |i: usize, out: [F2; 3]| store_node(out, &mut lo[i * d..i * d + d]);
+            let sink_hi = |i: usize, out: [F2; 3]| {
+                let (r, o) = if i < node {
+                    (&mut *hi, (i - half) * d)
+                } else {
+                    (&mut *rm, (i - node) * d)
+                };
+                store_node(out, &mut r[o..o + d]);
+            };
+            self.rhs_pair(
+                dual,
+                (&input, 0..half, sink_lo),
+                (&input, half..node + 2, sink_hi),
+            );
+            let mut sol = split.top_streamed(rt);
+            sol.forward_done();
+            return sol;
+        }
+        let mut sol = split.top_streamed(rt);
         self.mass_damping_stream_nodes(&input, 0..node + 2, |i, out| {
             if i < node {
                 sol.push_pairs(i, out);
@@ -973,6 +996,31 @@ impl TrackModel {
         });
         sol.forward_done();
         sol
+    }
+
+    /// `mass_damping_stream_pair`, callable where a `Dual` vouches for AVX.
+    #[inline(always)]
+    fn rhs_pair<XA, XB, SA, SB>(
+        &self,
+        _dual: &crate::analysis::band::Dual,
+        a: (&XA, std::ops::Range<usize>, SA),
+        b: (&XB, std::ops::Range<usize>, SB),
+    ) where
+        XA: NodeInput,
+        XB: NodeInput,
+        SA: FnMut(usize, [F2; 3]),
+        SB: FnMut(usize, [F2; 3]),
+    {
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: a `Dual` exists only where the machine has AVX (`Dual::new`).
+        unsafe {
+            self.mass_damping_stream_pair(a, b)
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            let _ = (a, b);
+            unreachable!("no paired sweeps without AVX")
+        }
     }
 
     /// The right-hand side of the top part and the separator of a split step, as
@@ -1010,6 +1058,29 @@ impl TrackModel {
         let d = DOF_PER_NODE;
         let m = rb.len();
         let input = GivenInput::from_node(x1, x2, first - 1);
+        if let Some(dual) = split.dual() {
+            // The part's two halves of nodes side by side: the nodes after `mid` fill the
+            // first rows of `rb`, those before it the last ones.
+            let mid = first + (self.n_nodes - first) / 2;
+            let cut = m - (mid - first) * d;
+            let (far, near) = rb.split_at_mut(cut);
+            let sink_near = |i: usize, out: [F2; 3]| {
+                let k = (i - first) * d;
+                let e = near.len() - k;
+                store_node_reversed(out, &mut near[e - d..e]);
+            };
+            let sink_far = |i: usize, out: [F2; 3]| {
+                let k = (i - mid) * d;
+                let e = far.len() - k;
+                store_node_reversed(out, &mut far[e - d..e]);
+            };
+            self.rhs_pair(
+                dual,
+                (&input, first..mid, sink_near),
+                (&input, mid..self.n_nodes, sink_far),
+            );
+            return;
+        }
         self.mass_damping_stream_nodes(&input, first..self.n_nodes, |i, out| {
             let k = (i - first) * d;
             store_node_reversed(out, &mut rb[m - k - d..m - k]);
@@ -1129,4 +1200,68 @@ impl TrackModel {
 fn curvature_at(d: &[f64; 4], xi: f64, h: f64) -> f64 {
     let b = beam::curvature_shape(xi, h);
     b[0] * d[0] + b[1] * d[1] + b[2] * d[2] + b[3] * d[3]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::analysis::newmark::Newmark;
+    use crate::analysis::split::SEP;
+
+    /// Every right-hand side of a split step (the top part streamed or with its two
+    /// halves side by side, the bottom part in reverse order, and both parts side by
+    /// side for the one-thread paired sweeps) holds, bit for bit, the entries of the
+    /// one-pass product `apply_mass_damping` in its own layout. Where the machine has
+    /// no AVX the paired paths are not taken and the test checks the plain ones.
+    #[test]
+    fn split_right_hand_sides_equal_the_plain_product_bit_for_bit() {
+        let sc = crate::scenario::Scenario::default();
+        let tr = TrackModel::build(&sc.track_spec()).unwrap();
+        let nm = Newmark::average_acceleration(sc.run.time_step_s);
+        let node = SplitSolver::middle_node(tr.n_nodes).unwrap();
+        let sp = SplitSolver::new(&tr.matrices, node, 1.0, nm.a0, nm.a1).unwrap();
+        let n = tr.ndof();
+        let wave =
+            |i: usize, f: f64| ((i * 7919) % 1000) as f64 * 1e-3 - 0.5 + (i as f64 * f).sin();
+        let x1: Vec<f64> = (0..n).map(|i| wave(i, 0.001)).collect();
+        let x2: Vec<f64> = (0..n).map(|i| wave(i + 17, 0.0007)).collect();
+        let mut y = vec![0.0; n];
+        tr.apply_mass_damping(&x1, &x2, &mut y);
+        let (s, d) = (sp.s(), DOF_PER_NODE);
+        let lo = (node + 1) * d;
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        let reversed = |v: &[f64]| v.iter().rev().copied().collect::<Vec<_>>();
+        // Bottom part, reverse row order.
+        let mut rb = vec![0.0; n - s - SEP];
+        tr.split_bottom_rhs([&x1[lo..], &x2[lo..]], &sp, &mut rb);
+        assert_eq!(bits(&rb), bits(&reversed(&y[s + SEP..])), "bottom part");
+        // Top part and separator, and both parts at once.
+        let (mut rt, mut rm) = (vec![0.0; s], vec![0.0; SEP]);
+        tr.split_top_rhs([&x1, &x2], &sp, &mut rt, &mut rm);
+        assert_eq!(bits(&rt), bits(&y[..s]), "top part");
+        assert_eq!(bits(&rm), bits(&y[s..s + SEP]), "separator");
+        if let Some(dual) = sp.dual() {
+            let (mut rt, mut rm, mut rb) = (vec![0.0; s], vec![0.0; SEP], vec![0.0; n - s - SEP]);
+            tr.split_rhs_dual([&x1, &x2], &sp, [&mut rt, &mut rm, &mut rb], dual);
+            assert_eq!(bits(&rt), bits(&y[..s]), "top part beside the bottom");
+            assert_eq!(
+                bits(&rm),
+                bits(&y[s..s + SEP]),
+                "separator beside the bottom"
+            );
+            assert_eq!(
+                bits(&rb),
+                bits(&reversed(&y[s + SEP..])),
+                "bottom part beside the top"
+            );
+        }
+        // The top part's forward sweep from its own right-hand side, against the sweep
+        // of the plain product's rows.
+        let (mut rt, mut rm) = (vec![0.0; s], vec![0.0; SEP]);
+        let top = tr.split_top_forward([&x1, &x2], &sp, &mut rt, &mut rm);
+        let mut want = y[..s].to_vec();
+        let mut plain = sp.top_streamed(&mut want);
+        plain.forward_done();
+        assert_eq!(bits(top.rows()), bits(plain.rows()), "top forward sweep");
+    }
 }
