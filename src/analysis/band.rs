@@ -9,8 +9,11 @@
 //! (docs/performance.md). For half-bandwidth 9 the sweeps go two rows at a time in 2x2
 //! blocks, each row's partner eliminated beforehand (`pair_blocks`), so that the chain
 //! runs from one pair of unknowns to the next instead of through every row: half the
-//! time of the row-by-row sweeps. The factor is checked against faer's sparse Cholesky
-//! in the tests.
+//! time of the row-by-row sweeps. Two factors' sweeps, which do not depend on each
+//! other, can run side by side in one AVX register where the machine has AVX (`Dual`,
+//! for the two parts of the split solve on one thread): the chain of one, the results
+//! of both, bit for bit. The factor is checked against faer's sparse Cholesky in the
+//! tests.
 
 use super::linalg::{FactorError, SymPattern};
 #[cfg(target_arch = "x86_64")]

@@ -22,7 +22,9 @@
 //! order once solved (`SplitSolver::finish_bottom`).
 //!
 //! The numbers do not depend on the number of threads: one thread does the same
-//! operations in the same order.
+//! operations in the same order, each part's in turn or, where the machine has AVX,
+//! both parts' side by side in one register (`band::Dual`, `SplitSolver::solve_dual`),
+//! lane by lane the same operations.
 
 use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::sync::{Condvar, Mutex};
