@@ -842,15 +842,14 @@ impl Dual {
         }
     }
 
-    /// The backward sweeps of both factors, handing each pair of unknowns to `sa` or
-    /// `sb` as it is final (as `Streamed::finish_with` does).
-    pub(crate) fn backward<SA: SolvedRows, SB: SolvedRows>(
+    /// The backward sweeps of both factors, handing each pair of unknowns to `sinks`
+    /// as it is final (as `Streamed::finish_with` does): `Both` for two separate sinks.
+    pub(crate) fn backward<D: DualSink>(
         &self,
         a: &BandCholesky,
         [ra, rb]: [&mut [f64]; 2],
         b: &BandCholesky,
-        sa: &mut SA,
-        sb: &mut SB,
+        sinks: &mut D,
     ) {
         assert!(
             a.n == self.na && b.n == self.nb,
@@ -859,11 +858,11 @@ impl Dual {
         #[cfg(target_arch = "x86_64")]
         // SAFETY: `Dual::new` checked that the machine has AVX.
         unsafe {
-            self.backward_avx(a, &mut ra[..a.n], sa, b, &mut rb[..b.n], sb)
+            self.backward_avx(a, &mut ra[..a.n], b, &mut rb[..b.n], sinks)
         }
         #[cfg(not(target_arch = "x86_64"))]
         {
-            let _ = (ra, sa, rb, sb);
+            let _ = (ra, rb, sinks);
             unreachable!("no paired sweeps without AVX")
         }
     }
@@ -906,20 +905,19 @@ impl Dual {
     /// `backward`.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx")]
-    fn backward_avx<SA: SolvedRows, SB: SolvedRows>(
+    fn backward_avx<D: DualSink>(
         &self,
         a: &BandCholesky,
         ra: &mut [f64],
-        sa: &mut SA,
         b: &BandCholesky,
         rb: &mut [f64],
-        sb: &mut SB,
+        sinks: &mut D,
     ) {
         let np = self.np;
         // The longer factor's last blocks alone, then both together down to the first.
         let (mut wa, mut wb) = ([0.0; 9], [0.0; 9]);
-        a.backward_pair_range(ra, np, a.n / 2, &mut wa, sa);
-        b.backward_pair_range(rb, np, b.n / 2, &mut wb, sb);
+        a.backward_pair_range(ra, np, a.n / 2, &mut wa, &mut FirstOf(&mut *sinks));
+        b.backward_pair_range(rb, np, b.n / 2, &mut wb, &mut SecondOf(&mut *sinks));
         let [mut d1, mut d2, mut d3, mut d4, mut d5, mut d6, mut d7, mut d8, mut d9]: [F4; 9] =
             std::array::from_fn(|m| F4::pairs(F2::splat(wa[m]), F2::splat(wb[m])));
         let blocks = self.up[..np * 2 * BWD_BLOCK]
@@ -938,11 +936,66 @@ impl Dual {
             let acc = sc.sub(F4::at(c, 40).mul(sc.dup_hi()));
             let acc = dual_window(acc, c, &[d1, d2, d3, d4, d5, d6, d7, d8, d9]);
             acc.store2(xa, xb);
-            sa.pair(i, acc.first());
-            sb.pair(i, acc.second());
+            sinks.pairs(i, acc);
             (d9, d8, d7, d6, d5, d4, d3) = (d7, d6, d5, d4, d3, d2, d1);
             (d1, d2) = (acc.dup_lo(), acc.dup_hi());
         }
+    }
+}
+
+/// Receives the unknowns of `Dual::backward` as they become final: of each factor
+/// alone (its extra blocks), or of both at once (`pairs`, the first factor's pair in
+/// the low half), in decreasing row order.
+pub(crate) trait DualSink {
+    fn pair_a(&mut self, i: usize, x: F2);
+    fn pair_b(&mut self, i: usize, x: F2);
+    /// Both factors' pair of rows i and i + 1.
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    fn pairs(&mut self, i: usize, x: F4) {
+        // SAFETY: an `F4` exists only where the machine has AVX.
+        let (xa, xb) = unsafe { (x.first(), x.second()) };
+        self.pair_a(i, xa);
+        self.pair_b(i, xb);
+    }
+}
+
+/// Two separate sinks, one a factor.
+pub(crate) struct Both<'s, SA, SB>(pub &'s mut SA, pub &'s mut SB);
+
+impl<SA: SolvedRows, SB: SolvedRows> DualSink for Both<'_, SA, SB> {
+    #[inline(always)]
+    fn pair_a(&mut self, i: usize, x: F2) {
+        self.0.pair(i, x);
+    }
+    #[inline(always)]
+    fn pair_b(&mut self, i: usize, x: F2) {
+        self.1.pair(i, x);
+    }
+}
+
+/// One factor's side of a `DualSink`, as a `SolvedRows` (the factors of `Dual` have an
+/// even number of rows, so no row comes alone).
+struct FirstOf<'s, D>(&'s mut D);
+struct SecondOf<'s, D>(&'s mut D);
+
+impl<D: DualSink> SolvedRows for FirstOf<'_, D> {
+    #[inline(always)]
+    fn pair(&mut self, i: usize, x: F2) {
+        self.0.pair_a(i, x);
+    }
+    fn row(&mut self, i: usize, _: f64) {
+        unreachable!("row {i} alone in a paired sweep")
+    }
+}
+
+impl<D: DualSink> SolvedRows for SecondOf<'_, D> {
+    #[inline(always)]
+    fn pair(&mut self, i: usize, x: F2) {
+        self.0.pair_b(i, x);
+    }
+    fn row(&mut self, i: usize, _: f64) {
+        unreachable!("row {i} alone in a paired sweep")
     }
 }
 

@@ -817,7 +817,7 @@ impl<'a> Simulation<'a> {
         let (x2t, x2m) = x2tm.split_at_mut(s);
         let mut upd_t = self.nm.provisional_update(x1t, x2t);
         let mut upd_b = self.nm.provisional_update(x1b, x2b);
-        let xm = sp.solve_dual(dual, [rt, rm, rb], &mut upd_t, &mut upd_b);
+        let xm = sp.solve_dual_update(dual, [rt, rm, rb], &mut upd_t, &mut upd_b);
         let mut upd_m = self.nm.provisional_update(x1m, x2m);
         separator_rows(&xm, &mut upd_m);
         upd_t.finite() && upd_b.finite() && upd_m.finite()

@@ -4,8 +4,10 @@
 //! tests use as a check of assembly and integration. Its period error, about
 //! (omega dt)^2/12, sets the time step (docs/convergence.md).
 
-use super::band::SolvedRows;
-use super::pair::F2;
+use super::band::{DualSink, SolvedRows};
+#[cfg(target_arch = "x86_64")]
+use super::pair::quad::F4;
+use super::pair::{Lanes, F2};
 
 #[derive(Clone, Copy, Debug)]
 pub struct Newmark {
@@ -192,6 +194,111 @@ impl ProvisionalUpdate<'_> {
     pub fn finite(&self) -> bool {
         self.check.lo().is_finite() && self.check.hi().is_finite()
     }
+
+    /// Put back the check of an update done elsewhere (`SplitUpdate::finish`).
+    #[cfg(target_arch = "x86_64")]
+    pub(crate) fn set_check(&mut self, check: F2) {
+        self.check = check;
+    }
+}
+
+/// The provisional update of one pair of rows (`F2`) or of two (`F4`): the new
+/// (x1, x2) from the solved displacements `x`, with the new x1 added to `check`.
+#[inline(always)]
+fn update_lanes<L: Lanes>(x: L, [x1, x2]: [L; 2], [c2, c1]: [L; 2], check: &mut L) -> [L; 2] {
+    let n2 = c2.mul(x).sub(x2);
+    let n1 = c1.mul(n2).sub(x1);
+    *check = check.add(n1);
+    [n1, n2]
+}
+
+/// The provisional updates of both parts of a one-thread split solve, for the paired
+/// backward sweeps (`band::Dual::backward`): the top part's rows in order, the bottom
+/// part's `m` rows in reverse order (as `band::ReversedRows` hands them on), and where
+/// both come at once, one AVX register for both pairs. Lane by lane the operations of
+/// `ProvisionalUpdate::pair`. The state is held here, flat, so that the loop keeps it
+/// in registers; `finish` hands the checks back.
+#[cfg(target_arch = "x86_64")]
+pub(crate) struct SplitUpdate<'u> {
+    x1t: &'u mut [[f64; 2]],
+    x2t: &'u mut [[f64; 2]],
+    x1b: &'u mut [[f64; 2]],
+    x2b: &'u mut [[f64; 2]],
+    m: usize,
+    c: [F2; 2],
+    cq: [F4; 2],
+    check_t: F2,
+    check_b: F2,
+    check_q: F4,
+}
+
+#[cfg(target_arch = "x86_64")]
+impl<'u> SplitUpdate<'u> {
+    /// `dual` vouches that the machine has AVX.
+    pub(crate) fn new(
+        _dual: &super::band::Dual,
+        top: &'u mut ProvisionalUpdate<'_>,
+        bottom: &'u mut ProvisionalUpdate<'_>,
+        m: usize,
+    ) -> Self {
+        assert!(m.is_multiple_of(2), "a reversed block of {m} rows");
+        let c = [top.c2, top.c1];
+        // SAFETY: a `Dual` exists only where the machine has AVX.
+        let (cq, check_q) = unsafe { (c.map(|v| F4::pairs(v, v)), F4::zero()) };
+        SplitUpdate {
+            check_t: top.check,
+            check_b: bottom.check,
+            x1t: &mut *top.x1,
+            x2t: &mut *top.x2,
+            x1b: &mut *bottom.x1,
+            x2b: &mut *bottom.x2,
+            m,
+            c,
+            cq,
+            check_q,
+        }
+    }
+
+    /// The checks of both parts, to be put back with `ProvisionalUpdate::set_check`.
+    pub(crate) fn finish(self) -> [F2; 2] {
+        // SAFETY: `check_q` is an `F4`, so the machine has AVX.
+        let (qa, qb) = unsafe { (self.check_q.first(), self.check_q.second()) };
+        [self.check_t.add(qa), self.check_b.add(qb)]
+    }
+
+    #[inline(always)]
+    fn one(x1: &mut [[f64; 2]], x2: &mut [[f64; 2]], k: usize, x: F2, c: [F2; 2], check: &mut F2) {
+        let (a, b) = (&mut x1[k], &mut x2[k]);
+        let [n1, n2] = update_lanes(x, [F2::load(a), F2::load(b)], c, check);
+        n2.store(b);
+        n1.store(a);
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+impl DualSink for SplitUpdate<'_> {
+    #[inline(always)]
+    fn pair_a(&mut self, i: usize, x: F2) {
+        Self::one(self.x1t, self.x2t, i / 2, x, self.c, &mut self.check_t);
+    }
+    #[inline(always)]
+    fn pair_b(&mut self, i: usize, x: F2) {
+        let k = (self.m - 2 - i) / 2;
+        Self::one(self.x1b, self.x2b, k, x.swap(), self.c, &mut self.check_b);
+    }
+    #[inline(always)]
+    fn pairs(&mut self, i: usize, x: F4) {
+        let (ka, kb) = (i / 2, (self.m - 2 - i) / 2);
+        let (x1a, x2a) = (&mut self.x1t[ka], &mut self.x2t[ka]);
+        let (x1b, x2b) = (&mut self.x1b[kb], &mut self.x2b[kb]);
+        // SAFETY: an `F4` exists only where the machine has AVX.
+        unsafe {
+            let old = [F4::load2(x1a, x1b), F4::load2(x2a, x2b)];
+            let [n1, n2] = update_lanes(x.swap_second(), old, self.cq, &mut self.check_q);
+            n2.store2(x2a, x2b);
+            n1.store2(x1a, x1b);
+        }
+    }
 }
 
 impl SolvedRows for ProvisionalUpdate<'_> {
@@ -201,9 +308,7 @@ impl SolvedRows for ProvisionalUpdate<'_> {
         debug_assert!(i.is_multiple_of(2));
         assert!(k < self.x1.len());
         let (x1, x2) = (F2::load(&self.x1[k]), F2::load(&self.x2[k]));
-        let n2 = self.c2.mul(x).sub(x2);
-        let n1 = self.c1.mul(n2).sub(x1);
-        self.check = self.check.add(n1);
+        let [n1, n2] = update_lanes(x, [x1, x2], [self.c2, self.c1], &mut self.check);
         n2.store(&mut self.x2[k]);
         n1.store(&mut self.x1[k]);
     }

@@ -251,6 +251,12 @@ pub mod quad {
         pub fn mul(self, o: F4) -> F4 {
             F4(_mm256_mul_pd(self.0, o.0))
         }
+        /// The second pair's lanes swapped, the first's as they are.
+        #[inline]
+        #[target_feature(enable = "avx")]
+        pub fn swap_second(self) -> F4 {
+            F4(_mm256_permute_pd::<0b0110>(self.0))
+        }
         /// Each pair's lo in both its lanes.
         #[inline]
         #[target_feature(enable = "avx")]

@@ -30,12 +30,15 @@ use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::sync::{Condvar, Mutex};
 use std::time::{Duration, Instant};
 
-use super::band::{BandCholesky, Dual, ReversedRows, RowOrder, SolvedRows, Streamed};
+use super::band::{BandCholesky, Both, Dual, ReversedRows, RowOrder, SolvedRows, Streamed};
 use super::coupled::Superposition;
 use super::coupled::{NodeObserver, NodeView};
 use super::linalg::{FactorError, SymPattern};
 use super::newmark::Newmark;
 use super::newmark::PredictorState;
+use super::newmark::ProvisionalUpdate;
+#[cfg(target_arch = "x86_64")]
+use super::newmark::SplitUpdate;
 use super::pair::{at, F2};
 use crate::track::{TrackModel, DOF_PER_NODE};
 
@@ -309,7 +312,52 @@ impl SplitSolver {
         self.correct_top(rt, &xm);
         self.correct_bottom(rb, &xm);
         let mut sink_b = ReversedRows::new(sink_b, self.m());
-        dual.backward(&self.top, [rt, rb], &self.bot, sink_t, &mut sink_b);
+        dual.backward(
+            &self.top,
+            [rt, rb],
+            &self.bot,
+            &mut Both(sink_t, &mut sink_b),
+        );
+        rb.reverse();
+        xm
+    }
+
+    /// `solve_dual` for a step: the Newmark updates `upd_t` of the top rows and
+    /// `upd_b` of the bottom rows (counted from `s + SEP`) done in the backward sweep
+    /// with both parts' pairs at once (`newmark::SplitUpdate`). The same numbers as
+    /// `solve_dual` with the updates as sinks.
+    pub(crate) fn solve_dual_update(
+        &self,
+        dual: &Dual,
+        [rt, rm, rb]: [&mut [f64]; 3],
+        upd_t: &mut ProvisionalUpdate<'_>,
+        upd_b: &mut ProvisionalUpdate<'_>,
+    ) -> [f64; SEP] {
+        dual.forward(&self.top, rt, &self.bot, rb);
+        let ct = self.top_coupling(rt);
+        let cb = self.bottom_coupling(rb);
+        let xm = self.separator(rm, &ct, &cb);
+        rm.copy_from_slice(&xm);
+        self.correct_top(rt, &xm);
+        self.correct_bottom(rb, &xm);
+        #[cfg(target_arch = "x86_64")]
+        {
+            let mut sinks = SplitUpdate::new(dual, upd_t, upd_b, self.m());
+            dual.backward(&self.top, [rt, rb], &self.bot, &mut sinks);
+            let [ct, cb] = sinks.finish();
+            upd_t.set_check(ct);
+            upd_b.set_check(cb);
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            let mut sink_b = ReversedRows::new(upd_b, self.m());
+            dual.backward(
+                &self.top,
+                [rt, rb],
+                &self.bot,
+                &mut Both(upd_t, &mut sink_b),
+            );
+        }
         rb.reverse();
         xm
     }
