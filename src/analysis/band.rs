@@ -284,11 +284,11 @@ impl BandCholesky {
         self.b == B && self.n > 2 * B
     }
 
-    /// A solve whose right-hand side is produced block by block: `push(k, block)` writes
-    /// rows `k*BLOCK .. (k+1)*BLOCK`, in order, and the forward sweep runs over each block
-    /// as soon as it is written, while its inputs are still in registers and the
-    /// first-level cache (docs/performance.md); `finish` does the rest. The result is the
-    /// same, bit for bit, as writing the whole vector and calling `solve_in_place`.
+    /// A solve whose right-hand side is produced block by block: `push_pairs(k, block)`
+    /// writes rows `k*BLOCK .. (k+1)*BLOCK`, in order, and the forward sweep runs over
+    /// each block as soon as it is written, while its inputs are still in registers and
+    /// the first-level cache (docs/performance.md); `finish` does the rest. The result is
+    /// the same, bit for bit, as writing the whole vector and calling `solve_in_place`.
     pub fn streamed<'r, const BLOCK: usize>(&'r self, r: &'r mut [f64]) -> Streamed<'r, BLOCK> {
         let n = self.n;
         Streamed {
@@ -534,18 +534,8 @@ pub struct Streamed<'r, const BLOCK: usize> {
 const STREAM_ROWS: usize = 64;
 
 impl<'r, const BLOCK: usize> Streamed<'r, BLOCK> {
-    /// Rows `k*BLOCK .. (k+1)*BLOCK` of the right-hand side; blocks come in order.
-    #[inline(always)]
-    pub fn push(&mut self, k: usize, block: &[f64; BLOCK]) {
-        let i0 = k * BLOCK;
-        self.r[i0..i0 + BLOCK].copy_from_slice(block);
-        if self.fixed9 && i0 + BLOCK - self.swept >= STREAM_ROWS {
-            self.sweep_to(i0 + BLOCK);
-        }
-    }
-
-    /// `push` with the block given as its pairs of rows (`P` pairs, `2 P = BLOCK`),
-    /// stored straight from the registers.
+    /// Rows `k*BLOCK .. (k+1)*BLOCK` of the right-hand side, given as their `P` pairs
+    /// (`2 P = BLOCK`) and stored straight from the registers; blocks come in order.
     #[inline(always)]
     pub fn push_pairs<const P: usize>(&mut self, k: usize, block: [F2; P]) {
         debug_assert_eq!(2 * P, BLOCK);

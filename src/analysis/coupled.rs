@@ -652,7 +652,7 @@ impl<'a> Simulation<'a> {
             _ => {
                 tr.split_top_rhs([&ws.x1, &ws.x2], &sp, rt, rm);
                 let lo = (sp.node() + 1) * crate::track::DOF_PER_NODE;
-                tr.split_bottom_rhs([&ws.x1[lo..], &ws.x2[lo..]], &sp, rb);
+                tr.split_bottom_rhs([&ws.x1[lo..], &ws.x2[lo..]], &sp, rb, None);
             }
         }
     }
@@ -782,9 +782,10 @@ impl<'a> Simulation<'a> {
         let (s, n) = (sp.s(), sp.n());
         let (rt, rest) = ws.r[..n].split_at_mut(s);
         let (rm, rb) = rest.split_at_mut(SEP);
-        let mut top = tr.split_top_forward([&ws.x1, &ws.x2], sp, rt, rm);
+        // Only without the paired sweeps, so nothing here is paired either.
+        let mut top = tr.split_top_forward([&ws.x1, &ws.x2], sp, rt, rm, None);
         let lo = (sp.node() + 1) * crate::track::DOF_PER_NODE;
-        let mut bot = tr.split_bottom_forward([&ws.x1[lo..], &ws.x2[lo..]], sp, rb);
+        let mut bot = tr.split_bottom_forward([&ws.x1[lo..], &ws.x2[lo..]], sp, rb, None);
         let ct = sp.top_coupling(top.rows());
         let cb = sp.bottom_coupling(bot.rows());
         let xm = sp.separator(rm, &ct, &cb);
@@ -841,7 +842,9 @@ impl<'a> Simulation<'a> {
             x2: ws.x2.as_mut_ptr(),
             r: ws.r.as_mut_ptr(),
             n,
+            paired: self.paired_sweeps,
         };
+        let dual = sp.dual().filter(|_| self.paired_sweeps);
         ex.post(step, job);
         let s = sp.s();
         let hi = ((sp.node() + 3) * crate::track::DOF_PER_NODE).min(n);
@@ -858,7 +861,7 @@ impl<'a> Simulation<'a> {
                     std::slice::from_raw_parts(job.x2 as *const f64, hi),
                 )
             };
-            tr.split_top_forward([x1, x2], sp, rt, rm)
+            tr.split_top_forward([x1, x2], sp, rt, rm, dual)
         };
         let ct = sp.top_coupling(top.rows());
         let cb = ex.bottom_coupling(step);

@@ -473,6 +473,9 @@ pub(crate) struct Job {
     pub x2: *mut f64,
     pub r: *mut f64,
     pub n: usize,
+    /// The right-hand sides with node pairs side by side where the machine can
+    /// (`Simulation::set_paired_sweeps`).
+    pub paired: bool,
 }
 
 // SAFETY: the pointers are only dereferenced under the phase protocol of `Exchange`,
@@ -495,6 +498,7 @@ impl Exchange {
                 x2: std::ptr::null_mut(),
                 r: std::ptr::null_mut(),
                 n: 0,
+                paired: false,
             }),
             sup_go: AtomicUsize::new(0),
             sup_done: AtomicUsize::new(0),
@@ -717,7 +721,7 @@ pub(crate) fn helper(tr: &TrackModel, sp: &SplitSolver, nm: Newmark, ex: &Exchan
                     std::slice::from_raw_parts(job.x2.add(lo) as *const f64, n - lo),
                 )
             };
-            tr.split_bottom_forward([x1, x2], sp, rb)
+            tr.split_bottom_forward([x1, x2], sp, rb, sp.dual().filter(|_| job.paired))
         };
         let cb = sp.bottom_coupling(bot.rows());
         for (a, x) in ex.cb.iter().zip(&cb) {

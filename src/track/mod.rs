@@ -15,7 +15,7 @@ pub mod fastener;
 pub mod foundation;
 pub mod mat;
 
-use crate::analysis::band::Streamed;
+use crate::analysis::band::{Dual, Streamed};
 use crate::analysis::linalg::{Entry, SymPattern};
 use crate::analysis::split::SplitSolver;
 pub use foundation::Winkler;
@@ -898,7 +898,7 @@ impl TrackModel {
         [x1, x2]: [&[f64]; 2],
         split: &SplitSolver,
         [rt, rm, rb]: [&mut [f64]; 3],
-        _dual: &crate::analysis::band::Dual,
+        _dual: &Dual,
     ) {
         let node = split.node();
         let d = DOF_PER_NODE;
@@ -959,10 +959,11 @@ impl TrackModel {
         split: &'r SplitSolver,
         rt: &'r mut [f64],
         rm: &mut [f64],
+        dual: Option<&Dual>,
     ) -> Streamed<'r, DOF_PER_NODE> {
         let node = split.node();
         let input = GivenInput::new(x1, x2);
-        if let Some(dual) = split.dual() {
+        if let Some(dual) = dual {
             // The part's two halves of nodes side by side, then the whole sweep.
             let d = DOF_PER_NODE;
             let half = node / 2;
@@ -1002,7 +1003,7 @@ impl TrackModel {
     #[inline(always)]
     fn rhs_pair<XA, XB, SA, SB>(
         &self,
-        _dual: &crate::analysis::band::Dual,
+        _dual: &Dual,
         a: (&XA, std::ops::Range<usize>, SA),
         b: (&XB, std::ops::Range<usize>, SB),
     ) where
@@ -1053,12 +1054,13 @@ impl TrackModel {
         [x1, x2]: [&[f64]; 2],
         split: &SplitSolver,
         rb: &mut [f64],
+        dual: Option<&Dual>,
     ) {
         let first = split.node() + 2;
         let d = DOF_PER_NODE;
         let m = rb.len();
         let input = GivenInput::from_node(x1, x2, first - 1);
-        if let Some(dual) = split.dual() {
+        if let Some(dual) = dual {
             // The part's two halves of nodes side by side: the nodes after `mid` fill the
             // first rows of `rb`, those before it the last ones.
             let mid = first + (self.n_nodes - first) / 2;
@@ -1093,8 +1095,9 @@ impl TrackModel {
         x: [&[f64]; 2],
         split: &'r SplitSolver,
         rb: &'r mut [f64],
+        dual: Option<&Dual>,
     ) -> Streamed<'r, DOF_PER_NODE> {
-        self.split_bottom_rhs(x, split, rb);
+        self.split_bottom_rhs(x, split, rb, dual);
         let mut sol = split.bottom_streamed(rb);
         sol.forward_done();
         sol
@@ -1231,10 +1234,12 @@ mod tests {
         let lo = (node + 1) * d;
         let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
         let reversed = |v: &[f64]| v.iter().rev().copied().collect::<Vec<_>>();
-        // Bottom part, reverse row order.
-        let mut rb = vec![0.0; n - s - SEP];
-        tr.split_bottom_rhs([&x1[lo..], &x2[lo..]], &sp, &mut rb);
-        assert_eq!(bits(&rb), bits(&reversed(&y[s + SEP..])), "bottom part");
+        // Bottom part, reverse row order, plain and with its halves side by side.
+        for dual in [None, sp.dual()] {
+            let mut rb = vec![0.0; n - s - SEP];
+            tr.split_bottom_rhs([&x1[lo..], &x2[lo..]], &sp, &mut rb, dual);
+            assert_eq!(bits(&rb), bits(&reversed(&y[s + SEP..])), "bottom part");
+        }
         // Top part and separator, and both parts at once.
         let (mut rt, mut rm) = (vec![0.0; s], vec![0.0; SEP]);
         tr.split_top_rhs([&x1, &x2], &sp, &mut rt, &mut rm);
@@ -1257,11 +1262,18 @@ mod tests {
         }
         // The top part's forward sweep from its own right-hand side, against the sweep
         // of the plain product's rows.
-        let (mut rt, mut rm) = (vec![0.0; s], vec![0.0; SEP]);
-        let top = tr.split_top_forward([&x1, &x2], &sp, &mut rt, &mut rm);
         let mut want = y[..s].to_vec();
         let mut plain = sp.top_streamed(&mut want);
         plain.forward_done();
-        assert_eq!(bits(top.rows()), bits(plain.rows()), "top forward sweep");
+        for dual in [None, sp.dual()] {
+            let (mut rt, mut rm) = (vec![0.0; s], vec![0.0; SEP]);
+            let top = tr.split_top_forward([&x1, &x2], &sp, &mut rt, &mut rm, dual);
+            assert_eq!(bits(top.rows()), bits(plain.rows()), "top forward sweep");
+            assert_eq!(
+                bits(&rm),
+                bits(&y[s..s + SEP]),
+                "separator of the top sweep"
+            );
+        }
     }
 }
