@@ -30,7 +30,9 @@ use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::sync::{Condvar, Mutex};
 use std::time::{Duration, Instant};
 
-use super::band::{BandCholesky, Both, Dual, ReversedRows, RowOrder, SolvedRows, Streamed};
+use super::band::{
+    BandCholesky, Both, Dual, DualSink, ReversedRows, RowOrder, SolvedRows, Streamed,
+};
 use super::coupled::Superposition;
 use super::coupled::{NodeObserver, NodeView};
 use super::linalg::{FactorError, SymPattern};
@@ -300,26 +302,12 @@ impl SplitSolver {
     pub(crate) fn solve_dual<ST: SolvedRows, SB: SolvedRows>(
         &self,
         dual: &Dual,
-        [rt, rm, rb]: [&mut [f64]; 3],
+        r: [&mut [f64]; 3],
         sink_t: &mut ST,
         sink_b: &mut SB,
     ) -> [f64; SEP] {
-        dual.forward(&self.top, rt, &self.bot, rb);
-        let ct = self.top_coupling(rt);
-        let cb = self.bottom_coupling(rb);
-        let xm = self.separator(rm, &ct, &cb);
-        rm.copy_from_slice(&xm);
-        self.correct_top(rt, &xm);
-        self.correct_bottom(rb, &xm);
         let mut sink_b = ReversedRows::new(sink_b, self.m());
-        dual.backward(
-            &self.top,
-            [rt, rb],
-            &self.bot,
-            &mut Both(sink_t, &mut sink_b),
-        );
-        rb.reverse();
-        xm
+        self.solve_dual_with(dual, r, &mut Both(sink_t, &mut sink_b))
     }
 
     /// `solve_dual` for a step: the Newmark updates `upd_t` of the top rows and
@@ -329,9 +317,30 @@ impl SplitSolver {
     pub(crate) fn solve_dual_update(
         &self,
         dual: &Dual,
-        [rt, rm, rb]: [&mut [f64]; 3],
+        r: [&mut [f64]; 3],
         upd_t: &mut ProvisionalUpdate<'_>,
         upd_b: &mut ProvisionalUpdate<'_>,
+    ) -> [f64; SEP] {
+        #[cfg(target_arch = "x86_64")]
+        {
+            let mut sinks = SplitUpdate::new(dual, upd_t, upd_b, self.m());
+            let xm = self.solve_dual_with(dual, r, &mut sinks);
+            let [ct, cb] = sinks.finish();
+            upd_t.set_check(ct);
+            upd_b.set_check(cb);
+            xm
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        self.solve_dual(dual, r, upd_t, upd_b)
+    }
+
+    /// The solve of `solve_dual` with the backward sweep's pairs going to `sinks`
+    /// (the bottom ones under their reversed row, as the sweep makes them).
+    fn solve_dual_with<D: DualSink>(
+        &self,
+        dual: &Dual,
+        [rt, rm, rb]: [&mut [f64]; 3],
+        sinks: &mut D,
     ) -> [f64; SEP] {
         dual.forward(&self.top, rt, &self.bot, rb);
         let ct = self.top_coupling(rt);
@@ -340,24 +349,7 @@ impl SplitSolver {
         rm.copy_from_slice(&xm);
         self.correct_top(rt, &xm);
         self.correct_bottom(rb, &xm);
-        #[cfg(target_arch = "x86_64")]
-        {
-            let mut sinks = SplitUpdate::new(dual, upd_t, upd_b, self.m());
-            dual.backward(&self.top, [rt, rb], &self.bot, &mut sinks);
-            let [ct, cb] = sinks.finish();
-            upd_t.set_check(ct);
-            upd_b.set_check(cb);
-        }
-        #[cfg(not(target_arch = "x86_64"))]
-        {
-            let mut sink_b = ReversedRows::new(upd_b, self.m());
-            dual.backward(
-                &self.top,
-                [rt, rb],
-                &self.bot,
-                &mut Both(upd_t, &mut sink_b),
-            );
-        }
+        dual.backward(&self.top, [rt, rb], &self.bot, sinks);
         rb.reverse();
         xm
     }

@@ -138,6 +138,20 @@ impl<L: Lanes> MassDamping<L> {
         (q, drs)
     }
 
+    /// A node's finished distributed part: `carry` (the element before it) plus the
+    /// first node's part `y.0` of the element after it, whose second node's part `y.1`
+    /// becomes the new carry.
+    #[inline(always)]
+    fn advance(carry: &mut [L; 3], (y0, y1): ([L; 3], [L; 3])) -> [L; 3] {
+        let o = [
+            carry[0].add(y0[0]),
+            carry[1].add(y0[1]),
+            carry[2].add(y0[2]),
+        ];
+        *carry = y1;
+        o
+    }
+
     /// N0 [p; n] for the (w, theta) pairs p and n of an element's two nodes, as the
     /// pairs of its first and last two rows; each row summed in column order.
     #[inline(always)]
@@ -743,13 +757,7 @@ impl TrackModel {
             let drs_e = prev_drs;
             let out = if e < ne {
                 let (next, next_drs) = node(e + 1);
-                let (y0, y1) = element(e, &prev, &next);
-                let o = [
-                    carry[0].add(y0[0]),
-                    carry[1].add(y0[1]),
-                    carry[2].add(y0[2]),
-                ];
-                carry = y1;
+                let o = MassDamping::advance(&mut carry, element(e, &prev, &next));
                 prev = next;
                 prev_drs = next_drs;
                 o
@@ -864,13 +872,7 @@ impl TrackModel {
                 let (ea, eb) = (a0 + k, b0 + k);
                 let drs_e = prev_drs;
                 let (next, next_drs) = node(ea + 1, eb + 1);
-                let (y0, y1) = element(ea, eb, &prev, &next);
-                let o = [
-                    carry[0].add(y0[0]),
-                    carry[1].add(y0[1]),
-                    carry[2].add(y0[2]),
-                ];
-                carry = y1;
+                let o = MassDamping::advance(&mut carry, element(ea, eb, &prev, &next));
                 prev = next;
                 prev_drs = next_drs;
                 let first = o.map(|v| v.first());
