@@ -18,6 +18,8 @@
 use super::linalg::{FactorError, SymPattern};
 #[cfg(target_arch = "x86_64")]
 use super::pair::quad::F4;
+#[cfg(target_arch = "x86_64")]
+use super::pair::Lanes;
 use super::pair::{at, F2};
 
 /// The order in which `BandCholesky::new_block` numbers the rows of its block.

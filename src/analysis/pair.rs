@@ -241,33 +241,11 @@ pub mod quad {
             // SAFETY: `a` and `b` are two writable f64 each; no alignment is required.
             unsafe { _mm256_storeu2_m128d(b.as_mut_ptr(), a.as_mut_ptr(), self.0) }
         }
-        #[inline]
-        #[target_feature(enable = "avx")]
-        pub fn sub(self, o: F4) -> F4 {
-            F4(_mm256_sub_pd(self.0, o.0))
-        }
-        #[inline]
-        #[target_feature(enable = "avx")]
-        pub fn mul(self, o: F4) -> F4 {
-            F4(_mm256_mul_pd(self.0, o.0))
-        }
         /// The second pair's lanes swapped, the first's as they are.
         #[inline]
         #[target_feature(enable = "avx")]
         pub fn swap_second(self) -> F4 {
             F4(_mm256_permute_pd::<0b0110>(self.0))
-        }
-        /// Each pair's lo in both its lanes.
-        #[inline]
-        #[target_feature(enable = "avx")]
-        pub fn dup_lo(self) -> F4 {
-            F4(_mm256_unpacklo_pd(self.0, self.0))
-        }
-        /// Each pair's hi in both its lanes.
-        #[inline]
-        #[target_feature(enable = "avx")]
-        pub fn dup_hi(self) -> F4 {
-            F4(_mm256_unpackhi_pd(self.0, self.0))
         }
         /// The first pair.
         #[inline]
@@ -283,8 +261,8 @@ pub mod quad {
         }
     }
 
-    // Trait methods cannot carry `target_feature`; these call the AVX intrinsics
-    // directly and are inlined into the AVX functions that use them.
+    // The arithmetic. Trait methods cannot carry `target_feature`; these call the AVX
+    // intrinsics directly and are inlined into the AVX functions that use them.
     // SAFETY (every block below): an `F4` only comes from the constructors above, which
     // are AVX functions, so wherever one exists the machine has AVX.
     impl super::Lanes for F4 {
