@@ -866,10 +866,52 @@ impl Dual {
         let np = self.np;
         let z = F4::zero();
         let [mut d1, mut d2, mut d3, mut d4, mut d5, mut d6, mut d7, mut d8, mut d9] = [z; 9];
-        let blocks = self.lp[..np * 2 * FWD_BLOCK].chunks_exact(2 * FWD_BLOCK);
-        let zs = ra[..2 * np]
+        // Nine blocks at a time with the window's names rotated instead of its values:
+        // after nine the names are back in place, so no register is copied.
+        let n9 = np / 9 * 9;
+        {
+            let blocks = self.lp[..n9 * 2 * FWD_BLOCK].chunks_exact(9 * 2 * FWD_BLOCK);
+            let zs = ra[..2 * n9]
+                .chunks_exact_mut(18)
+                .zip(rb[..2 * n9].chunks_exact_mut(18));
+            for (c9, (za9, zb9)) in blocks.zip(zs) {
+                let mut q = 0;
+                macro_rules! block {
+                    ([$d1:ident, $d2:ident, $d3:ident, $d4:ident, $d5:ident, $d6:ident, $d7:ident, $d8:ident, $d9:ident]) => {{
+                        let c: &[f64; 2 * FWD_BLOCK] = c9
+                            [q * 2 * FWD_BLOCK..(q + 1) * 2 * FWD_BLOCK]
+                            .try_into()
+                            .unwrap();
+                        let za: &mut [f64; 2] = (&mut za9[2 * q..2 * q + 2]).try_into().unwrap();
+                        let zb: &mut [f64; 2] = (&mut zb9[2 * q..2 * q + 2]).try_into().unwrap();
+                        let rr = F4::load2(za, zb);
+                        let acc = rr.sub(F4::at(c, 36).mul(rr.dup_lo()));
+                        let acc =
+                            dual_window(acc, c, &[$d1, $d2, $d3, $d4, $d5, $d6, $d7, $d8, $d9]);
+                        acc.store2(za, zb);
+                        // The next window is (hi, lo, d1, .., d7): the two oldest names
+                        // take the new pair.
+                        $d8 = acc.dup_hi();
+                        $d9 = acc.dup_lo();
+                        q += 1;
+                    }};
+                }
+                block!([d1, d2, d3, d4, d5, d6, d7, d8, d9]);
+                block!([d8, d9, d1, d2, d3, d4, d5, d6, d7]);
+                block!([d6, d7, d8, d9, d1, d2, d3, d4, d5]);
+                block!([d4, d5, d6, d7, d8, d9, d1, d2, d3]);
+                block!([d2, d3, d4, d5, d6, d7, d8, d9, d1]);
+                block!([d9, d1, d2, d3, d4, d5, d6, d7, d8]);
+                block!([d7, d8, d9, d1, d2, d3, d4, d5, d6]);
+                block!([d5, d6, d7, d8, d9, d1, d2, d3, d4]);
+                block!([d3, d4, d5, d6, d7, d8, d9, d1, d2]);
+                debug_assert_eq!(q, 9);
+            }
+        }
+        let blocks = self.lp[n9 * 2 * FWD_BLOCK..np * 2 * FWD_BLOCK].chunks_exact(2 * FWD_BLOCK);
+        let zs = ra[2 * n9..2 * np]
             .chunks_exact_mut(2)
-            .zip(rb[..2 * np].chunks_exact_mut(2));
+            .zip(rb[2 * n9..2 * np].chunks_exact_mut(2));
         for (c, (za, zb)) in blocks.zip(zs) {
             let c: &[f64; 2 * FWD_BLOCK] = c.try_into().unwrap();
             let (za, zb): (&mut [f64; 2], &mut [f64; 2]) =
@@ -912,12 +954,15 @@ impl Dual {
         b.backward_pair_range(rb, np, b.n / 2, &mut wb, &mut SecondOf(&mut *sinks));
         let [mut d1, mut d2, mut d3, mut d4, mut d5, mut d6, mut d7, mut d8, mut d9]: [F4; 9] =
             std::array::from_fn(|m| F4::pairs(F2::splat(wa[m]), F2::splat(wb[m])));
-        let blocks = self.up[..np * 2 * BWD_BLOCK]
+        // The blocks above the last multiple of nine one by one, then nine at a time
+        // with the window's names rotated instead of its values (as in `forward_avx`).
+        let n9 = np / 9 * 9;
+        let blocks = self.up[n9 * 2 * BWD_BLOCK..np * 2 * BWD_BLOCK]
             .chunks_exact(2 * BWD_BLOCK)
             .rev();
-        let xs = ra[..2 * np]
+        let xs = ra[2 * n9..2 * np]
             .chunks_exact_mut(2)
-            .zip(rb[..2 * np].chunks_exact_mut(2))
+            .zip(rb[2 * n9..2 * np].chunks_exact_mut(2))
             .rev();
         for (k, (c, (xa, xb))) in blocks.zip(xs).enumerate() {
             let c: &[f64; 2 * BWD_BLOCK] = c.try_into().unwrap();
@@ -931,6 +976,45 @@ impl Dual {
             sinks.pairs(i, acc);
             (d9, d8, d7, d6, d5, d4, d3) = (d7, d6, d5, d4, d3, d2, d1);
             (d1, d2) = (acc.dup_lo(), acc.dup_hi());
+        }
+        let blocks = self.up[..n9 * 2 * BWD_BLOCK]
+            .chunks_exact(9 * 2 * BWD_BLOCK)
+            .rev();
+        let xs = ra[..2 * n9]
+            .chunks_exact_mut(18)
+            .zip(rb[..2 * n9].chunks_exact_mut(18))
+            .rev();
+        for (j, (c9, (xa9, xb9))) in blocks.zip(xs).enumerate() {
+            let top = n9 - 9 * j;
+            let mut q = 9;
+            macro_rules! block {
+                ([$d1:ident, $d2:ident, $d3:ident, $d4:ident, $d5:ident, $d6:ident, $d7:ident, $d8:ident, $d9:ident]) => {{
+                    q -= 1;
+                    let c: &[f64; 2 * BWD_BLOCK] = c9[q * 2 * BWD_BLOCK..(q + 1) * 2 * BWD_BLOCK]
+                        .try_into()
+                        .unwrap();
+                    let xa: &mut [f64; 2] = (&mut xa9[2 * q..2 * q + 2]).try_into().unwrap();
+                    let xb: &mut [f64; 2] = (&mut xb9[2 * q..2 * q + 2]).try_into().unwrap();
+                    let sc = F4::load2(xa, xb).mul(F4::at(c, 36));
+                    let acc = sc.sub(F4::at(c, 40).mul(sc.dup_hi()));
+                    let acc = dual_window(acc, c, &[$d1, $d2, $d3, $d4, $d5, $d6, $d7, $d8, $d9]);
+                    acc.store2(xa, xb);
+                    sinks.pairs(2 * (top - 9 + q), acc);
+                    // The next window is (lo, hi, d1, .., d7).
+                    $d8 = acc.dup_lo();
+                    $d9 = acc.dup_hi();
+                }};
+            }
+            block!([d1, d2, d3, d4, d5, d6, d7, d8, d9]);
+            block!([d8, d9, d1, d2, d3, d4, d5, d6, d7]);
+            block!([d6, d7, d8, d9, d1, d2, d3, d4, d5]);
+            block!([d4, d5, d6, d7, d8, d9, d1, d2, d3]);
+            block!([d2, d3, d4, d5, d6, d7, d8, d9, d1]);
+            block!([d9, d1, d2, d3, d4, d5, d6, d7, d8]);
+            block!([d7, d8, d9, d1, d2, d3, d4, d5, d6]);
+            block!([d5, d6, d7, d8, d9, d1, d2, d3, d4]);
+            block!([d3, d4, d5, d6, d7, d8, d9, d1, d2]);
+            debug_assert_eq!(q, 0);
         }
     }
 }
