@@ -866,60 +866,29 @@ impl Dual {
         let np = self.np;
         let z = F4::zero();
         let [mut d1, mut d2, mut d3, mut d4, mut d5, mut d6, mut d7, mut d8, mut d9] = [z; 9];
-        // Nine blocks at a time with the window's names rotated instead of its values:
-        // after nine the names are back in place, so no register is copied.
+        // Nine blocks at a time with the window's names rotated (`nine_blocks`), then the
+        // rest one by one with its values moved.
         let n9 = np / 9 * 9;
-        {
-            let blocks = self.lp[..n9 * 2 * FWD_BLOCK].chunks_exact(9 * 2 * FWD_BLOCK);
-            let zs = ra[..2 * n9]
-                .chunks_exact_mut(18)
-                .zip(rb[..2 * n9].chunks_exact_mut(18));
-            for (c9, (za9, zb9)) in blocks.zip(zs) {
-                let mut q = 0;
-                macro_rules! block {
-                    ([$d1:ident, $d2:ident, $d3:ident, $d4:ident, $d5:ident, $d6:ident, $d7:ident, $d8:ident, $d9:ident]) => {{
-                        let c: &[f64; 2 * FWD_BLOCK] = c9
-                            [q * 2 * FWD_BLOCK..(q + 1) * 2 * FWD_BLOCK]
-                            .try_into()
-                            .unwrap();
-                        let za: &mut [f64; 2] = (&mut za9[2 * q..2 * q + 2]).try_into().unwrap();
-                        let zb: &mut [f64; 2] = (&mut zb9[2 * q..2 * q + 2]).try_into().unwrap();
-                        let rr = F4::load2(za, zb);
-                        let acc = rr.sub(F4::at(c, 36).mul(rr.dup_lo()));
-                        let acc =
-                            dual_window(acc, c, &[$d1, $d2, $d3, $d4, $d5, $d6, $d7, $d8, $d9]);
-                        acc.store2(za, zb);
-                        // The next window is (hi, lo, d1, .., d7): the two oldest names
-                        // take the new pair.
-                        $d8 = acc.dup_hi();
-                        $d9 = acc.dup_lo();
-                        q += 1;
-                    }};
-                }
-                block!([d1, d2, d3, d4, d5, d6, d7, d8, d9]);
-                block!([d8, d9, d1, d2, d3, d4, d5, d6, d7]);
-                block!([d6, d7, d8, d9, d1, d2, d3, d4, d5]);
-                block!([d4, d5, d6, d7, d8, d9, d1, d2, d3]);
-                block!([d2, d3, d4, d5, d6, d7, d8, d9, d1]);
-                block!([d9, d1, d2, d3, d4, d5, d6, d7, d8]);
-                block!([d7, d8, d9, d1, d2, d3, d4, d5, d6]);
-                block!([d5, d6, d7, d8, d9, d1, d2, d3, d4]);
-                block!([d3, d4, d5, d6, d7, d8, d9, d1, d2]);
-                debug_assert_eq!(q, 9);
+        let blocks = self.lp[..n9 * 2 * FWD_BLOCK].chunks_exact(9 * 2 * FWD_BLOCK);
+        let zs = ra[..2 * n9]
+            .chunks_exact_mut(18)
+            .zip(rb[..2 * n9].chunks_exact_mut(18));
+        for (c9, (za9, zb9)) in blocks.zip(zs) {
+            let mut q = 0;
+            macro_rules! block {
+                ([$d1:ident, $d2:ident, $d3:ident, $d4:ident, $d5:ident, $d6:ident, $d7:ident, $d8:ident, $d9:ident]) => {{
+                    q += 1;
+                    let d = [$d1, $d2, $d3, $d4, $d5, $d6, $d7, $d8, $d9];
+                    let acc = forward_block(c9, q - 1, [&mut *za9, &mut *zb9], &d);
+                    // The next window is (hi, lo, d1, .., d7).
+                    ($d8, $d9) = (acc.dup_hi(), acc.dup_lo());
+                }};
             }
+            nine_blocks!(block, d1, d2, d3, d4, d5, d6, d7, d8, d9);
         }
-        let blocks = self.lp[n9 * 2 * FWD_BLOCK..np * 2 * FWD_BLOCK].chunks_exact(2 * FWD_BLOCK);
-        let zs = ra[2 * n9..2 * np]
-            .chunks_exact_mut(2)
-            .zip(rb[2 * n9..2 * np].chunks_exact_mut(2));
-        for (c, (za, zb)) in blocks.zip(zs) {
-            let c: &[f64; 2 * FWD_BLOCK] = c.try_into().unwrap();
-            let (za, zb): (&mut [f64; 2], &mut [f64; 2]) =
-                (za.try_into().unwrap(), zb.try_into().unwrap());
-            let rr = F4::load2(za, zb);
-            let acc = rr.sub(F4::at(c, 36).mul(rr.dup_lo()));
-            let acc = dual_window(acc, c, &[d1, d2, d3, d4, d5, d6, d7, d8, d9]);
-            acc.store2(za, zb);
+        for q in n9..np {
+            let d = [d1, d2, d3, d4, d5, d6, d7, d8, d9];
+            let acc = forward_block(&self.lp, q, [&mut *ra, &mut *rb], &d);
             (d9, d8, d7, d6, d5, d4, d3) = (d7, d6, d5, d4, d3, d2, d1);
             (d2, d1) = (acc.dup_lo(), acc.dup_hi());
         }
@@ -955,25 +924,12 @@ impl Dual {
         let [mut d1, mut d2, mut d3, mut d4, mut d5, mut d6, mut d7, mut d8, mut d9]: [F4; 9] =
             std::array::from_fn(|m| F4::pairs(F2::splat(wa[m]), F2::splat(wb[m])));
         // The blocks above the last multiple of nine one by one, then nine at a time
-        // with the window's names rotated instead of its values (as in `forward_avx`).
+        // with the window's names rotated (`nine_blocks`).
         let n9 = np / 9 * 9;
-        let blocks = self.up[n9 * 2 * BWD_BLOCK..np * 2 * BWD_BLOCK]
-            .chunks_exact(2 * BWD_BLOCK)
-            .rev();
-        let xs = ra[2 * n9..2 * np]
-            .chunks_exact_mut(2)
-            .zip(rb[2 * n9..2 * np].chunks_exact_mut(2))
-            .rev();
-        for (k, (c, (xa, xb))) in blocks.zip(xs).enumerate() {
-            let c: &[f64; 2 * BWD_BLOCK] = c.try_into().unwrap();
-            let (xa, xb): (&mut [f64; 2], &mut [f64; 2]) =
-                (xa.try_into().unwrap(), xb.try_into().unwrap());
-            let i = 2 * (np - 1 - k);
-            let sc = F4::load2(xa, xb).mul(F4::at(c, 36));
-            let acc = sc.sub(F4::at(c, 40).mul(sc.dup_hi()));
-            let acc = dual_window(acc, c, &[d1, d2, d3, d4, d5, d6, d7, d8, d9]);
-            acc.store2(xa, xb);
-            sinks.pairs(i, acc);
+        for q in (n9..np).rev() {
+            let d = [d1, d2, d3, d4, d5, d6, d7, d8, d9];
+            let acc = backward_block(&self.up, q, [&mut *ra, &mut *rb], &d);
+            sinks.pairs(2 * q, acc);
             (d9, d8, d7, d6, d5, d4, d3) = (d7, d6, d5, d4, d3, d2, d1);
             (d1, d2) = (acc.dup_lo(), acc.dup_hi());
         }
@@ -985,38 +941,75 @@ impl Dual {
             .zip(rb[..2 * n9].chunks_exact_mut(18))
             .rev();
         for (j, (c9, (xa9, xb9))) in blocks.zip(xs).enumerate() {
-            let top = n9 - 9 * j;
+            let first = n9 - 9 * (j + 1);
             let mut q = 9;
             macro_rules! block {
                 ([$d1:ident, $d2:ident, $d3:ident, $d4:ident, $d5:ident, $d6:ident, $d7:ident, $d8:ident, $d9:ident]) => {{
                     q -= 1;
-                    let c: &[f64; 2 * BWD_BLOCK] = c9[q * 2 * BWD_BLOCK..(q + 1) * 2 * BWD_BLOCK]
-                        .try_into()
-                        .unwrap();
-                    let xa: &mut [f64; 2] = (&mut xa9[2 * q..2 * q + 2]).try_into().unwrap();
-                    let xb: &mut [f64; 2] = (&mut xb9[2 * q..2 * q + 2]).try_into().unwrap();
-                    let sc = F4::load2(xa, xb).mul(F4::at(c, 36));
-                    let acc = sc.sub(F4::at(c, 40).mul(sc.dup_hi()));
-                    let acc = dual_window(acc, c, &[$d1, $d2, $d3, $d4, $d5, $d6, $d7, $d8, $d9]);
-                    acc.store2(xa, xb);
-                    sinks.pairs(2 * (top - 9 + q), acc);
+                    let d = [$d1, $d2, $d3, $d4, $d5, $d6, $d7, $d8, $d9];
+                    let acc = backward_block(c9, q, [&mut *xa9, &mut *xb9], &d);
+                    sinks.pairs(2 * (first + q), acc);
                     // The next window is (lo, hi, d1, .., d7).
-                    $d8 = acc.dup_lo();
-                    $d9 = acc.dup_hi();
+                    ($d8, $d9) = (acc.dup_lo(), acc.dup_hi());
                 }};
             }
-            block!([d1, d2, d3, d4, d5, d6, d7, d8, d9]);
-            block!([d8, d9, d1, d2, d3, d4, d5, d6, d7]);
-            block!([d6, d7, d8, d9, d1, d2, d3, d4, d5]);
-            block!([d4, d5, d6, d7, d8, d9, d1, d2, d3]);
-            block!([d2, d3, d4, d5, d6, d7, d8, d9, d1]);
-            block!([d9, d1, d2, d3, d4, d5, d6, d7, d8]);
-            block!([d7, d8, d9, d1, d2, d3, d4, d5, d6]);
-            block!([d5, d6, d7, d8, d9, d1, d2, d3, d4]);
-            block!([d3, d4, d5, d6, d7, d8, d9, d1, d2]);
-            debug_assert_eq!(q, 0);
+            nine_blocks!(block, d1, d2, d3, d4, d5, d6, d7, d8, d9);
         }
     }
+}
+
+/// Nine blocks of a paired sweep written out, `$block` called with the window's nine
+/// names shifted by two each time. A block puts the new pair in the two names that
+/// came last (the two oldest unknowns); after nine blocks every name is back in its
+/// place, so the window moves through the loop without a register copy.
+#[cfg(target_arch = "x86_64")]
+macro_rules! nine_blocks {
+    ($block:ident, $d1:ident, $d2:ident, $d3:ident, $d4:ident, $d5:ident, $d6:ident, $d7:ident, $d8:ident, $d9:ident) => {
+        $block!([$d1, $d2, $d3, $d4, $d5, $d6, $d7, $d8, $d9]);
+        $block!([$d8, $d9, $d1, $d2, $d3, $d4, $d5, $d6, $d7]);
+        $block!([$d6, $d7, $d8, $d9, $d1, $d2, $d3, $d4, $d5]);
+        $block!([$d4, $d5, $d6, $d7, $d8, $d9, $d1, $d2, $d3]);
+        $block!([$d2, $d3, $d4, $d5, $d6, $d7, $d8, $d9, $d1]);
+        $block!([$d9, $d1, $d2, $d3, $d4, $d5, $d6, $d7, $d8]);
+        $block!([$d7, $d8, $d9, $d1, $d2, $d3, $d4, $d5, $d6]);
+        $block!([$d5, $d6, $d7, $d8, $d9, $d1, $d2, $d3, $d4]);
+        $block!([$d3, $d4, $d5, $d6, $d7, $d8, $d9, $d1, $d2]);
+    };
+}
+#[cfg(target_arch = "x86_64")]
+use nine_blocks;
+
+/// Block `q` of the paired forward sweep (`forward_pairs` lane by lane): its
+/// interleaved coefficients in `c`, the right-hand sides in `za` and `zb` (rows 2q,
+/// 2q + 1 of each), the window `d`. Returns the new pair of both, stored in place.
+#[cfg(target_arch = "x86_64")]
+#[inline]
+#[target_feature(enable = "avx")]
+fn forward_block(c: &[f64], q: usize, [za, zb]: [&mut [f64]; 2], d: &[F4; 9]) -> F4 {
+    let c = &c[q * 2 * FWD_BLOCK..(q + 1) * 2 * FWD_BLOCK];
+    let za: &mut [f64; 2] = (&mut za[2 * q..2 * q + 2]).try_into().unwrap();
+    let zb: &mut [f64; 2] = (&mut zb[2 * q..2 * q + 2]).try_into().unwrap();
+    let rr = F4::load2(za, zb);
+    let acc = rr.sub(F4::at(c, 36).mul(rr.dup_lo()));
+    let acc = dual_window(acc, c, d);
+    acc.store2(za, zb);
+    acc
+}
+
+/// Block `q` of the paired backward sweep (`backward_pairs` lane by lane), as
+/// `forward_block`.
+#[cfg(target_arch = "x86_64")]
+#[inline]
+#[target_feature(enable = "avx")]
+fn backward_block(c: &[f64], q: usize, [xa, xb]: [&mut [f64]; 2], d: &[F4; 9]) -> F4 {
+    let c = &c[q * 2 * BWD_BLOCK..(q + 1) * 2 * BWD_BLOCK];
+    let xa: &mut [f64; 2] = (&mut xa[2 * q..2 * q + 2]).try_into().unwrap();
+    let xb: &mut [f64; 2] = (&mut xb[2 * q..2 * q + 2]).try_into().unwrap();
+    let sc = F4::load2(xa, xb).mul(F4::at(c, 36));
+    let acc = sc.sub(F4::at(c, 40).mul(sc.dup_hi()));
+    let acc = dual_window(acc, c, d);
+    acc.store2(xa, xb);
+    acc
 }
 
 /// Receives the unknowns of `Dual::backward` as they become final: of each factor
