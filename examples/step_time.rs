@@ -18,14 +18,14 @@ fn min_time(mut f: impl FnMut()) -> f64 {
 
 fn main() {
     trackdyn::run::with_reference_simulation(|sim| {
-        // The paired and the row-by-row sweeps, interleaved batch by batch.
+        // The node-by-node and the row-by-row sweeps, interleaved batch by batch.
         let (mut bp, mut br) = (f64::INFINITY, f64::INFINITY);
         for _ in 0..20 {
             bp = bp.min(min_time(|| sim.bench_back_substitution()));
             br = br.min(min_time(|| sim.bench_back_substitution_rowwise()));
         }
         println!(
-            "back-substitution: paired sweeps {:.1} us, row by row {:.1} us",
+            "back-substitution: node by node {:.1} us, row by row {:.1} us",
             bp * 1e6,
             br * 1e6
         );

@@ -516,9 +516,10 @@ fn matrices_symmetric_and_operators_agree() {
                 r2[i]
             );
         }
-        // The 2x2-block sweeps and the row-by-row ones: the same solve to rounding (1e-14
-        // of the largest entry; the blocks eliminate each row's partner first, which
-        // reorders a few products per row, and the effective matrix is well conditioned).
+        // The node-by-node sweeps and the row-by-row ones: the same solve to rounding
+        // (1e-14 of the largest entry; the node blocks apply each diagonal block's
+        // inverse as one product, which reorders the products of a node's rows, and the
+        // effective matrix is well conditioned).
         let mut r3 = x1.clone();
         band.solve_rowwise(&mut r3);
         let worst = r1

@@ -3,24 +3,21 @@
 //! The track's DOFs are numbered node by node, so its effective matrix is banded with a
 //! small half-bandwidth (9 for the three-beam track). The matrix is factored once as a
 //! dense band, A = L L^T, and stored in the unit form A = L1 D L1^T (L1 = L diag(L)^-1,
-//! D = diag(L)^2). The unit form matters for speed, not accuracy: a triangular sweep is
-//! bound by the chain from one solved unknown to the next, and with a unit diagonal that
-//! chain is one multiply and one subtract instead of three operations
-//! (docs/performance.md). For half-bandwidth 9 the sweeps go two rows at a time in 2x2
-//! blocks, each row's partner eliminated beforehand (`pair_blocks`), so that the chain
-//! runs from one pair of unknowns to the next instead of through every row: half the
-//! time of the row-by-row sweeps. Two factors' sweeps, which do not depend on each
-//! other, can run side by side in one AVX register where the machine has AVX (`Dual`,
-//! for the two parts of the split solve on one thread): the chain of one, the results
-//! of both, bit for bit. The factor is checked against faer's sparse Cholesky in the
-//! tests.
+//! D = diag(L)^2). A triangular sweep is bound by the chain from one solved unknown to
+//! the next (docs/performance.md). For the three-beam track the sweeps go a node at a
+//! time (`node_blocks`): the band of a row reaches back only into the node before it, so
+//! L1 is block bidiagonal in 6x6 blocks, and with each diagonal block's inverse
+//! applied beforehand the chain from one node's six unknowns to the next is one 6x6
+//! product (a multiply and three adds deep), against nine multiply-subtract pairs in a
+//! row before. Two factors' sweeps, which do not depend on each other, can run side by
+//! side in one AVX register where the machine has AVX (`Dual`, for the two parts of the
+//! split solve on one thread): the results of both, bit for bit those of each alone.
+//! The factor is checked against faer's sparse Cholesky in the tests.
 
 use super::linalg::{FactorError, SymPattern};
 #[cfg(target_arch = "x86_64")]
 use super::pair::quad::F4;
-#[cfg(target_arch = "x86_64")]
-use super::pair::Lanes;
-use super::pair::{at, F2};
+use super::pair::{Lanes, F2};
 
 /// The order in which `BandCholesky::new_block` numbers the rows of its block.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -40,10 +37,9 @@ pub struct BandCholesky {
     u: Vec<f64>,
     /// 1 / D_i.
     inv_d: Vec<f64>,
-    /// For half-bandwidth 9: the factor in 2x2 blocks for the paired forward and
-    /// backward sweeps (`pair_blocks`).
-    lp: Vec<f64>,
-    up: Vec<f64>,
+    /// For the three-beam track (half-bandwidth 9, rows in nodes of six): the factor
+    /// in node blocks for the node-by-node sweeps (`node_blocks`); empty otherwise.
+    nodes: NodeBlocks,
 }
 
 impl BandCholesky {
@@ -156,10 +152,10 @@ impl BandCholesky {
                 }
             }
         }
-        let (lp, up) = if b == 9 {
-            pair_blocks(n, &l, &inv_d)
+        let nodes = if b == 9 {
+            node_blocks(n, b, &l, &inv_d).unwrap_or_default()
         } else {
-            (Vec::new(), Vec::new())
+            NodeBlocks::default()
         };
         BandCholesky {
             n,
@@ -167,8 +163,7 @@ impl BandCholesky {
             l,
             u,
             inv_d,
-            lp,
-            up,
+            nodes,
         }
     }
 
@@ -295,6 +290,7 @@ impl BandCholesky {
         let n = self.n;
         Streamed {
             f: self,
+            nodes: self.nodes() && BLOCK.is_multiple_of(NODE),
             fixed9: self.fixed_width_applies::<9>(),
             r: &mut r[..n],
             st: ForwardState::default(),
@@ -309,116 +305,87 @@ impl BandCholesky {
         }
         let n = self.n;
         let mut st = ForwardState::default();
-        if B == 9 {
-            self.forward_pairs(&mut r[..n], 0, n, &mut st);
-            self.backward_pairs(&mut r[..n], &mut ());
+        if self.nodes() {
+            self.forward_nodes(&mut r[..n], 0, n, &mut st);
+            self.backward_nodes(&mut r[..n], &mut ());
         } else {
             self.forward_rows::<B>(&mut r[..n], 0, n, &mut st);
             self.backward_fixed::<B>(&mut r[..n]);
         }
     }
 
-    /// The forward sweep for half-bandwidth 9 in 2x2 blocks: rows i (even) and i+1 are
-    /// solved together as one packed pair, row i+1 with z_i eliminated beforehand
-    /// (`pair_blocks`), so both depend only on the nine unknowns before i. The nine are
-    /// kept in registers, each duplicated in both lanes, and the pair is
-    /// (z_i, z_i+1) = R - C9 z_i-9 - .. - C1 z_i-1, oldest first. The chain from one
-    /// pair to the next is then one multiply and two subtracts (13 cycles for two rows,
-    /// against 26 when row i+1 waited for z_i); the rest runs beside it. The lanes repeat
-    /// the scalar operations in a fixed order, so the numbers do not depend on the
-    /// machine. `i0` must be even; an odd `i1` must be the last row.
+    /// Whether the node-by-node sweeps apply (`node_blocks`).
+    #[inline]
+    fn nodes(&self) -> bool {
+        !self.nodes.is_empty()
+    }
+
+    /// The forward sweep node by node over rows `i0..i1` (both multiples of six), the
+    /// nodes before `i0` already solved (`st` carried from them): for node k,
+    /// z_k = P_k r_k - G_k z_k-1 (`node_forward`). Only the product with G_k waits on
+    /// the node before; P_k r_k runs beside the chain. The lanes repeat the scalar
+    /// operations in a fixed order, so the numbers do not depend on the machine.
     #[inline(always)]
-    fn forward_pairs(&self, r: &mut [f64], i0: usize, i1: usize, st: &mut ForwardState) {
-        debug_assert!(i0.is_multiple_of(2));
-        debug_assert!(i1.is_multiple_of(2) || i1 == self.n);
+    fn forward_nodes(&self, r: &mut [f64], i0: usize, i1: usize, st: &mut ForwardState) {
+        debug_assert!(i0.is_multiple_of(NODE) && i1.is_multiple_of(NODE));
         if i0 >= i1 {
             return;
         }
-        // dm = (z_i-m, z_i-m), in registers (written out: an array would live on the
-        // stack).
-        let [mut d1, mut d2, mut d3, mut d4, mut d5, mut d6, mut d7, mut d8, mut d9] =
-            st.win.map(F2::splat);
-        let end = i0 + ((i1 - i0) & !1);
-        let blocks = self.lp[i0 * 10..end * 10].chunks_exact(FWD_BLOCK);
-        for (c, zz) in blocks.zip(r[i0..end].chunks_exact_mut(2)) {
-            let c: &[f64; FWD_BLOCK] = c.try_into().unwrap();
-            let zz: &mut [f64; 2] = zz.try_into().unwrap();
-            let rr = F2::load(zz);
-            let acc = rr.sub(at(c, 18).mul(rr.dup_lo()));
-            let acc = block_window(acc, c, &[d1, d2, d3, d4, d5, d6, d7, d8, d9]);
-            acc.store(zz);
-            (d9, d8, d7, d6, d5, d4, d3) = (d7, d6, d5, d4, d3, d2, d1);
-            (d2, d1) = (acc.dup_lo(), acc.dup_hi());
-        }
-        let mut d = [d1, d2, d3, d4, d5, d6, d7, d8, d9];
-        if end < i1 {
-            // The last row alone: lane 0 of a block.
-            let c = &self.lp[end * 10..end * 10 + 18];
-            let mut z = r[end];
-            for m in (1..=9).rev() {
-                z -= c[2 * (9 - m)] * d[m - 1].lo();
+        // The previous node's unknowns, each in both lanes.
+        let mut prev = st.node.map(F2::splat);
+        for (k, rows) in (i0 / NODE..).zip(r[i0..i1].chunks_exact_mut(NODE)) {
+            let c = self.nodes.fwd(k);
+            let (p, _) = rows.as_chunks_mut::<2>();
+            let z = node_forward(
+                c,
+                [F2::load(&p[0]), F2::load(&p[1]), F2::load(&p[2])],
+                &prev,
+            );
+            for (x, s) in z.into_iter().zip(p) {
+                x.store(s);
             }
-            r[end] = z;
-            d = [F2::splat(z), d[0], d[1], d[2], d[3], d[4], d[5], d[6], d[7]];
+            prev = spread(z);
         }
-        st.win = d.map(|x| x.lo());
+        st.node = prev.map(|x| x.lo());
     }
 
-    /// The backward sweep for half-bandwidth 9 in 2x2 blocks (see `forward_pairs`):
-    /// rows i+1 and i (i even) together, row i with x_i+1 eliminated beforehand, from
-    /// the last row to the first; each pair goes to `sink` as it is final.
+    /// The backward sweep node by node, from the last node to the first: for node k,
+    /// x_k = E_k z_k - H_k x_k+1 (`node_backward`); each pair of unknowns goes to
+    /// `sink` as it is final, in decreasing row order.
     #[inline(always)]
-    fn backward_pairs<S: SolvedRows>(&self, r: &mut [f64], sink: &mut S) {
-        let n = self.n;
-        let r = &mut r[..n];
-        let mut win = [0.0; 9];
-        let mut top = n;
-        if !n.is_multiple_of(2) {
-            let i = n - 1;
-            let x = r[i] * self.inv_d[i];
-            r[i] = x;
-            sink.row(i, x);
-            win[0] = x;
-            top = i;
-        }
-        self.backward_pair_range(r, 0, top / 2, &mut win, sink);
+    fn backward_nodes<S: SolvedRows>(&self, r: &mut [f64], sink: &mut S) {
+        let mut next = [0.0; NODE];
+        self.backward_node_range(r, 0, self.n / NODE, &mut next, sink);
     }
 
-    /// The backward sweep over the pairs `p1 - 1` down to `p0` (pair p: rows 2p and
-    /// 2p + 1), `win` the nine unknowns after them (x_2p1, x_2p1+1, ..), carried in and
-    /// out.
+    /// The backward sweep over the nodes `k1 - 1` down to `k0`, `next` the unknowns of
+    /// node `k1` (zero past the last), carried in and out.
     #[inline(always)]
-    fn backward_pair_range<S: SolvedRows>(
+    fn backward_node_range<S: SolvedRows>(
         &self,
         r: &mut [f64],
-        p0: usize,
-        p1: usize,
-        win: &mut [f64; 9],
+        k0: usize,
+        k1: usize,
+        next: &mut [f64; NODE],
         sink: &mut S,
     ) {
-        if p0 >= p1 {
+        if k0 >= k1 {
             return;
         }
-        // dm = (x_i+1+m, x_i+1+m) for the pair (i, i+1), in registers.
-        let [mut d1, mut d2, mut d3, mut d4, mut d5, mut d6, mut d7, mut d8, mut d9] =
-            win.map(F2::splat);
-        let blocks = self.up[p0 * BWD_BLOCK..p1 * BWD_BLOCK]
-            .chunks_exact(BWD_BLOCK)
-            .rev();
-        let xs = r[2 * p0..2 * p1].chunks_exact_mut(2).rev();
-        for (k, (c, xx)) in blocks.zip(xs).enumerate() {
-            let c: &[f64; BWD_BLOCK] = c.try_into().unwrap();
-            let xx: &mut [f64; 2] = xx.try_into().unwrap();
-            let i = 2 * (p1 - 1 - k);
-            let sc = F2::load(xx).mul(at(c, 18));
-            let acc = sc.sub(at(c, 20).mul(sc.dup_hi()));
-            let acc = block_window(acc, c, &[d1, d2, d3, d4, d5, d6, d7, d8, d9]);
-            acc.store(xx);
-            sink.pair(i, acc);
-            (d9, d8, d7, d6, d5, d4, d3) = (d7, d6, d5, d4, d3, d2, d1);
-            (d1, d2) = (acc.dup_lo(), acc.dup_hi());
+        let mut nx = next.map(F2::splat);
+        let rows = r[k0 * NODE..k1 * NODE].chunks_exact_mut(NODE);
+        for (k, rows) in (k0..k1).zip(rows).rev() {
+            let i = k * NODE;
+            let c = self.nodes.bwd(k);
+            let (p, _) = rows.as_chunks_mut::<2>();
+            let x = node_backward(c, [F2::load(&p[0]), F2::load(&p[1]), F2::load(&p[2])], &nx);
+            for (v, s) in x.into_iter().zip(&mut *p) {
+                v.store(s);
+            }
+            sink.node(i, x);
+            nx = spread(x);
         }
-        *win = [d1, d2, d3, d4, d5, d6, d7, d8, d9].map(|x| x.lo());
+        *next = nx.map(|x| x.lo());
     }
 
     /// Forward sweep L1 z = r over rows `i0..i1`, the rows before `i0` already solved
@@ -523,6 +490,9 @@ impl BandCholesky {
 /// A solve in progress; see `BandCholesky::streamed`.
 pub struct Streamed<'r, const BLOCK: usize> {
     f: &'r BandCholesky,
+    /// The node-by-node sweeps apply (and the blocks are whole nodes).
+    nodes: bool,
+    /// Otherwise the fixed-width row-by-row sweeps apply.
     fixed9: bool,
     r: &'r mut [f64],
     st: ForwardState,
@@ -546,7 +516,7 @@ impl<'r, const BLOCK: usize> Streamed<'r, BLOCK> {
         for (x, r) in block.into_iter().zip(rows) {
             x.store(r);
         }
-        if self.fixed9 && i0 + BLOCK - self.swept >= STREAM_ROWS {
+        if (self.nodes || self.fixed9) && i0 + BLOCK - self.swept >= STREAM_ROWS {
             self.sweep_to(i0 + BLOCK);
         }
     }
@@ -554,8 +524,8 @@ impl<'r, const BLOCK: usize> Streamed<'r, BLOCK> {
     /// Forward sweep over the rows pushed since the last one, up to row `end`.
     #[inline(always)]
     fn sweep_to(&mut self, end: usize) {
-        if BLOCK.is_multiple_of(2) {
-            self.f.forward_pairs(self.r, self.swept, end, &mut self.st);
+        if self.nodes {
+            self.f.forward_nodes(self.r, self.swept, end, &mut self.st);
         } else {
             self.f
                 .forward_rows::<9>(self.r, self.swept, end, &mut self.st);
@@ -572,7 +542,7 @@ impl<'r, const BLOCK: usize> Streamed<'r, BLOCK> {
     pub fn forward_done(&mut self) {
         let n = self.r.len();
         if self.swept < n {
-            if self.fixed9 {
+            if self.nodes || self.fixed9 {
                 self.sweep_to(n);
             } else {
                 self.f.forward_general(self.r);
@@ -601,8 +571,13 @@ impl<'r, const BLOCK: usize> Streamed<'r, BLOCK> {
     #[inline(always)]
     pub(crate) fn finish_with_rows<S: SolvedRows>(mut self, sink: &mut S) -> &'r mut [f64] {
         self.forward_done();
-        if self.fixed9 {
-            self.f.backward_pairs(self.r, sink);
+        if self.nodes {
+            self.f.backward_nodes(self.r, sink);
+        } else if self.fixed9 {
+            self.f.backward_fixed::<9>(self.r);
+            for (i, x) in self.r.iter().enumerate().rev() {
+                sink.row(i, *x);
+            }
         } else {
             self.f.backward_general(self.r);
             for (i, x) in self.r.iter().enumerate().rev() {
@@ -618,6 +593,15 @@ impl<'r, const BLOCK: usize> Streamed<'r, BLOCK> {
 pub(crate) trait SolvedRows {
     fn pair(&mut self, i: usize, x: F2);
     fn row(&mut self, i: usize, x: f64);
+    /// A node's three pairs at once, rows i .. i + 6 (`backward_nodes`): as the pairs
+    /// i + 4, i + 2, i. A sink that keeps a running value overrides it to update that
+    /// once a node (through memory, the update would chain the nodes' pairs).
+    #[inline(always)]
+    fn node(&mut self, i: usize, x: [F2; 3]) {
+        self.pair(i + 4, x[2]);
+        self.pair(i + 2, x[1]);
+        self.pair(i, x[0]);
+    }
 }
 
 /// A sink for the sweeps of a `RowOrder::Reversed` factor over `m` rows (m
@@ -660,82 +644,246 @@ struct ForwardState {
     /// The two most recent unknowns (`forward_rows`).
     p2: f64,
     p1: f64,
-    /// The nine most recent unknowns, newest first (`forward_pairs`).
-    win: [f64; 9],
+    /// The last node's unknowns (`forward_nodes`).
+    node: [f64; NODE],
 }
 
-/// The older unknowns' part of a 2x2 block: acc - C9 d9 - C8 d8 - .. - C1 d1, oldest
-/// first, with Cm the coefficient pair at c[2 (9 - m)] and d = [d1, .., d9] the nine
-/// unknowns before the block, each in both lanes. Inlined, the array stays in registers.
-#[inline(always)]
-fn block_window(acc: F2, c: &[f64], d: &[F2; 9]) -> F2 {
-    let acc = acc.sub(at(c, 0).mul(d[8])).sub(at(c, 2).mul(d[7]));
-    let acc = acc.sub(at(c, 4).mul(d[6])).sub(at(c, 6).mul(d[5]));
-    let acc = acc.sub(at(c, 8).mul(d[4])).sub(at(c, 10).mul(d[3]));
-    let acc = acc.sub(at(c, 12).mul(d[2])).sub(at(c, 14).mul(d[1]));
-    acc.sub(at(c, 16).mul(d[0]))
-}
+/// Rows of a node block: the six DOFs of one track node (rail, slab, tunnel; w, theta).
+const NODE: usize = 6;
+/// Values of one node's forward block (`node_blocks`): P in 12 pairs, then G in 18.
+const FWD_NODE: usize = 60;
+/// Values of one node's backward block: E in 12 pairs, then H in 18.
+const BWD_NODE: usize = 60;
 
-/// Values a 2x2 block of the forward sweep reads (`pair_blocks`).
-const FWD_BLOCK: usize = 20;
-/// Values a 2x2 block of the backward sweep reads.
-const BWD_BLOCK: usize = 22;
+type Block6 = [[f64; NODE]; NODE];
 
-/// The factor of half-bandwidth 9 regrouped in 2x2 blocks for the paired sweeps, one
-/// block for rows i = 2k and i + 1 (the last one alone if n is odd). With
-/// a_m = L1[i][i-m], b_m = L1[i+1][i-m] and b1 = L1[i+1][i], the forward block is
-/// (a_m, b_m - b1 a_m) for m = 9 down to 1, then (0, b1):
-///   z_i   = r_i - sum a_m z_i-m,
-///   z_i+1 = (r_i+1 - b1 r_i) - sum (b_m - b1 a_m) z_i-m.
-/// With U = L1^T, alpha_m = U[i][i+1+m], beta_m = U[i+1][i+1+m], u1 = U[i][i+1] and
-/// e = 1/D, the backward block is (alpha_m - u1 beta_m, beta_m) for m = 9 down to 1,
-/// then (e_i, e_i+1) and (u1, 0):
-///   x_i+1 = e_i+1 r_i+1 - sum beta_m x_i+1+m,
-///   x_i   = (e_i r_i - u1 e_i+1 r_i+1) - sum (alpha_m - u1 beta_m) x_i+1+m.
-/// Entries outside the matrix are zero, so the first and last blocks need no special
-/// form.
-fn pair_blocks(n: usize, l: &[f64], inv_d: &[f64]) -> (Vec<f64>, Vec<f64>) {
-    let np = n.div_ceil(2);
-    let mut fp = vec![0.0; np * FWD_BLOCK];
-    let mut bp = vec![0.0; np * BWD_BLOCK];
-    // L1[i][j] for j < i within the band, zero elsewhere (rows from n on included).
+/// The factor regrouped by nodes for the node-by-node sweeps, if its rows come in
+/// nodes of six and the band of every row reaches back only into the node before
+/// (true of the three-beam track: the farthest coupling, slab to tunnel over an
+/// element, is 9 rows). Then L1 is block bidiagonal, with unit lower diagonal blocks
+/// L_kk and blocks L_k,k-1 below them, and with P_k = L_kk^-1:
+///   forward  z_k = P_k r_k - G_k z_k-1,          G_k = P_k L_k,k-1,
+///   backward x_k = E_k z_k - H_k x_k+1,          E_k = P_k^T D_k^-1,
+///                                                H_k = (L_k+1,k P_k)^T.
+/// Each block is stored by pairs of rows (rows 2p, 2p + 1 of one column side by side):
+/// P's columns 0..2p+2 for p = 0, 1, 2 (the lower triangle, unit diagonal included),
+/// then G's six columns for each p; E's columns 2p..6 (the upper triangle), then H's.
+/// Returns `None` where the structure does not hold (an entry left of the previous
+/// node is not exactly zero; Cholesky fills only within each row's envelope, so there
+/// such entries are exact zeros).
+fn node_blocks(n: usize, b: usize, l: &[f64], inv_d: &[f64]) -> Option<NodeBlocks> {
+    if !n.is_multiple_of(NODE) || n < 2 * NODE {
+        return None;
+    }
+    let w = b + 1;
     let l1 = |i: usize, j: usize| -> f64 {
-        if i >= n || j >= i || i - j > 9 {
+        if j > i || i - j > b {
             0.0
+        } else if i == j {
+            1.0
         } else {
-            l[i * 10 + (j + 9 - i)]
+            l[i * w + (j + b - i)]
         }
     };
-    for k in 0..np {
-        let i = 2 * k;
-        let f = &mut fp[k * FWD_BLOCK..(k + 1) * FWD_BLOCK];
-        let b1 = l1(i + 1, i);
-        for m in 1..=9 {
-            let (a, b) = if i >= m {
-                (l1(i, i - m), l1(i + 1, i - m))
-            } else {
-                (0.0, 0.0)
-            };
-            f[2 * (9 - m)] = a;
-            f[2 * (9 - m) + 1] = b - b1 * a;
+    for i in 0..n {
+        let first = (i / NODE).saturating_sub(1) * NODE;
+        if (i.saturating_sub(b)..first).any(|j| l1(i, j) != 0.0) {
+            return None;
         }
-        f[18] = 0.0;
-        f[19] = b1;
-        let g = &mut bp[k * BWD_BLOCK..(k + 1) * BWD_BLOCK];
-        // U[p][q] = L1[q][p].
-        let u1 = l1(i + 1, i);
-        for m in 1..=9 {
-            let alpha = l1(i + 1 + m, i);
-            let beta = l1(i + 1 + m, i + 1);
-            g[2 * (9 - m)] = alpha - u1 * beta;
-            g[2 * (9 - m) + 1] = beta;
-        }
-        g[18] = inv_d[i];
-        g[19] = if i + 1 < n { inv_d[i + 1] } else { 0.0 };
-        g[20] = u1;
-        g[21] = 0.0;
     }
-    (fp, bp)
+    let block = |r0: usize, c0: usize| -> Block6 {
+        std::array::from_fn(|a| std::array::from_fn(|c| l1(r0 + a, c0 + c)))
+    };
+    let product = |x: &Block6, y: &Block6| -> Block6 {
+        std::array::from_fn(|a| std::array::from_fn(|c| (0..NODE).map(|k| x[a][k] * y[k][c]).sum()))
+    };
+    let zero = [[0.0; NODE]; NODE];
+    let pairs = |out: &mut Vec<f64>, m: &Block6, cols: &dyn Fn(usize) -> std::ops::Range<usize>| {
+        for p in 0..NODE / 2 {
+            for c in cols(p) {
+                out.extend_from_slice(&[m[2 * p][c], m[2 * p + 1][c]]);
+            }
+        }
+    };
+    let nn = n / NODE;
+    let mut fwd = Vec::with_capacity(nn * FWD_NODE);
+    let mut bwd = Vec::with_capacity(nn * BWD_NODE);
+    for k in 0..nn {
+        let o = k * NODE;
+        let p = unit_lower_inverse(&block(o, o));
+        let g = if k > 0 {
+            product(&p, &block(o, o - NODE))
+        } else {
+            zero
+        };
+        let h = if k + 1 < nn {
+            let t = product(&block(o + NODE, o), &p);
+            std::array::from_fn(|a| std::array::from_fn(|c| t[c][a]))
+        } else {
+            zero
+        };
+        let e: Block6 = std::array::from_fn(|a| std::array::from_fn(|c| p[c][a] * inv_d[o + c]));
+        pairs(&mut fwd, &p, &|p| 0..2 * p + 2);
+        pairs(&mut fwd, &g, &|_| 0..NODE);
+        pairs(&mut bwd, &e, &|p| 2 * p..NODE);
+        pairs(&mut bwd, &h, &|_| 0..NODE);
+    }
+    debug_assert_eq!(fwd.len(), nn * FWD_NODE);
+    debug_assert_eq!(bwd.len(), nn * BWD_NODE);
+    Some(NodeBlocks::distinct(&fwd, &bwd))
+}
+
+/// The node blocks of a factor, each distinct pair of forward and backward blocks
+/// stored once: along a uniform stretch of track the factor repeats with the fastener
+/// pattern, in floating point exactly, so that of the reference track's 1 281 nodes
+/// only about 420 have blocks of their own (the absorbing buffers, where the damping
+/// is graded, and the first nodes of each factor). The sweeps then read a third of the
+/// data, which fits the second-level cache (docs/performance.md). The blocks are those
+/// of every node, bit for bit, so the numbers are the same as with one block a node.
+#[derive(Default)]
+struct NodeBlocks {
+    /// The distinct forward blocks, `FWD_NODE` values each.
+    fwd: Vec<f64>,
+    /// The distinct backward blocks, `BWD_NODE` values each.
+    bwd: Vec<f64>,
+    /// For each node, the number of its blocks.
+    of_node: Vec<u32>,
+}
+
+impl NodeBlocks {
+    /// The blocks of every node (`fwd` and `bwd`, one block a node), each distinct
+    /// pair kept once.
+    fn distinct(fwd: &[f64], bwd: &[f64]) -> Self {
+        let nn = fwd.len() / FWD_NODE;
+        let mut seen = std::collections::HashMap::new();
+        let mut out = NodeBlocks::default();
+        for k in 0..nn {
+            let (f, b) = (
+                &fwd[k * FWD_NODE..(k + 1) * FWD_NODE],
+                &bwd[k * BWD_NODE..(k + 1) * BWD_NODE],
+            );
+            let key: Vec<u64> = f.iter().chain(b).map(|x| x.to_bits()).collect();
+            let next = seen.len() as u32;
+            let q = *seen.entry(key).or_insert(next);
+            if q == next {
+                out.fwd.extend_from_slice(f);
+                out.bwd.extend_from_slice(b);
+            }
+            out.of_node.push(q);
+        }
+        out
+    }
+
+    fn is_empty(&self) -> bool {
+        self.of_node.is_empty()
+    }
+
+    /// Node `k`'s forward block.
+    #[inline(always)]
+    fn fwd(&self, k: usize) -> &[f64; FWD_NODE] {
+        let q = self.of_node[k] as usize;
+        self.fwd[q * FWD_NODE..(q + 1) * FWD_NODE]
+            .try_into()
+            .unwrap()
+    }
+
+    /// Node `k`'s backward block.
+    #[inline(always)]
+    fn bwd(&self, k: usize) -> &[f64; BWD_NODE] {
+        let q = self.of_node[k] as usize;
+        self.bwd[q * BWD_NODE..(q + 1) * BWD_NODE]
+            .try_into()
+            .unwrap()
+    }
+}
+
+/// The inverse of a unit lower triangular 6x6 block.
+fn unit_lower_inverse(l: &Block6) -> Block6 {
+    let mut x = [[0.0; NODE]; NODE];
+    for c in 0..NODE {
+        x[c][c] = 1.0;
+        for a in c + 1..NODE {
+            x[a][c] = -(c..a).map(|k| l[a][k] * x[k][c]).sum::<f64>();
+        }
+    }
+    x
+}
+
+/// A node's three pairs of unknowns as six values, each in both lanes of a pair.
+#[inline(always)]
+fn spread<L: Lanes>(v: [L; 3]) -> [L; NODE] {
+    [
+        v[0].dup_lo(),
+        v[0].dup_hi(),
+        v[1].dup_lo(),
+        v[1].dup_hi(),
+        v[2].dup_lo(),
+        v[2].dup_hi(),
+    ]
+}
+
+/// Group `m` of a node block times `d`.
+#[inline(always)]
+fn term<L: Lanes>(c: &[f64], m: usize, d: L) -> L {
+    L::group(c, m).mul(d)
+}
+
+/// y - (the pair of rows of a 6x6 block whose six groups start at `o`) d, summed so
+/// that the terms waiting on d are three additions deep:
+/// (y - (t0 + t1)) - ((t2 + t3) + (t4 + t5)).
+#[inline(always)]
+fn minus_block<L: Lanes>(y: L, c: &[f64], o: usize, d: &[L; NODE]) -> L {
+    let (t0, t1) = (term(c, o, d[0]), term(c, o + 1, d[1]));
+    let (t2, t3) = (term(c, o + 2, d[2]), term(c, o + 3, d[3]));
+    let (t4, t5) = (term(c, o + 4, d[4]), term(c, o + 5, d[5]));
+    y.sub(t0.add(t1)).sub(t2.add(t3).add(t4.add(t5)))
+}
+
+/// One node of the forward sweep: z = P r - G prev (`node_blocks`), `r` and the
+/// result as the node's three pairs of rows, `prev` the previous node's unknowns
+/// spread (`spread`). `c` is the node's forward block (or two interleaved, `Dual`).
+#[inline(always)]
+fn node_forward<L: Lanes>(c: &[f64], r: [L; 3], prev: &[L; NODE]) -> [L; 3] {
+    let s = spread(r);
+    let y0 = term(c, 0, s[0]).add(term(c, 1, s[1]));
+    let y1 = term(c, 2, s[0])
+        .add(term(c, 3, s[1]))
+        .add(term(c, 4, s[2]))
+        .add(term(c, 5, s[3]));
+    let y2 = term(c, 6, s[0])
+        .add(term(c, 7, s[1]))
+        .add(term(c, 8, s[2]))
+        .add(term(c, 9, s[3]))
+        .add(term(c, 10, s[4]))
+        .add(term(c, 11, s[5]));
+    [
+        minus_block(y0, c, 12, prev),
+        minus_block(y1, c, 18, prev),
+        minus_block(y2, c, 24, prev),
+    ]
+}
+
+/// One node of the backward sweep: x = E z - H next (`node_blocks`), as
+/// `node_forward`.
+#[inline(always)]
+fn node_backward<L: Lanes>(c: &[f64], z: [L; 3], next: &[L; NODE]) -> [L; 3] {
+    let s = spread(z);
+    let w0 = term(c, 0, s[0])
+        .add(term(c, 1, s[1]))
+        .add(term(c, 2, s[2]))
+        .add(term(c, 3, s[3]))
+        .add(term(c, 4, s[4]))
+        .add(term(c, 5, s[5]));
+    let w1 = term(c, 6, s[2])
+        .add(term(c, 7, s[3]))
+        .add(term(c, 8, s[4]))
+        .add(term(c, 9, s[5]));
+    let w2 = term(c, 10, s[4]).add(term(c, 11, s[5]));
+    [
+        minus_block(w0, c, 12, next),
+        minus_block(w1, c, 18, next),
+        minus_block(w2, c, 24, next),
+    ]
 }
 
 /// Two-lane dot product: lane 0 sums the even terms, lane 1 the odd ones, each in
@@ -757,53 +905,61 @@ fn lanes_dot(a: &[f64], b: &[f64]) -> [f64; 2] {
     acc
 }
 
-/// Two factors of half-bandwidth 9 swept side by side, on x86-64 with AVX: each step
-/// of the loop does a 2x2 block of both in one 256-bit register, the first factor's
-/// pair in the low half and the second's in the high half. A sweep is bound by the
-/// chain from one block to the next (`forward_pairs`), and the two chains are
-/// independent, so both sweeps take little more than the time of one
-/// (docs/performance.md). The blocks the two factors have in common are stored here
-/// once more, interleaved, so that each coefficient pair of both is one 256-bit load.
-/// Lane by lane the operations are those of `forward_pairs` and `backward_pairs`, so the
-/// results equal theirs bit for bit; where the factors differ in length, the longer
-/// one's extra blocks go through those functions.
+/// Two factors of the three-beam track swept side by side, on x86-64 with AVX: each
+/// step of the loop does a node of both in one 256-bit register per pair of rows, the
+/// first factor's pair in the low half and the second's in the high half. A sweep is
+/// bound by the chain from one node to the next (`forward_nodes`), and the two chains
+/// are independent, so both sweeps take little more than the time of one
+/// (docs/performance.md). The node blocks the two factors have in common are stored
+/// here once more, interleaved, so that each coefficient pair of both is one 256-bit
+/// load. Lane by lane the operations are those of `forward_nodes` and
+/// `backward_nodes`, so the results equal theirs bit for bit; where the factors differ
+/// in length, the longer one's extra nodes go through those functions.
 pub(crate) struct Dual {
-    /// Blocks both factors have.
-    np: usize,
-    /// For block k, the forward block values of both, two of the first factor then two
-    /// of the second: `lp[k*2*FWD_BLOCK + 4q ..]` = a[2q], a[2q+1], b[2q], b[2q+1].
+    /// Nodes both factors have.
+    nn: usize,
+    /// The distinct pairs of both factors' forward blocks (`NodeBlocks`), two values of
+    /// the first factor then two of the second: `lp[j*2*FWD_NODE + 4q ..]` = a[2q],
+    /// a[2q+1], b[2q], b[2q+1].
     lp: Vec<f64>,
     /// The same for the backward blocks.
     up: Vec<f64>,
+    /// For each node, the number of its pair of blocks.
+    of_node: Vec<u32>,
     na: usize,
     nb: usize,
 }
 
 impl Dual {
     /// The paired sweeps of `a` and `b`, if this machine has AVX and both factors
-    /// have half-bandwidth 9 and an even number of rows.
+    /// have the node-by-node sweeps (`node_blocks`).
     pub(crate) fn new(a: &BandCholesky, b: &BandCholesky) -> Option<Self> {
-        let fits = |f: &BandCholesky| f.fixed_width_applies::<9>() && f.n.is_multiple_of(2);
-        if !(avx_available() && fits(a) && fits(b)) {
+        if !(avx_available() && a.nodes() && b.nodes()) {
             return None;
         }
-        let np = a.n.min(b.n) / 2;
-        let weave = |fa: &[f64], fb: &[f64], w: usize| -> Vec<f64> {
-            let mut v = Vec::with_capacity(np * 2 * w);
-            for (ba, bb) in fa[..np * w]
-                .chunks_exact(w)
-                .zip(fb[..np * w].chunks_exact(w))
-            {
-                for q in (0..w).step_by(2) {
-                    v.extend_from_slice(&[ba[q], ba[q + 1], bb[q], bb[q + 1]]);
-                }
+        let nn = a.n.min(b.n) / NODE;
+        let weave = |v: &mut Vec<f64>, fa: &[f64], fb: &[f64]| {
+            for q in (0..fa.len()).step_by(2) {
+                v.extend_from_slice(&[fa[q], fa[q + 1], fb[q], fb[q + 1]]);
             }
-            v
         };
+        let (mut lp, mut up, mut of_node) = (Vec::new(), Vec::new(), Vec::with_capacity(nn));
+        let mut seen = std::collections::HashMap::new();
+        for k in 0..nn {
+            let key = (a.nodes.of_node[k], b.nodes.of_node[k]);
+            let next = seen.len() as u32;
+            let q = *seen.entry(key).or_insert(next);
+            if q == next {
+                weave(&mut lp, a.nodes.fwd(k), b.nodes.fwd(k));
+                weave(&mut up, a.nodes.bwd(k), b.nodes.bwd(k));
+            }
+            of_node.push(q);
+        }
         Some(Dual {
-            np,
-            lp: weave(&a.lp, &b.lp, FWD_BLOCK),
-            up: weave(&a.up, &b.up, BWD_BLOCK),
+            nn,
+            lp,
+            up,
+            of_node,
             na: a.n,
             nb: b.n,
         })
@@ -863,46 +1019,39 @@ impl Dual {
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx")]
     fn forward_avx(&self, a: &BandCholesky, ra: &mut [f64], b: &BandCholesky, rb: &mut [f64]) {
-        let np = self.np;
-        let z = F4::zero();
-        let [mut d1, mut d2, mut d3, mut d4, mut d5, mut d6, mut d7, mut d8, mut d9] = [z; 9];
-        // Nine blocks at a time with the window's names rotated (`nine_blocks`), then the
-        // rest one by one with its values moved.
-        let n9 = np / 9 * 9;
-        let blocks = self.lp[..n9 * 2 * FWD_BLOCK].chunks_exact(9 * 2 * FWD_BLOCK);
-        let zs = ra[..2 * n9]
-            .chunks_exact_mut(18)
-            .zip(rb[..2 * n9].chunks_exact_mut(18));
-        for (c9, (za9, zb9)) in blocks.zip(zs) {
-            let mut q = 0;
-            macro_rules! block {
-                ([$d1:ident, $d2:ident, $d3:ident, $d4:ident, $d5:ident, $d6:ident, $d7:ident, $d8:ident, $d9:ident]) => {{
-                    q += 1;
-                    let d = [$d1, $d2, $d3, $d4, $d5, $d6, $d7, $d8, $d9];
-                    let acc = forward_block(c9, q - 1, [&mut *za9, &mut *zb9], &d);
-                    // The next window is (hi, lo, d1, .., d7).
-                    ($d8, $d9) = (acc.dup_hi(), acc.dup_lo());
-                }};
+        let nn = self.nn;
+        let mut prev = [F4::zero(); NODE];
+        let rows = ra[..nn * NODE]
+            .chunks_exact_mut(NODE)
+            .zip(rb[..nn * NODE].chunks_exact_mut(NODE));
+        for (&q, (xa, xb)) in self.of_node.iter().zip(rows) {
+            let q = q as usize;
+            let c: &[f64; 2 * FWD_NODE] = self.lp[q * 2 * FWD_NODE..(q + 1) * 2 * FWD_NODE]
+                .try_into()
+                .unwrap();
+            let (pa, _) = xa.as_chunks_mut::<2>();
+            let (pb, _) = xb.as_chunks_mut::<2>();
+            let r = [
+                F4::load2(&pa[0], &pb[0]),
+                F4::load2(&pa[1], &pb[1]),
+                F4::load2(&pa[2], &pb[2]),
+            ];
+            let z = node_forward(c, r, &prev);
+            for (m, v) in z.into_iter().enumerate() {
+                v.store2(&mut pa[m], &mut pb[m]);
             }
-            nine_blocks!(block, d1, d2, d3, d4, d5, d6, d7, d8, d9);
+            prev = spread(z);
         }
-        for q in n9..np {
-            let d = [d1, d2, d3, d4, d5, d6, d7, d8, d9];
-            let acc = forward_block(&self.lp, q, [&mut *ra, &mut *rb], &d);
-            (d9, d8, d7, d6, d5, d4, d3) = (d7, d6, d5, d4, d3, d2, d1);
-            (d2, d1) = (acc.dup_lo(), acc.dup_hi());
-        }
-        let d = [d1, d2, d3, d4, d5, d6, d7, d8, d9];
         let mut sa = ForwardState {
-            win: d.map(|x| x.first().lo()),
+            node: prev.map(|x| x.first().lo()),
             ..ForwardState::default()
         };
         let mut sb = ForwardState {
-            win: d.map(|x| x.second().lo()),
+            node: prev.map(|x| x.second().lo()),
             ..ForwardState::default()
         };
-        a.forward_pairs(ra, 2 * np, a.n, &mut sa);
-        b.forward_pairs(rb, 2 * np, b.n, &mut sb);
+        a.forward_nodes(ra, nn * NODE, a.n, &mut sa);
+        b.forward_nodes(rb, nn * NODE, b.n, &mut sb);
     }
 
     /// `backward`.
@@ -916,100 +1065,37 @@ impl Dual {
         rb: &mut [f64],
         sinks: &mut D,
     ) {
-        let np = self.np;
-        // The longer factor's last blocks alone, then both together down to the first.
-        let (mut wa, mut wb) = ([0.0; 9], [0.0; 9]);
-        a.backward_pair_range(ra, np, a.n / 2, &mut wa, &mut FirstOf(&mut *sinks));
-        b.backward_pair_range(rb, np, b.n / 2, &mut wb, &mut SecondOf(&mut *sinks));
-        let [mut d1, mut d2, mut d3, mut d4, mut d5, mut d6, mut d7, mut d8, mut d9]: [F4; 9] =
+        let nn = self.nn;
+        // The longer factor's last nodes alone, then both together down to the first.
+        let (mut wa, mut wb) = ([0.0; NODE], [0.0; NODE]);
+        a.backward_node_range(ra, nn, a.n / NODE, &mut wa, &mut FirstOf(&mut *sinks));
+        b.backward_node_range(rb, nn, b.n / NODE, &mut wb, &mut SecondOf(&mut *sinks));
+        let mut next: [F4; NODE] =
             std::array::from_fn(|m| F4::pairs(F2::splat(wa[m]), F2::splat(wb[m])));
-        // The blocks above the last multiple of nine one by one, then nine at a time
-        // with the window's names rotated (`nine_blocks`).
-        let n9 = np / 9 * 9;
-        for q in (n9..np).rev() {
-            let d = [d1, d2, d3, d4, d5, d6, d7, d8, d9];
-            let acc = backward_block(&self.up, q, [&mut *ra, &mut *rb], &d);
-            sinks.pairs(2 * q, acc);
-            (d9, d8, d7, d6, d5, d4, d3) = (d7, d6, d5, d4, d3, d2, d1);
-            (d1, d2) = (acc.dup_lo(), acc.dup_hi());
-        }
-        let blocks = self.up[..n9 * 2 * BWD_BLOCK]
-            .chunks_exact(9 * 2 * BWD_BLOCK)
-            .rev();
-        let xs = ra[..2 * n9]
-            .chunks_exact_mut(18)
-            .zip(rb[..2 * n9].chunks_exact_mut(18))
-            .rev();
-        for (j, (c9, (xa9, xb9))) in blocks.zip(xs).enumerate() {
-            let first = n9 - 9 * (j + 1);
-            let mut q = 9;
-            macro_rules! block {
-                ([$d1:ident, $d2:ident, $d3:ident, $d4:ident, $d5:ident, $d6:ident, $d7:ident, $d8:ident, $d9:ident]) => {{
-                    q -= 1;
-                    let d = [$d1, $d2, $d3, $d4, $d5, $d6, $d7, $d8, $d9];
-                    let acc = backward_block(c9, q, [&mut *xa9, &mut *xb9], &d);
-                    sinks.pairs(2 * (first + q), acc);
-                    // The next window is (lo, hi, d1, .., d7).
-                    ($d8, $d9) = (acc.dup_lo(), acc.dup_hi());
-                }};
+        let rows = ra[..nn * NODE]
+            .chunks_exact_mut(NODE)
+            .zip(rb[..nn * NODE].chunks_exact_mut(NODE));
+        for (k, (&q, (xa, xb))) in self.of_node.iter().zip(rows).enumerate().rev() {
+            let i = k * NODE;
+            let q = q as usize;
+            let c: &[f64; 2 * BWD_NODE] = self.up[q * 2 * BWD_NODE..(q + 1) * 2 * BWD_NODE]
+                .try_into()
+                .unwrap();
+            let (pa, _) = xa.as_chunks_mut::<2>();
+            let (pb, _) = xb.as_chunks_mut::<2>();
+            let z = [
+                F4::load2(&pa[0], &pb[0]),
+                F4::load2(&pa[1], &pb[1]),
+                F4::load2(&pa[2], &pb[2]),
+            ];
+            let x = node_backward(c, z, &next);
+            for (m, v) in x.into_iter().enumerate() {
+                v.store2(&mut pa[m], &mut pb[m]);
             }
-            nine_blocks!(block, d1, d2, d3, d4, d5, d6, d7, d8, d9);
+            sinks.nodes(i, x);
+            next = spread(x);
         }
     }
-}
-
-/// Nine blocks of a paired sweep written out, `$block` called with the window's nine
-/// names shifted by two each time. A block puts the new pair in the two names that
-/// came last (the two oldest unknowns); after nine blocks every name is back in its
-/// place, so the window moves through the loop without a register copy.
-#[cfg(target_arch = "x86_64")]
-macro_rules! nine_blocks {
-    ($block:ident, $d1:ident, $d2:ident, $d3:ident, $d4:ident, $d5:ident, $d6:ident, $d7:ident, $d8:ident, $d9:ident) => {
-        $block!([$d1, $d2, $d3, $d4, $d5, $d6, $d7, $d8, $d9]);
-        $block!([$d8, $d9, $d1, $d2, $d3, $d4, $d5, $d6, $d7]);
-        $block!([$d6, $d7, $d8, $d9, $d1, $d2, $d3, $d4, $d5]);
-        $block!([$d4, $d5, $d6, $d7, $d8, $d9, $d1, $d2, $d3]);
-        $block!([$d2, $d3, $d4, $d5, $d6, $d7, $d8, $d9, $d1]);
-        $block!([$d9, $d1, $d2, $d3, $d4, $d5, $d6, $d7, $d8]);
-        $block!([$d7, $d8, $d9, $d1, $d2, $d3, $d4, $d5, $d6]);
-        $block!([$d5, $d6, $d7, $d8, $d9, $d1, $d2, $d3, $d4]);
-        $block!([$d3, $d4, $d5, $d6, $d7, $d8, $d9, $d1, $d2]);
-    };
-}
-#[cfg(target_arch = "x86_64")]
-use nine_blocks;
-
-/// Block `q` of the paired forward sweep (`forward_pairs` lane by lane): its
-/// interleaved coefficients in `c`, the right-hand sides in `za` and `zb` (rows 2q,
-/// 2q + 1 of each), the window `d`. Returns the new pair of both, stored in place.
-#[cfg(target_arch = "x86_64")]
-#[inline]
-#[target_feature(enable = "avx")]
-fn forward_block(c: &[f64], q: usize, [za, zb]: [&mut [f64]; 2], d: &[F4; 9]) -> F4 {
-    let c = &c[q * 2 * FWD_BLOCK..(q + 1) * 2 * FWD_BLOCK];
-    let za: &mut [f64; 2] = (&mut za[2 * q..2 * q + 2]).try_into().unwrap();
-    let zb: &mut [f64; 2] = (&mut zb[2 * q..2 * q + 2]).try_into().unwrap();
-    let rr = F4::load2(za, zb);
-    let acc = rr.sub(F4::at(c, 36).mul(rr.dup_lo()));
-    let acc = dual_window(acc, c, d);
-    acc.store2(za, zb);
-    acc
-}
-
-/// Block `q` of the paired backward sweep (`backward_pairs` lane by lane), as
-/// `forward_block`.
-#[cfg(target_arch = "x86_64")]
-#[inline]
-#[target_feature(enable = "avx")]
-fn backward_block(c: &[f64], q: usize, [xa, xb]: [&mut [f64]; 2], d: &[F4; 9]) -> F4 {
-    let c = &c[q * 2 * BWD_BLOCK..(q + 1) * 2 * BWD_BLOCK];
-    let xa: &mut [f64; 2] = (&mut xa[2 * q..2 * q + 2]).try_into().unwrap();
-    let xb: &mut [f64; 2] = (&mut xb[2 * q..2 * q + 2]).try_into().unwrap();
-    let sc = F4::load2(xa, xb).mul(F4::at(c, 36));
-    let acc = sc.sub(F4::at(c, 40).mul(sc.dup_hi()));
-    let acc = dual_window(acc, c, d);
-    acc.store2(xa, xb);
-    acc
 }
 
 /// Receives the unknowns of `Dual::backward` as they become final: of each factor
@@ -1026,6 +1112,14 @@ pub(crate) trait DualSink {
         let (xa, xb) = unsafe { (x.first(), x.second()) };
         self.pair_a(i, xa);
         self.pair_b(i, xb);
+    }
+    /// Both factors' node of rows i .. i + 6, as `SolvedRows::node`.
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    fn nodes(&mut self, i: usize, x: [F4; 3]) {
+        self.pairs(i + 4, x[2]);
+        self.pairs(i + 2, x[1]);
+        self.pairs(i, x[0]);
     }
 }
 
@@ -1083,29 +1177,30 @@ pub(crate) fn avx_available() -> bool {
     })
 }
 
-/// `block_window` for two interleaved blocks (`Dual`).
-#[cfg(target_arch = "x86_64")]
-#[inline]
-#[target_feature(enable = "avx")]
-fn dual_window(acc: F4, c: &[f64], d: &[F4; 9]) -> F4 {
-    let acc = acc.sub(F4::at(c, 0).mul(d[8])).sub(F4::at(c, 4).mul(d[7]));
-    let acc = acc.sub(F4::at(c, 8).mul(d[6])).sub(F4::at(c, 12).mul(d[5]));
-    let acc = acc
-        .sub(F4::at(c, 16).mul(d[4]))
-        .sub(F4::at(c, 20).mul(d[3]));
-    let acc = acc
-        .sub(F4::at(c, 24).mul(d[2]))
-        .sub(F4::at(c, 28).mul(d[1]));
-    acc.sub(F4::at(c, 32).mul(d[0]))
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
 
     /// A unit band factor with off-diagonal entries uniform in +-scale/2 and pivots
     /// in 1.5..2.5, from a fixed linear congruential sequence.
-    fn random_unit_factor(n: usize, b: usize, scale: f64, mut seed: u64) -> BandCholesky {
+    fn random_unit_factor(n: usize, b: usize, scale: f64, seed: u64) -> BandCholesky {
+        random_factor(n, b, scale, seed, Shape::Band)
+    }
+
+    /// The pattern of a random test factor.
+    #[derive(Clone, Copy, PartialEq)]
+    enum Shape {
+        /// Every entry of the band.
+        Band,
+        /// Only entries within a row's node (of six rows) and the node before: the
+        /// three-beam track's structure, for the node-by-node sweeps.
+        Nodes,
+        /// `Nodes`, with every node's rows equal to those of node 1 (and node 0 cut by
+        /// the matrix edge): a uniform track, whose node blocks repeat.
+        Periodic,
+    }
+
+    fn random_factor(n: usize, b: usize, scale: f64, mut seed: u64, shape: Shape) -> BandCholesky {
         let w = b + 1;
         let mut l = vec![0.0; n * w];
         let mut inv_d = vec![0.0; n];
@@ -1116,13 +1211,97 @@ mod tests {
             (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
         };
         for i in 0..n {
+            let first = match shape {
+                Shape::Band => 0,
+                _ => (i / NODE).saturating_sub(1) * NODE,
+            };
             for j in i.saturating_sub(b)..i {
-                l[i * w + (j + b - i)] = scale * rnd();
+                let v = scale * rnd();
+                l[i * w + (j + b - i)] = if j < first { 0.0 } else { v };
             }
             l[i * w + b] = 1.0;
             inv_d[i] = 1.0 / (2.0 + rnd());
+            if shape == Shape::Periodic && i >= 2 * NODE {
+                let src = i - NODE;
+                for q in 0..w {
+                    l[i * w + q] = l[src * w + q];
+                }
+                inv_d[i] = inv_d[src];
+            }
         }
         BandCholesky::with_unit_factor(n, b, l, inv_d)
+    }
+
+    /// r = L1 D L1^T x for a factor.
+    fn product(f: &BandCholesky, x: &[f64]) -> Vec<f64> {
+        let (n, b) = (f.n, f.b);
+        let w = b + 1;
+        let l1 = |i: usize, j: usize| -> f64 {
+            if j > i || i - j > b {
+                0.0
+            } else {
+                f.l[i * w + (j + b - i)]
+            }
+        };
+        let y: Vec<f64> = (0..n)
+            .map(|i| (0..n).map(|k| l1(k, i) * x[k]).sum::<f64>() / f.inv_d[i])
+            .collect();
+        (0..n)
+            .map(|i| (0..n).map(|k| l1(i, k) * y[k]).sum())
+            .collect()
+    }
+
+    /// The node-by-node sweeps invert L1 D L1^T for a factor of the track's structure
+    /// (to 1e-10, as the other sweeps: the factor's entries are up to 0.5 and its
+    /// pivots 1.5..2.5, so the solve's rounding is some 1e-15 times a modest growth),
+    /// agree with the general sweeps to rounding (1e-12), and a streamed solve, whose
+    /// forward sweep goes in pieces, gives the same numbers bit for bit.
+    #[test]
+    fn node_sweeps_solve_the_track_structure() {
+        for shape in [Shape::Nodes, Shape::Periodic] {
+            let n = 120;
+            let f = random_factor(n, 9, 1.0, 4242, shape);
+            assert!(f.nodes(), "node blocks apply");
+            let x: Vec<f64> = (0..n).map(|i| (i as f64 * 0.37).sin()).collect();
+            let r = product(&f, &x);
+            let mut r1 = r.clone();
+            f.solve_in_place(&mut r1);
+            let mut r2 = r.clone();
+            f.solve_general(&mut r2);
+            for i in 0..n {
+                assert!(
+                    (r1[i] - x[i]).abs() < 1e-10,
+                    "row {i}: {} vs {}",
+                    r1[i],
+                    x[i]
+                );
+                assert!((r1[i] - r2[i]).abs() < 1e-12, "nodes vs general at {i}");
+            }
+            let mut r3 = r.clone();
+            let mut sol = f.streamed::<NODE>(&mut r3);
+            for k in 0..n / NODE {
+                let v = &r[k * NODE..(k + 1) * NODE];
+                sol.push_pairs(k, [0, 2, 4].map(|q| F2::new(v[q], v[q + 1])));
+            }
+            sol.finish();
+            assert_eq!(r1, r3, "streamed solve bit for bit");
+        }
+    }
+
+    /// A uniform stretch stores its repeated node blocks once: of the 20 nodes of a
+    /// periodic factor only the first two, the last and one for the rest are distinct
+    /// (the first has no node before it, the second follows a node cut by the edge, the
+    /// last has none after it). A factor without repeats keeps one a node.
+    #[test]
+    fn repeated_node_blocks_are_stored_once() {
+        let f = random_factor(120, 9, 1.0, 99, Shape::Periodic);
+        assert_eq!(f.nodes.of_node.len(), 20);
+        let distinct = f.nodes.fwd.len() / FWD_NODE;
+        assert!(distinct <= 4, "{distinct} distinct node blocks");
+        let g = random_factor(120, 9, 1.0, 99, Shape::Nodes);
+        assert_eq!(g.nodes.fwd.len() / FWD_NODE, 20);
+        // A full band does not have the structure.
+        assert!(!random_unit_factor(120, 9, 1.0, 99).nodes());
     }
 
     /// A truncated column of the inverse equals the full solve of a unit vector to

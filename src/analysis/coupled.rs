@@ -657,7 +657,7 @@ impl<'a> Simulation<'a> {
         }
     }
 
-    /// The same with the row-by-row sweeps (benchmark of the paired ones).
+    /// The same with the row-by-row sweeps (benchmark of the node-by-node ones).
     #[doc(hidden)]
     pub fn bench_back_substitution_rowwise(&mut self) {
         self.factor.solve_rowwise(&mut self.ws.r);

@@ -203,12 +203,12 @@ impl ProvisionalUpdate<'_> {
 }
 
 /// The provisional update of one pair of rows (`F2`) or of two (`F4`): the new
-/// (x1, x2) from the solved displacements `x`, with the new x1 added to `check`.
+/// (x1, x2) from the solved displacements `x`. The callers add the new x1 to their
+/// check.
 #[inline(always)]
-fn update_lanes<L: Lanes>(x: L, [x1, x2]: [L; 2], [c2, c1]: [L; 2], check: &mut L) -> [L; 2] {
+fn update_lanes<L: Lanes>(x: L, [x1, x2]: [L; 2], [c2, c1]: [L; 2]) -> [L; 2] {
     let n2 = c2.mul(x).sub(x2);
     let n1 = c1.mul(n2).sub(x1);
-    *check = check.add(n1);
     [n1, n2]
 }
 
@@ -269,7 +269,8 @@ impl<'u> SplitUpdate<'u> {
     #[inline(always)]
     fn one(x1: &mut [[f64; 2]], x2: &mut [[f64; 2]], k: usize, x: F2, c: [F2; 2], check: &mut F2) {
         let (a, b) = (&mut x1[k], &mut x2[k]);
-        let [n1, n2] = update_lanes(x, [F2::load(a), F2::load(b)], c, check);
+        let [n1, n2] = update_lanes(x, [F2::load(a), F2::load(b)], c);
+        *check = check.add(n1);
         n2.store(b);
         n1.store(a);
     }
@@ -288,29 +289,64 @@ impl DualSink for SplitUpdate<'_> {
     }
     #[inline(always)]
     fn pairs(&mut self, i: usize, x: F4) {
+        let check = self.pairs_unchecked(i, x);
+        self.check_q = self.check_q.add(check);
+    }
+    #[inline(always)]
+    fn nodes(&mut self, i: usize, x: [F4; 3]) {
+        let c2 = self.pairs_unchecked(i + 4, x[2]);
+        let c1 = self.pairs_unchecked(i + 2, x[1]);
+        let c0 = self.pairs_unchecked(i, x[0]);
+        self.check_q = self.check_q.add(c2.add(c1).add(c0));
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+impl SplitUpdate<'_> {
+    /// `pairs` without the check, which it returns: the new x1 of both pairs.
+    #[inline(always)]
+    fn pairs_unchecked(&mut self, i: usize, x: F4) -> F4 {
         let (ka, kb) = (i / 2, (self.m - 2 - i) / 2);
         let (x1a, x2a) = (&mut self.x1t[ka], &mut self.x2t[ka]);
         let (x1b, x2b) = (&mut self.x1b[kb], &mut self.x2b[kb]);
         // SAFETY: an `F4` exists only where the machine has AVX.
         unsafe {
             let old = [F4::load2(x1a, x1b), F4::load2(x2a, x2b)];
-            let [n1, n2] = update_lanes(x.swap_second(), old, self.cq, &mut self.check_q);
+            let [n1, n2] = update_lanes(x.swap_second(), old, self.cq);
             n2.store2(x2a, x2b);
             n1.store2(x1a, x1b);
+            n1
         }
+    }
+}
+
+impl ProvisionalUpdate<'_> {
+    /// `pair` without the check, which it returns: the new x1.
+    #[inline(always)]
+    fn pair_unchecked(&mut self, i: usize, x: F2) -> F2 {
+        let k = i / 2;
+        debug_assert!(i.is_multiple_of(2));
+        assert!(k < self.x1.len());
+        let (x1, x2) = (F2::load(&self.x1[k]), F2::load(&self.x2[k]));
+        let [n1, n2] = update_lanes(x, [x1, x2], [self.c2, self.c1]);
+        n2.store(&mut self.x2[k]);
+        n1.store(&mut self.x1[k]);
+        n1
     }
 }
 
 impl SolvedRows for ProvisionalUpdate<'_> {
     #[inline(always)]
     fn pair(&mut self, i: usize, x: F2) {
-        let k = i / 2;
-        debug_assert!(i.is_multiple_of(2));
-        assert!(k < self.x1.len());
-        let (x1, x2) = (F2::load(&self.x1[k]), F2::load(&self.x2[k]));
-        let [n1, n2] = update_lanes(x, [x1, x2], [self.c2, self.c1], &mut self.check);
-        n2.store(&mut self.x2[k]);
-        n1.store(&mut self.x1[k]);
+        let check = self.pair_unchecked(i, x);
+        self.check = self.check.add(check);
+    }
+    #[inline(always)]
+    fn node(&mut self, i: usize, x: [F2; 3]) {
+        let c2 = self.pair_unchecked(i + 4, x[2]);
+        let c1 = self.pair_unchecked(i + 2, x[1]);
+        let c0 = self.pair_unchecked(i, x[0]);
+        self.check = self.check.add(c2.add(c1).add(c0));
     }
     #[inline(always)]
     fn row(&mut self, i: usize, x: f64) {

@@ -159,6 +159,9 @@ pub trait Lanes: Copy {
     fn dup_lo(self) -> Self;
     /// Each pair's hi in both its lanes.
     fn dup_hi(self) -> Self;
+    /// The `m`-th group of lanes of `s` (values `2m, 2m + 1` for `F2`, `4m .. 4m + 4`
+    /// for `F4`): coefficients stored in the lanes' layout.
+    fn group(s: &[f64], m: usize) -> Self;
 }
 
 impl Lanes for F2 {
@@ -182,6 +185,10 @@ impl Lanes for F2 {
     fn dup_hi(self) -> Self {
         F2::dup_hi(self)
     }
+    #[inline(always)]
+    fn group(s: &[f64], m: usize) -> Self {
+        at(s, 2 * m)
+    }
 }
 
 /// Two values of a slice starting at `k`, as a pair.
@@ -192,7 +199,7 @@ pub fn at(s: &[f64], k: usize) -> F2 {
 
 /// Two pairs side by side in one AVX register: the lanes (lo, hi) of a first pair and
 /// (lo, hi) of a second, for running two independent sweeps in one instruction stream
-/// (`band::dual_forward`, `band::dual_backward`). Every operation works pair by pair,
+/// (`band::Dual`). Every operation works pair by pair,
 /// and lane by lane the same IEEE operation as `F2`'s, so a pair computed here equals,
 /// bit for bit, the same pair computed with `F2`. Only callable from code compiled with
 /// AVX, which the callers check at run time.
@@ -216,19 +223,6 @@ pub mod quad {
         pub fn load2(a: &[f64; 2], b: &[f64; 2]) -> F4 {
             // SAFETY: `a` and `b` are two readable f64 each; no alignment is required.
             F4(unsafe { _mm256_loadu2_m128d(b.as_ptr(), a.as_ptr()) })
-        }
-        /// Four values: the first pair, then the second.
-        #[inline]
-        #[target_feature(enable = "avx")]
-        pub fn load(s: &[f64; 4]) -> F4 {
-            // SAFETY: `s` is four readable f64; no alignment is required.
-            F4(unsafe { _mm256_loadu_pd(s.as_ptr()) })
-        }
-        /// Four values of a slice starting at `k`.
-        #[inline]
-        #[target_feature(enable = "avx")]
-        pub fn at(s: &[f64], k: usize) -> F4 {
-            F4::load(s[k..k + 4].try_into().unwrap())
         }
         #[inline]
         #[target_feature(enable = "avx")]
@@ -285,6 +279,12 @@ pub mod quad {
         #[inline(always)]
         fn dup_hi(self) -> Self {
             F4(unsafe { _mm256_unpackhi_pd(self.0, self.0) })
+        }
+        #[inline(always)]
+        fn group(s: &[f64], m: usize) -> Self {
+            let v: &[f64; 4] = s[4 * m..4 * m + 4].try_into().unwrap();
+            // SAFETY: `v` is four readable f64; no alignment is required.
+            F4(unsafe { _mm256_loadu_pd(v.as_ptr()) })
         }
     }
 }
