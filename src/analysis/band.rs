@@ -628,6 +628,12 @@ impl<S: SolvedRows> SolvedRows for ReversedRows<'_, S> {
     fn row(&mut self, i: usize, x: f64) {
         self.inner.row(self.m - 1 - i, x);
     }
+    #[inline(always)]
+    fn node(&mut self, i: usize, x: [F2; 3]) {
+        // Rows i .. i + 6 are the inner rows m - 6 - i .. m - i, in reverse.
+        self.inner
+            .node(self.m - 6 - i, [x[2].swap(), x[1].swap(), x[0].swap()]);
+    }
 }
 
 /// No sink: a plain solve.

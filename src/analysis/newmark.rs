@@ -294,10 +294,27 @@ impl DualSink for SplitUpdate<'_> {
     }
     #[inline(always)]
     fn nodes(&mut self, i: usize, x: [F4; 3]) {
-        let c2 = self.pairs_unchecked(i + 4, x[2]);
-        let c1 = self.pairs_unchecked(i + 2, x[1]);
-        let c0 = self.pairs_unchecked(i, x[0]);
-        self.check_q = self.check_q.add(c2.add(c1).add(c0));
+        // The node's three pairs of either part, indexed once: the top part's in
+        // order, the bottom part's reversed (pair i + 2m of the sweep is its pair
+        // kb + 2 - m).
+        let (ka, kb) = (i / 2, (self.m - 6 - i) / 2);
+        let x1a: &mut [[f64; 2]; 3] = (&mut self.x1t[ka..ka + 3]).try_into().unwrap();
+        let x2a: &mut [[f64; 2]; 3] = (&mut self.x2t[ka..ka + 3]).try_into().unwrap();
+        let x1b: &mut [[f64; 2]; 3] = (&mut self.x1b[kb..kb + 3]).try_into().unwrap();
+        let x2b: &mut [[f64; 2]; 3] = (&mut self.x2b[kb..kb + 3]).try_into().unwrap();
+        let mut new = [self.check_q; 3];
+        for (m, x) in x.into_iter().enumerate() {
+            let b = 2 - m;
+            // SAFETY: an `F4` exists only where the machine has AVX.
+            unsafe {
+                let old = [F4::load2(&x1a[m], &x1b[b]), F4::load2(&x2a[m], &x2b[b])];
+                let [n1, n2] = update_lanes(x.swap_second(), old, self.cq);
+                n2.store2(&mut x2a[m], &mut x2b[b]);
+                n1.store2(&mut x1a[m], &mut x1b[b]);
+                new[m] = n1;
+            }
+        }
+        self.check_q = self.check_q.add(new[2].add(new[1]).add(new[0]));
     }
 }
 
@@ -343,10 +360,18 @@ impl SolvedRows for ProvisionalUpdate<'_> {
     }
     #[inline(always)]
     fn node(&mut self, i: usize, x: [F2; 3]) {
-        let c2 = self.pair_unchecked(i + 4, x[2]);
-        let c1 = self.pair_unchecked(i + 2, x[1]);
-        let c0 = self.pair_unchecked(i, x[0]);
-        self.check = self.check.add(c2.add(c1).add(c0));
+        let k = i / 2;
+        let x1: &mut [[f64; 2]; 3] = (&mut self.x1[k..k + 3]).try_into().unwrap();
+        let x2: &mut [[f64; 2]; 3] = (&mut self.x2[k..k + 3]).try_into().unwrap();
+        let mut new = [self.check; 3];
+        for (m, x) in x.into_iter().enumerate() {
+            let old = [F2::load(&x1[m]), F2::load(&x2[m])];
+            let [n1, n2] = update_lanes(x, old, [self.c2, self.c1]);
+            n2.store(&mut x2[m]);
+            n1.store(&mut x1[m]);
+            new[m] = n1;
+        }
+        self.check = self.check.add(new[2].add(new[1]).add(new[0]));
     }
     #[inline(always)]
     fn row(&mut self, i: usize, x: f64) {
