@@ -501,9 +501,10 @@ pub enum Threads {
 
 /// The choice of `Threads::Auto`, remade every `window` steps from the measured time a
 /// step in each mode: the faster mode runs, and every `probe_every`-th window the other
-/// one, so that a change of the machine's load (a neighbour taking the second core, or
-/// leaving it) is noticed. A probe that finds the other mode more than a fifth slower
-/// doubles the interval to the next one, up to eight times `probe_every`.
+/// one for two windows, of which the faster counts, so that a change of the machine's
+/// load (a neighbour taking the second core, or leaving it) is noticed. A probe that
+/// finds the other mode more than a fifth slower doubles the interval to the next one,
+/// up to eight times `probe_every`.
 #[derive(Clone, Copy, Debug)]
 pub struct Adapt {
     pub window: usize,
@@ -1252,17 +1253,22 @@ impl<'a> Simulation<'a> {
         progress: &mut dyn FnMut(usize),
     ) -> Result<(), AnalysisError> {
         let (window, probe) = (adapt.window.max(1), adapt.probe_every.max(2));
-        // Seconds a step, smoothed: [this thread alone, two threads].
+        // Seconds a step: [this thread alone, two threads]. The mode that runs is
+        // smoothed window by window; a probe replaces the other mode's value.
         let mut est = [f64::NAN; 2];
-        let (mut k, mut interval, mut next_probe) = (0usize, probe, probe);
+        let (mut k, mut interval, mut next_probe) = (0usize, probe, 2 * probe);
+        let mut probe_best = f64::INFINITY;
         while self.step < self.cfg.steps {
             let best = if est[0] < est[1] { 0 } else { 1 };
-            // The first two windows measure both modes; then the faster one runs, with
-            // the other in the probe windows.
-            let probing = k >= 2 && k == next_probe;
+            // Windows 0 and 1 on two threads, 2 and 3 on one; then the faster mode, the
+            // other in probes of two windows. Of a probe, or of the first two windows of
+            // a mode, the faster window counts: the first one after a switch pays for
+            // it (the helper woken, its half of the state moved to the other core's
+            // cache), and in a busy minute the minimum is the steadier measure.
+            let probing = k >= 4 && (k == next_probe || k == next_probe + 1);
             let mode = match k {
-                0 => 1,
-                1 => 0,
+                0 | 1 => 1,
+                2 | 3 => 0,
                 _ if probing => 1 - best,
                 _ => best,
             };
@@ -1271,13 +1277,17 @@ impl<'a> Simulation<'a> {
             let ex_mode = (mode == 1).then_some(ex);
             self.run_steps(end, ex_mode, Some(ex), obs, stop, progress)?;
             let dt = t.elapsed().as_secs_f64() / (end - first) as f64;
-            est[mode] = if est[mode].is_nan() {
-                dt
+            if k < 4 || probing {
+                probe_best = probe_best.min(dt);
+                if (k < 4 && k % 2 == 1) || (probing && k == next_probe + 1) {
+                    est[mode] = probe_best;
+                    probe_best = f64::INFINITY;
+                }
             } else {
-                0.5 * (est[mode] + dt)
-            };
-            if probing {
-                interval = if dt > 1.2 * est[best] {
+                est[mode] = 0.5 * (est[mode] + dt);
+            }
+            if probing && k == next_probe + 1 {
+                interval = if est[mode] > 1.2 * est[best] {
                     (2 * interval).min(8 * probe)
                 } else {
                     probe
