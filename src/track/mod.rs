@@ -33,6 +33,18 @@ pub(crate) trait NodeInput {
     /// (x1, x2) at node i as (w, theta) pairs of the rail, slab and tunnel: x1
     /// multiplies M, x2 multiplies C.
     fn predictors(&self, i: usize) -> ([F2; 3], [F2; 3]);
+    /// x1 and x2 of the nodes `nodes`, a node's six values each, for loops that walk
+    /// them in order without a bounds check a node.
+    fn node_rows(
+        &self,
+        nodes: std::ops::Range<usize>,
+    ) -> (&[[f64; DOF_PER_NODE]], &[[f64; DOF_PER_NODE]]);
+}
+
+/// A node's six values as its rail, slab and tunnel (w, theta) pairs.
+#[inline(always)]
+fn node_pairs(x: &[f64; DOF_PER_NODE]) -> [F2; 3] {
+    [at(x, RAIL), at(x, SLAB), at(x, TUNNEL)]
 }
 
 /// x1 and x2 given as vectors, node by node (one bounds check a node and vector),
@@ -60,8 +72,15 @@ impl NodeInput for GivenInput<'_> {
     #[inline(always)]
     fn predictors(&self, i: usize) -> ([F2; 3], [F2; 3]) {
         let k = i - self.first;
-        let p = |x: &[f64; DOF_PER_NODE]| [at(x, RAIL), at(x, SLAB), at(x, TUNNEL)];
-        (p(&self.x1[k]), p(&self.x2[k]))
+        (node_pairs(&self.x1[k]), node_pairs(&self.x2[k]))
+    }
+    #[inline(always)]
+    fn node_rows(
+        &self,
+        nodes: std::ops::Range<usize>,
+    ) -> (&[[f64; DOF_PER_NODE]], &[[f64; DOF_PER_NODE]]) {
+        let r = nodes.start - self.first..nodes.end - self.first;
+        (&self.x1[r.clone()], &self.x2[r])
     }
 }
 
@@ -753,18 +772,25 @@ impl TrackModel {
         } else {
             [F2::splat(0.0); 3]
         };
-        for e in n0..n1 {
+        // The next node's predictors and the element's damping, cut to the loop's range
+        // (the last node has no element after it).
+        let m1 = n1.min(ne);
+        let (x1n, x2n) = x.node_rows(n0 + 1..m1 + 1);
+        let (x1n, x2n) = (&x1n[..m1 - n0], &x2n[..m1 - n0]);
+        let mat = &self.element_mat_damping[n0..m1];
+        let fnd = &self.element_foundation_damping[n0..m1];
+        for j in 0..m1 - n0 {
+            let e = n0 + j;
             let drs_e = prev_drs;
-            let out = if e < ne {
-                let (next, next_drs) = node(e + 1);
-                let o = MassDamping::advance(&mut carry, element(e, &prev, &next));
-                prev = next;
-                prev_drs = next_drs;
-                o
-            } else {
-                carry
-            };
+            let (next, next_drs) = k.node(node_pairs(&x1n[j]), node_pairs(&x2n[j]));
+            let (ce, cf) = (F2::splat(mat[j]), F2::splat(fnd[j]));
+            let out = MassDamping::advance(&mut carry, k.element(ce, cf, &prev, &next));
+            prev = next;
+            prev_drs = next_drs;
             sink(e, self.finish_node(e, drs_e.lo(), out, &mut cur));
+        }
+        if n1 > ne {
+            sink(ne, self.finish_node(ne, prev_drs.lo(), carry, &mut cur));
         }
     }
 
@@ -843,13 +869,6 @@ impl TrackModel {
                 let (b1, b2) = xb.predictors(ib);
                 k4.node(both(a1, b1), both(a2, b2))
             };
-            let coef =
-                |v: &[f64], ea: usize, eb: usize| F4::pairs(F2::splat(v[ea]), F2::splat(v[eb]));
-            let element = |ea: usize, eb: usize, prev: &[F4; 5], next: &[F4; 5]| {
-                let ce = coef(&self.element_mat_damping, ea, eb);
-                let cf = coef(&self.element_foundation_damping, ea, eb);
-                k4.element(ce, cf, prev, next)
-            };
             // The carry into the first node of each range, as the one-range pass makes it.
             let carry_in = |x: &dyn Fn(usize) -> ([F2; 3], [F2; 3]), n0: usize| {
                 if n0 == 0 {
@@ -868,11 +887,26 @@ impl TrackModel {
             let mut carry = both(ca, cb);
             let (mut cur_a, mut cur_b) = (self.node_cursors(a0), self.node_cursors(b0));
             let (mut prev, mut prev_drs) = node(a0, b0);
+            // The next node's predictors and the element's damping, cut to the loop's
+            // range so that its indices need no bounds checks.
+            let ((x1a, x2a), (x1b, x2b)) = (
+                xa.node_rows(a0 + 1..a0 + len + 1),
+                xb.node_rows(b0 + 1..b0 + len + 1),
+            );
+            let (x1a, x2a, x1b, x2b) = (&x1a[..len], &x2a[..len], &x1b[..len], &x2b[..len]);
+            let (mat, fnd) = (&self.element_mat_damping, &self.element_foundation_damping);
+            let (ma, mb) = (&mat[a0..a0 + len], &mat[b0..b0 + len]);
+            let (fa, fb) = (&fnd[a0..a0 + len], &fnd[b0..b0 + len]);
             for k in 0..len {
                 let (ea, eb) = (a0 + k, b0 + k);
                 let drs_e = prev_drs;
-                let (next, next_drs) = node(ea + 1, eb + 1);
-                let o = MassDamping::advance(&mut carry, element(ea, eb, &prev, &next));
+                let (next, next_drs) = k4.node(
+                    both(node_pairs(&x1a[k]), node_pairs(&x1b[k])),
+                    both(node_pairs(&x2a[k]), node_pairs(&x2b[k])),
+                );
+                let coef = |a: f64, b: f64| F4::pairs(F2::splat(a), F2::splat(b));
+                let (ce, cf) = (coef(ma[k], mb[k]), coef(fa[k], fb[k]));
+                let o = MassDamping::advance(&mut carry, k4.element(ce, cf, &prev, &next));
                 prev = next;
                 prev_drs = next_drs;
                 let first = o.map(|v| v.first());
