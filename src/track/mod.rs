@@ -206,9 +206,9 @@ impl<L: Lanes> MassDamping<L> {
 
 /// A node's six entries, given as its three (w, theta) pairs, into `dst` (six rows).
 #[inline(always)]
-fn store_node(out: [F2; 3], dst: &mut [f64]) {
+fn store_node(out: [F2; 3], dst: &mut [f64; DOF_PER_NODE]) {
     let (dst, _) = dst.as_chunks_mut::<2>();
-    for (o, d) in out.into_iter().zip(&mut dst[..3]) {
+    for (o, d) in out.into_iter().zip(dst) {
         o.store(d);
     }
 }
@@ -216,11 +216,17 @@ fn store_node(out: [F2; 3], dst: &mut [f64]) {
 /// The same in reverse row order (the bottom part of a split solve): the tunnel's
 /// theta first.
 #[inline(always)]
-fn store_node_reversed(out: [F2; 3], dst: &mut [f64]) {
+fn store_node_reversed(out: [F2; 3], dst: &mut [f64; DOF_PER_NODE]) {
     let (dst, _) = dst.as_chunks_mut::<2>();
-    for (o, d) in out.into_iter().rev().zip(&mut dst[..3]) {
+    for (o, d) in out.into_iter().rev().zip(dst) {
         o.swap().store(d);
     }
+}
+
+/// A vector as its nodes' six rows.
+#[inline(always)]
+fn nodes_of(v: &mut [f64]) -> &mut [[f64; DOF_PER_NODE]] {
+    v.as_chunks_mut().0
 }
 
 /// The uniform mesh of the track: node spacing and number of nodes, with the geometry
@@ -713,7 +719,8 @@ impl TrackModel {
     fn mass_damping_kernel<X: NodeInput>(&self, x: &X, y: &mut [f64]) {
         let d = DOF_PER_NODE;
         let y = &mut y[..self.n_nodes * d];
-        self.mass_damping_stream(x, |i, out| store_node(out, &mut y[i * d..i * d + d]));
+        let y = nodes_of(&mut y[..self.n_nodes * d]);
+        self.mass_damping_stream(x, |i, out| store_node(out, &mut y[i]));
     }
 
     /// The product M x1 + C x2 streamed node by node: `sink(i, y_i)` receives the six
@@ -943,17 +950,18 @@ impl TrackModel {
         let lo = (node + 1) * d;
         let top_in = GivenInput::new(x1, x2);
         let bot_in = GivenInput::from_node(&x1[lo..], &x2[lo..], node + 1);
+        let (rt, rm, rb) = (nodes_of(rt), nodes_of(rm), nodes_of(rb));
         let top_sink = |i: usize, out: [F2; 3]| {
-            let (r, o) = if i < node {
-                (&mut *rt, i * d)
+            let dst = if i < node {
+                &mut rt[i]
             } else {
-                (&mut *rm, (i - node) * d)
+                &mut rm[i - node]
             };
-            store_node(out, &mut r[o..o + d]);
+            store_node(out, dst);
         };
+        let nb = m / d;
         let bot_sink = |i: usize, out: [F2; 3]| {
-            let k = (i - first) * d;
-            store_node_reversed(out, &mut rb[m - k - d..m - k]);
+            store_node_reversed(out, &mut rb[nb - 1 - (i - first)]);
         };
         #[cfg(target_arch = "x86_64")]
         // SAFETY: a `Dual` exists only where the machine has AVX (`Dual::new`).
@@ -1004,14 +1012,15 @@ impl TrackModel {
             let d = DOF_PER_NODE;
             let half = node / 2;
             let (lo, hi) = rt.split_at_mut(half * d);
-            let sink_lo = |i: usize, out: [F2; 3]| store_node(out, &mut lo[i * d..i * d + d]);
+            let (lo, hi, rm) = (nodes_of(lo), nodes_of(hi), nodes_of(rm));
+            let sink_lo = |i: usize, out: [F2; 3]| store_node(out, &mut lo[i]);
             let sink_hi = |i: usize, out: [F2; 3]| {
-                let (r, o) = if i < node {
-                    (&mut *hi, (i - half) * d)
+                let dst = if i < node {
+                    &mut hi[i - half]
                 } else {
-                    (&mut *rm, (i - node) * d)
+                    &mut rm[i - node]
                 };
-                store_node(out, &mut r[o..o + d]);
+                store_node(out, dst);
             };
             self.rhs_pair(
                 dual,
@@ -1028,7 +1037,7 @@ impl TrackModel {
                 sol.push_pairs(i, out);
             } else {
                 let o = (i - node) * DOF_PER_NODE;
-                store_node(out, &mut rm[o..o + DOF_PER_NODE]);
+                store_node(out, (&mut rm[o..o + DOF_PER_NODE]).try_into().unwrap());
             }
         });
         sol.forward_done();
@@ -1070,15 +1079,15 @@ impl TrackModel {
         rm: &mut [f64],
     ) {
         let node = split.node();
-        let d = DOF_PER_NODE;
         let input = GivenInput::new(x1, x2);
+        let (rt, rm) = (nodes_of(rt), nodes_of(rm));
         self.mass_damping_stream_nodes(&input, 0..node + 2, |i, out| {
-            let (r, o) = if i < node {
-                (&mut *rt, i * d)
+            let dst = if i < node {
+                &mut rt[i]
             } else {
-                (&mut *rm, (i - node) * d)
+                &mut rm[i - node]
             };
-            store_node(out, &mut r[o..o + d]);
+            store_node(out, dst);
         });
     }
 
@@ -1102,15 +1111,13 @@ impl TrackModel {
             let mid = first + (self.n_nodes - first) / 2;
             let cut = m - (mid - first) * d;
             let (far, near) = rb.split_at_mut(cut);
+            let (far, near) = (nodes_of(far), nodes_of(near));
+            let (n_far, n_near) = (far.len(), near.len());
             let sink_near = |i: usize, out: [F2; 3]| {
-                let k = (i - first) * d;
-                let e = near.len() - k;
-                store_node_reversed(out, &mut near[e - d..e]);
+                store_node_reversed(out, &mut near[n_near - 1 - (i - first)]);
             };
             let sink_far = |i: usize, out: [F2; 3]| {
-                let k = (i - mid) * d;
-                let e = far.len() - k;
-                store_node_reversed(out, &mut far[e - d..e]);
+                store_node_reversed(out, &mut far[n_far - 1 - (i - mid)]);
             };
             self.rhs_pair(
                 dual,
@@ -1121,7 +1128,7 @@ impl TrackModel {
         }
         self.mass_damping_stream_nodes(&input, first..self.n_nodes, |i, out| {
             let k = (i - first) * d;
-            store_node_reversed(out, &mut rb[m - k - d..m - k]);
+            store_node_reversed(out, (&mut rb[m - k - d..m - k]).try_into().unwrap());
         });
     }
 
