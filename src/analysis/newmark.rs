@@ -288,11 +288,6 @@ impl DualSink for SplitUpdate<'_> {
         Self::one(self.x1b, self.x2b, k, x.swap(), self.c, &mut self.check_b);
     }
     #[inline(always)]
-    fn pairs(&mut self, i: usize, x: F4) {
-        let check = self.pairs_unchecked(i, x);
-        self.check_q = self.check_q.add(check);
-    }
-    #[inline(always)]
     fn nodes(&mut self, i: usize, x: [F4; 3]) {
         // The node's three pairs of either part, indexed once: the top part's in
         // order, the bottom part's reversed (pair i + 2m of the sweep is its pair
@@ -315,25 +310,6 @@ impl DualSink for SplitUpdate<'_> {
             }
         }
         self.check_q = self.check_q.add(new[2].add(new[1]).add(new[0]));
-    }
-}
-
-#[cfg(target_arch = "x86_64")]
-impl SplitUpdate<'_> {
-    /// `pairs` without the check, which it returns: the new x1 of both pairs.
-    #[inline(always)]
-    fn pairs_unchecked(&mut self, i: usize, x: F4) -> F4 {
-        let (ka, kb) = (i / 2, (self.m - 2 - i) / 2);
-        let (x1a, x2a) = (&mut self.x1t[ka], &mut self.x2t[ka]);
-        let (x1b, x2b) = (&mut self.x1b[kb], &mut self.x2b[kb]);
-        // SAFETY: an `F4` exists only where the machine has AVX.
-        unsafe {
-            let old = [F4::load2(x1a, x1b), F4::load2(x2a, x2b)];
-            let [n1, n2] = update_lanes(x.swap_second(), old, self.cq);
-            n2.store2(x2a, x2b);
-            n1.store2(x1a, x1b);
-            n1
-        }
     }
 }
 
