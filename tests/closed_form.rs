@@ -530,8 +530,9 @@ fn matrices_symmetric_and_operators_agree() {
             worst <= 1e-14 * s,
             "block against row-wise sweeps: {worst:e} of {s:e}"
         );
-        // The right-hand side streamed into the forward sweep and formed first: the same
-        // numbers, bit for bit (the same operations in the same order).
+        // The right-hand side and solve in one call (the staged solve of the step) and
+        // done apart: the same numbers, bit for bit (the same operations in the same
+        // order).
         let (mut s1, mut s2) = (vec![0.0; n], vec![0.0; n]);
         tr.apply_mass_damping(&x1, &x2, &mut s1);
         band.solve_in_place(&mut s1);

@@ -281,11 +281,13 @@ impl BandCholesky {
         self.b == B && self.n > 2 * B
     }
 
-    /// A solve whose right-hand side is produced block by block: `push_pairs(k, block)`
-    /// writes rows `k*BLOCK .. (k+1)*BLOCK`, in order, and the forward sweep runs over
-    /// each block as soon as it is written, while its inputs are still in registers and
-    /// the first-level cache (docs/performance.md); `finish` does the rest. The result is
-    /// the same, bit for bit, as writing the whole vector and calling `solve_in_place`.
+    /// A solve of the right-hand side in `r`, done in stages: `forward_done` (after which
+    /// the rows hold z = L1^-1 r, for the split solve's separator to read and correct),
+    /// then `finish_with`, which hands each unknown to a sink as the backward sweep makes
+    /// it final. `BLOCK` is the rows a node; the node-by-node sweeps need whole nodes.
+    /// The result is the same, bit for bit, as `solve_in_place`. (Until session 8 the
+    /// right-hand side was streamed into the forward sweep block by block; with the
+    /// node-by-node sweeps that cost more than it saved, docs/performance.md.)
     pub fn streamed<'r, const BLOCK: usize>(&'r self, r: &'r mut [f64]) -> Streamed<'r, BLOCK> {
         let n = self.n;
         Streamed {
@@ -500,28 +502,8 @@ pub struct Streamed<'r, const BLOCK: usize> {
     swept: usize,
 }
 
-/// Rows a streamed forward sweep lets accumulate before it runs over them: few enough
-/// that they are still in the first-level cache (64 rows are 512 bytes), enough that
-/// the set-up of a sweep is paid rarely.
-const STREAM_ROWS: usize = 64;
-
 impl<'r, const BLOCK: usize> Streamed<'r, BLOCK> {
-    /// Rows `k*BLOCK .. (k+1)*BLOCK` of the right-hand side, given as their `P` pairs
-    /// (`2 P = BLOCK`) and stored straight from the registers; blocks come in order.
-    #[inline(always)]
-    pub fn push_pairs<const P: usize>(&mut self, k: usize, block: [F2; P]) {
-        debug_assert_eq!(2 * P, BLOCK);
-        let i0 = k * BLOCK;
-        let (rows, _) = self.r[i0..i0 + BLOCK].as_chunks_mut::<2>();
-        for (x, r) in block.into_iter().zip(rows) {
-            x.store(r);
-        }
-        if (self.nodes || self.fixed9) && i0 + BLOCK - self.swept >= STREAM_ROWS {
-            self.sweep_to(i0 + BLOCK);
-        }
-    }
-
-    /// Forward sweep over the rows pushed since the last one, up to row `end`.
+    /// Forward sweep over the rows not yet swept, up to row `end`.
     #[inline(always)]
     fn sweep_to(&mut self, end: usize) {
         if self.nodes {
@@ -538,7 +520,7 @@ impl<'r, const BLOCK: usize> Streamed<'r, BLOCK> {
         self.finish_with(&mut ());
     }
 
-    /// Finish the forward sweep over every row pushed (or already in place).
+    /// Finish the forward sweep over every row.
     pub fn forward_done(&mut self) {
         let n = self.r.len();
         if self.swept < n {
@@ -1260,8 +1242,9 @@ mod tests {
     /// The node-by-node sweeps invert L1 D L1^T for a factor of the track's structure
     /// (to 1e-10, as the other sweeps: the factor's entries are up to 0.5 and its
     /// pivots 1.5..2.5, so the solve's rounding is some 1e-15 times a modest growth),
-    /// agree with the general sweeps to rounding (1e-12), and a streamed solve, whose
-    /// forward sweep goes in pieces, gives the same numbers bit for bit.
+    /// agree with the general sweeps to rounding (1e-12), and a solve whose forward sweep
+    /// goes in pieces (the state carried from one to the next, as the paired sweeps do
+    /// for the longer factor's last nodes) gives the same numbers bit for bit.
     #[test]
     fn node_sweeps_solve_the_track_structure() {
         for shape in [Shape::Nodes, Shape::Periodic] {
@@ -1284,13 +1267,12 @@ mod tests {
                 assert!((r1[i] - r2[i]).abs() < 1e-12, "nodes vs general at {i}");
             }
             let mut r3 = r.clone();
-            let mut sol = f.streamed::<NODE>(&mut r3);
-            for k in 0..n / NODE {
-                let v = &r[k * NODE..(k + 1) * NODE];
-                sol.push_pairs(k, [0, 2, 4].map(|q| F2::new(v[q], v[q + 1])));
+            let mut st = ForwardState::default();
+            for (a, b) in [(0, 42), (42, 48), (48, n)] {
+                f.forward_nodes(&mut r3, a, b, &mut st);
             }
-            sol.finish();
-            assert_eq!(r1, r3, "streamed solve bit for bit");
+            f.backward_nodes(&mut r3, &mut ());
+            assert_eq!(r1, r3, "forward sweep in pieces, bit for bit");
         }
     }
 

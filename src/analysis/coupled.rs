@@ -966,7 +966,7 @@ impl<'a> Simulation<'a> {
         }
         // 2. Track: u0 = K_eff^-1 (M x1 + C x2).
         // Constrained DOFs stay exactly zero in u, x1 and x2.
-        // The right-hand side is streamed into the forward sweeps node by node.
+        // The right-hand side is formed node by node, then swept.
         // The Newmark update of x1 and x2 for u0 is done in the backward sweeps; step 5
         // adds the part of the contact forces.
         if ex.is_some() && self.split.is_some() {

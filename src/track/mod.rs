@@ -978,9 +978,10 @@ impl TrackModel {
         }
     }
 
-    /// Solve `K_eff y = M x1 + C x2`, with the right-hand side streamed into the
-    /// forward sweep of `factor` node by node: the same numbers as `apply_mass_damping`
-    /// followed by `factor.solve_in_place`, in one pass less.
+    /// Solve `K_eff y = M x1 + C x2`: `apply_mass_damping`, then the sweeps of
+    /// `factor` through `BandCholesky::streamed` (the same numbers as
+    /// `factor.solve_in_place`; the benchmark's "fused" path, which until session 8
+    /// streamed the right-hand side into the forward sweep).
     pub fn newmark_rhs_solve(
         &self,
         x1: &[f64],
@@ -988,14 +989,13 @@ impl TrackModel {
         factor: &crate::analysis::band::BandCholesky,
         y: &mut [f64],
     ) {
-        let mut sol = factor.streamed::<DOF_PER_NODE>(y);
-        self.mass_damping_stream(&GivenInput::new(x1, x2), |i, out| sol.push_pairs(i, out));
-        sol.finish();
+        self.apply_mass_damping(x1, x2, y);
+        factor.streamed::<DOF_PER_NODE>(y).finish();
     }
 
     /// The top part of a split step (`analysis::split`): the right-hand side of the
-    /// nodes before the separator streamed into the top forward sweep, and that of the
-    /// separator's two nodes into `rm`. Reads x1, x2 up to the first node after the
+    /// nodes before the separator into `rt` and that of the separator's two nodes into
+    /// `rm`, then the top forward sweep. Reads x1, x2 up to the first node after the
     /// separator. Returns the top solve, forward sweep done.
     pub(crate) fn split_top_forward<'r>(
         &self,
@@ -1031,15 +1031,8 @@ impl TrackModel {
             sol.forward_done();
             return sol;
         }
+        self.split_top_rhs([x1, x2], split, rt, rm);
         let mut sol = split.top_streamed(rt);
-        self.mass_damping_stream_nodes(&input, 0..node + 2, |i, out| {
-            if i < node {
-                sol.push_pairs(i, out);
-            } else {
-                let o = (i - node) * DOF_PER_NODE;
-                store_node(out, (&mut rm[o..o + DOF_PER_NODE]).try_into().unwrap());
-            }
-        });
         sol.forward_done();
         sol
     }
@@ -1147,10 +1140,9 @@ impl TrackModel {
     }
 
     /// One Newmark solve of the track in predictor form (`PredictorState`): `y` =
-    /// K_eff^-1 (M x1 + C x2), the right-hand side streamed into the forward sweep, and
-    /// the update of x1 and x2 done in the backward sweep as each new displacement is
-    /// final (`Newmark::provisional_update`): one pass over the state a step. Returns
-    /// false if a new value is not finite.
+    /// K_eff^-1 (M x1 + C x2), the update of x1 and x2 done in the backward sweep as each
+    /// new displacement is final (`Newmark::provisional_update`). Returns false if a new
+    /// value is not finite.
     pub fn newmark_solve_update(
         &self,
         nm: &crate::analysis::newmark::Newmark,
@@ -1159,8 +1151,8 @@ impl TrackModel {
         factor: &crate::analysis::band::BandCholesky,
         y: &mut [f64],
     ) -> bool {
-        let mut sol = factor.streamed::<DOF_PER_NODE>(y);
-        self.mass_damping_stream(&GivenInput::new(x1, x2), |i, out| sol.push_pairs(i, out));
+        self.apply_mass_damping(x1, x2, y);
+        let sol = factor.streamed::<DOF_PER_NODE>(y);
         let mut update = nm.provisional_update(x1, x2);
         sol.finish_with(&mut update);
         update.finite()
