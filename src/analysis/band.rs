@@ -1013,21 +1013,7 @@ impl Dual {
             .chunks_exact_mut(NODE)
             .zip(rb[..nn * NODE].chunks_exact_mut(NODE));
         for (&q, (xa, xb)) in self.of_node.iter().zip(rows) {
-            let q = q as usize;
-            let c: &[f64; 2 * FWD_NODE] = self.lp[q * 2 * FWD_NODE..(q + 1) * 2 * FWD_NODE]
-                .try_into()
-                .unwrap();
-            let (pa, _) = xa.as_chunks_mut::<2>();
-            let (pb, _) = xb.as_chunks_mut::<2>();
-            let r = [
-                F4::load2(&pa[0], &pb[0]),
-                F4::load2(&pa[1], &pb[1]),
-                F4::load2(&pa[2], &pb[2]),
-            ];
-            let z = node_forward(c, r, &prev);
-            for (m, v) in z.into_iter().enumerate() {
-                v.store2(&mut pa[m], &mut pb[m]);
-            }
+            let z = dual_node::<true>(node_block(&self.lp, q), xa, xb, &prev);
             prev = spread(z);
         }
         let mut sa = ForwardState {
@@ -1064,26 +1050,57 @@ impl Dual {
             .chunks_exact_mut(NODE)
             .zip(rb[..nn * NODE].chunks_exact_mut(NODE));
         for (k, (&q, (xa, xb))) in self.of_node.iter().zip(rows).enumerate().rev() {
-            let i = k * NODE;
-            let q = q as usize;
-            let c: &[f64; 2 * BWD_NODE] = self.up[q * 2 * BWD_NODE..(q + 1) * 2 * BWD_NODE]
-                .try_into()
-                .unwrap();
-            let (pa, _) = xa.as_chunks_mut::<2>();
-            let (pb, _) = xb.as_chunks_mut::<2>();
-            let z = [
-                F4::load2(&pa[0], &pb[0]),
-                F4::load2(&pa[1], &pb[1]),
-                F4::load2(&pa[2], &pb[2]),
-            ];
-            let x = node_backward(c, z, &next);
-            for (m, v) in x.into_iter().enumerate() {
-                v.store2(&mut pa[m], &mut pb[m]);
-            }
-            sinks.nodes(i, x);
+            let x = dual_node::<false>(node_block(&self.up, q), xa, xb, &next);
+            sinks.nodes(k * NODE, x);
             next = spread(x);
         }
     }
+}
+
+/// Pair block `q` of `Dual`'s interleaved forward or backward blocks.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn node_block(v: &[f64], q: u32) -> &[f64; 2 * FWD_NODE] {
+    const { assert!(FWD_NODE == BWD_NODE) };
+    let q = q as usize;
+    v[q * 2 * FWD_NODE..(q + 1) * 2 * FWD_NODE]
+        .try_into()
+        .unwrap()
+}
+
+/// One node of both factors' paired sweeps in place: the node's rows `xa` and `xb` of
+/// either factor, loaded side by side, through `node_forward` (`FORWARD`) or
+/// `node_backward` with the blocks `c` and the neighbouring node's unknowns `d`, and
+/// stored back. Returns the node's new pairs.
+/// Only called from the AVX functions of `Dual`, into which it is inlined.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn dual_node<const FORWARD: bool>(
+    c: &[f64],
+    xa: &mut [f64],
+    xb: &mut [f64],
+    d: &[F4; NODE],
+) -> [F4; 3] {
+    let (pa, _) = xa.as_chunks_mut::<2>();
+    let (pb, _) = xb.as_chunks_mut::<2>();
+    // SAFETY: an `F4` (here `d`) exists only where the machine has AVX.
+    let r = unsafe {
+        [
+            F4::load2(&pa[0], &pb[0]),
+            F4::load2(&pa[1], &pb[1]),
+            F4::load2(&pa[2], &pb[2]),
+        ]
+    };
+    let y = if FORWARD {
+        node_forward(c, r, d)
+    } else {
+        node_backward(c, r, d)
+    };
+    for (m, v) in y.into_iter().enumerate() {
+        // SAFETY: as above.
+        unsafe { v.store2(&mut pa[m], &mut pb[m]) };
+    }
+    y
 }
 
 /// Receives the unknowns of `Dual::backward` as they become final: of each factor
