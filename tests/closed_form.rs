@@ -3,11 +3,12 @@
 
 use std::sync::atomic::AtomicBool;
 
-use trackdyn::analysis::linalg::Which;
+use trackdyn::analysis::mass_damping;
 use trackdyn::analysis::moving_load::{rail_displacement_at, static_track, MovingLoadRun};
 use trackdyn::analysis::{CoupledModel, Observer, RunConfig, Simulation, StepView};
 use trackdyn::contact::Hertz;
 use trackdyn::irregularity::Profile;
+use trackdyn::track::pattern::Which;
 use trackdyn::track::*;
 use trackdyn::vehicle::{Consist, DofRole, SpringSet, VehicleModel, Wheel};
 
@@ -492,7 +493,7 @@ fn matrices_symmetric_and_operators_agree() {
             .map(|i| ((i * 104729) % 997) as f64 * 1e-3 - 0.5)
             .collect();
         let (mut y1, mut y2, mut t) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-        tr.apply_mass_damping(&x1, &x2, &mut y1);
+        mass_damping::apply(&tr, &x1, &x2, &mut y1);
         tr.matrices.mul(Which::M, &x1, &mut y2);
         tr.matrices.mul(Which::C, &x2, &mut t);
         let scale = y2.iter().chain(&t).fold(0.0f64, |m, v| m.max(v.abs()));
@@ -501,8 +502,8 @@ fn matrices_symmetric_and_operators_agree() {
         }
         let band =
             trackdyn::analysis::band::BandCholesky::new(&tr.matrices, 1.0, 1e9, 2e4, "t").unwrap();
-        let a = tr.matrices.upper_csc(1.0, 1e9, 2e4);
-        let mut fa = trackdyn::analysis::linalg::Factor::new(&a, true, 1, "t").unwrap();
+        let a = trackdyn::analysis::sparse_cholesky::upper_csc(&tr.matrices, 1.0, 1e9, 2e4);
+        let mut fa = trackdyn::analysis::sparse_cholesky::Factor::new(&a, true, 1, "t").unwrap();
         let mut r1 = x1.clone();
         let mut r2 = x1.clone();
         band.solve_in_place(&mut r1);
@@ -534,9 +535,9 @@ fn matrices_symmetric_and_operators_agree() {
         // done apart: the same numbers, bit for bit (the same operations in the same
         // order).
         let (mut s1, mut s2) = (vec![0.0; n], vec![0.0; n]);
-        tr.apply_mass_damping(&x1, &x2, &mut s1);
+        mass_damping::apply(&tr, &x1, &x2, &mut s1);
         band.solve_in_place(&mut s1);
-        tr.newmark_rhs_solve(&x1, &x2, &band, &mut s2);
+        mass_damping::newmark_rhs_solve(&tr, &x1, &x2, &band, &mut s2);
         assert!(s1.iter().zip(&s2).all(|(a, b)| a.to_bits() == b.to_bits()));
     }
 }

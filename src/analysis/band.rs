@@ -14,10 +14,11 @@
 //! split solve on one thread): the results of both, bit for bit those of each alone.
 //! The factor is checked against faer's sparse Cholesky in the tests.
 
-use super::linalg::{FactorError, SymPattern};
 #[cfg(target_arch = "x86_64")]
-use super::pair::quad::F4;
-use super::pair::{Lanes, F2};
+use super::lanes::quad::F4;
+use super::lanes::{Lanes, F2};
+use super::sparse_cholesky::FactorError;
+use crate::track::pattern::SymPattern;
 
 /// The order in which `BandCholesky::new_block` numbers the rows of its block.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

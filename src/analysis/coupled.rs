@@ -23,8 +23,9 @@ use nalgebra::DMatrix;
 use std::sync::Arc;
 
 use super::band::{BandCholesky, Dual};
-use super::linalg::FactorError;
+use super::mass_damping;
 use super::newmark::{Newmark, PredictorState};
+use super::sparse_cholesky::FactorError;
 use super::split::{helper, separator_rows, Exchange, Job, SplitSolver, SEP};
 use crate::contact::Hertz;
 use crate::irregularity::Profile;
@@ -292,7 +293,7 @@ impl<'a> CoupledModel<'a> {
             // Residual r = F - K x - contact terms; Newton: K_T dx = r.
             let mut r = vec![0.0; ntot];
             let mut kx = vec![0.0; n];
-            m.mul(crate::analysis::linalg::Which::K, &x[..n], &mut kx);
+            m.mul(crate::track::pattern::Which::K, &x[..n], &mut kx);
             for i in 0..n {
                 r[i] = if fixed[i] { 0.0 } else { -kx[i] };
             }
@@ -648,12 +649,12 @@ impl<'a> Simulation<'a> {
         let (rm, rb) = rest.split_at_mut(SEP);
         match sp.dual() {
             Some(dual) if side_by_side => {
-                tr.split_rhs_dual([&ws.x1, &ws.x2], &sp, [rt, rm, rb], dual)
+                mass_damping::split_rhs_dual(tr, [&ws.x1, &ws.x2], &sp, [rt, rm, rb], dual)
             }
             _ => {
-                tr.split_top_rhs([&ws.x1, &ws.x2], &sp, rt, rm);
+                mass_damping::split_top_rhs(tr, [&ws.x1, &ws.x2], &sp, rt, rm);
                 let lo = (sp.node() + 1) * crate::track::DOF_PER_NODE;
-                tr.split_bottom_rhs([&ws.x1[lo..], &ws.x2[lo..]], &sp, rb, None);
+                mass_damping::split_bottom_rhs(tr, [&ws.x1[lo..], &ws.x2[lo..]], &sp, rb, None);
             }
         }
     }
@@ -667,9 +668,7 @@ impl<'a> Simulation<'a> {
     /// The Newmark right-hand side product M x1 + C x2 alone (benchmark).
     pub fn bench_rhs_product(&mut self) {
         let ws = &mut self.ws;
-        self.model
-            .track
-            .apply_mass_damping(&ws.x1, &ws.x2, &mut ws.r);
+        mass_damping::apply(self.model.track, &ws.x1, &ws.x2, &mut ws.r);
     }
 
     /// The right-hand side and its solve, fused (`fused`) as in the step or one after
@@ -679,9 +678,9 @@ impl<'a> Simulation<'a> {
         let ws = &mut self.ws;
         let tr = self.model.track;
         if fused {
-            tr.newmark_rhs_solve(&ws.x1, &ws.x2, &self.factor, &mut ws.r);
+            mass_damping::newmark_rhs_solve(tr, &ws.x1, &ws.x2, &self.factor, &mut ws.r);
         } else {
-            tr.apply_mass_damping(&ws.x1, &ws.x2, &mut ws.r);
+            mass_damping::apply(tr, &ws.x1, &ws.x2, &mut ws.r);
             self.factor.solve_in_place(&mut ws.r);
         }
     }
@@ -755,7 +754,8 @@ impl<'a> Simulation<'a> {
     fn solve_track(&mut self, ex: Option<&Exchange>) -> bool {
         let Some(sp) = self.split.clone() else {
             let ws = &mut self.ws;
-            return self.model.track.newmark_solve_update(
+            return mass_damping::newmark_solve_update(
+                self.model.track,
                 &self.nm,
                 &mut ws.x1,
                 &mut ws.x2,
@@ -784,9 +784,10 @@ impl<'a> Simulation<'a> {
         let (rt, rest) = ws.r[..n].split_at_mut(s);
         let (rm, rb) = rest.split_at_mut(SEP);
         // Only without the paired sweeps, so nothing here is paired either.
-        let mut top = tr.split_top_forward([&ws.x1, &ws.x2], sp, rt, rm, None);
+        let mut top = mass_damping::split_top_forward(tr, [&ws.x1, &ws.x2], sp, rt, rm, None);
         let lo = (sp.node() + 1) * crate::track::DOF_PER_NODE;
-        let mut bot = tr.split_bottom_forward([&ws.x1[lo..], &ws.x2[lo..]], sp, rb, None);
+        let mut bot =
+            mass_damping::split_bottom_forward(tr, [&ws.x1[lo..], &ws.x2[lo..]], sp, rb, None);
         let ct = sp.top_coupling(top.rows());
         let cb = sp.bottom_coupling(bot.rows());
         let xm = sp.separator(rm, &ct, &cb);
@@ -811,7 +812,7 @@ impl<'a> Simulation<'a> {
         let (s, n) = (sp.s(), sp.n());
         let (rt, rest) = ws.r[..n].split_at_mut(s);
         let (rm, rb) = rest.split_at_mut(SEP);
-        tr.split_rhs_dual([&ws.x1, &ws.x2], sp, [rt, rm, rb], dual);
+        mass_damping::split_rhs_dual(tr, [&ws.x1, &ws.x2], sp, [rt, rm, rb], dual);
         let sb = s + SEP;
         let (x1tm, x1b) = ws.x1[..n].split_at_mut(sb);
         let (x2tm, x2b) = ws.x2[..n].split_at_mut(sb);
@@ -862,7 +863,7 @@ impl<'a> Simulation<'a> {
                     std::slice::from_raw_parts(job.x2 as *const f64, hi),
                 )
             };
-            tr.split_top_forward([x1, x2], sp, rt, rm, dual)
+            mass_damping::split_top_forward(tr, [x1, x2], sp, rt, rm, dual)
         };
         let ct = sp.top_coupling(top.rows());
         let cb = ex.bottom_coupling(step);

@@ -3,8 +3,10 @@
 //! (steady-state moving load, energy balance) and for static influence solutions.
 
 use super::band::BandCholesky;
-use super::linalg::{FactorError, Which};
+use super::mass_damping;
 use super::newmark::Newmark;
+use super::sparse_cholesky::FactorError;
+use crate::track::pattern::Which;
 use crate::track::{beam, TrackModel};
 
 /// Static displacement of the track under point loads `(x, P)` (P downward, N).
@@ -92,8 +94,7 @@ impl<'a> MovingLoadRun<'a> {
             self.x1[c] = 0.0;
             self.x2[c] = 0.0;
         }
-        self.track
-            .apply_mass_damping(&self.x1, &self.x2, &mut self.r);
+        mass_damping::apply(self.track, &self.x1, &self.x2, &mut self.r);
         self.f_new.fill(0.0);
         add_loads(self.track, loads, &mut self.f_new);
         for i in 0..self.r.len() {

@@ -6,8 +6,8 @@
 
 use super::band::{DualSink, SolvedRows};
 #[cfg(target_arch = "x86_64")]
-use super::pair::quad::F4;
-use super::pair::{Lanes, F2};
+use super::lanes::quad::F4;
+use super::lanes::{Lanes, F2};
 
 #[derive(Clone, Copy, Debug)]
 pub struct Newmark {

@@ -18,7 +18,7 @@
 //! eliminated towards M as well, from the end of the track: its factor is that of B in
 //! reverse order (`RowOrder::Reversed`), so L_MB also has only the
 //! half-bandwidth's columns, with no fill. B's right-hand side is therefore laid out in
-//! reverse row order for its sweeps (`TrackModel::split_bottom_forward`) and put back in
+//! reverse row order for its sweeps (`mass_damping::split_bottom_forward`) and put back in
 //! order once solved (`SplitSolver::finish_bottom`).
 //!
 //! The numbers do not depend on the number of threads: one thread does the same
@@ -35,13 +35,14 @@ use super::band::{
 };
 use super::coupled::Superposition;
 use super::coupled::{NodeObserver, NodeView};
-use super::linalg::{FactorError, SymPattern};
+use super::lanes::{at, F2};
 use super::newmark::Newmark;
 use super::newmark::PredictorState;
 use super::newmark::ProvisionalUpdate;
 #[cfg(target_arch = "x86_64")]
 use super::newmark::SplitUpdate;
-use super::pair::{at, F2};
+use super::sparse_cholesky::FactorError;
+use crate::track::pattern::SymPattern;
 use crate::track::{TrackModel, DOF_PER_NODE};
 
 /// Rows of the separator: two nodes.
@@ -295,7 +296,7 @@ impl SplitSolver {
 
     /// A one-thread solve with both parts swept side by side (`dual`): `rt`, `rm` and
     /// `rb` hold the right-hand side of the top, separator and bottom rows, the bottom
-    /// ones in reverse order (`TrackModel::split_bottom_rhs`). Each pair of top unknowns
+    /// ones in reverse order (`mass_damping::split_bottom_rhs`). Each pair of top unknowns
     /// goes to `sink_t` and each pair of bottom ones to `sink_b`, under its row counted
     /// from `s + SEP`, as it is final; the separator's unknowns are returned (and left in
     /// `rm`), and `rb` is put back in order. The same numbers as `solve_in_place`.
@@ -392,7 +393,7 @@ impl SplitSolver {
 /// Sink for the separator rows of a solve.
 pub(crate) fn separator_rows<S: SolvedRows>(xm: &[f64; SEP], sink: &mut S) {
     for i in (0..SEP).step_by(2).rev() {
-        sink.pair(i, super::pair::F2::new(xm[i], xm[i + 1]));
+        sink.pair(i, super::lanes::F2::new(xm[i], xm[i + 1]));
     }
 }
 
@@ -713,7 +714,13 @@ pub(crate) fn helper(tr: &TrackModel, sp: &SplitSolver, nm: Newmark, ex: &Exchan
                     std::slice::from_raw_parts(job.x2.add(lo) as *const f64, n - lo),
                 )
             };
-            tr.split_bottom_forward([x1, x2], sp, rb, sp.dual().filter(|_| job.paired))
+            super::mass_damping::split_bottom_forward(
+                tr,
+                [x1, x2],
+                sp,
+                rb,
+                sp.dual().filter(|_| job.paired),
+            )
         };
         let cb = sp.bottom_coupling(bot.rows());
         for (a, x) in ex.cb.iter().zip(&cb) {

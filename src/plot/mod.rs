@@ -5,6 +5,8 @@
 //! Log axes are drawn by plotting log10 of the values and labelling ticks with the
 //! powers of ten, which keeps one chart type for every plot.
 
+pub mod irregularity;
+
 use std::path::{Path, PathBuf};
 use std::sync::Once;
 

@@ -177,7 +177,7 @@ pub fn draw_all(r: &StudyResult, jobs: &[Job], out: &Path) -> Result<Vec<PathBuf
         let sample = crate::run::random_sample(&job.scenario, &job.base)
             .map_err(|e| StudyError::Invalid(e.to_string()))?;
         if let Some((bands, s)) = sample {
-            let mut charts = crate::commands::irregularity::profile_charts(&bands, &s, s.dx_m);
+            let mut charts = crate::plot::irregularity::profile_charts(&bands, &s, s.dx_m);
             charts[0].title = format!(
                 "Irregularity of {} (seed {}): all bands",
                 r.spec.cases[job.case].name,

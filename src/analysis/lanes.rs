@@ -77,11 +77,11 @@ mod imp {
             unsafe { _mm_storeu_pd(s.as_mut_ptr(), self.0) }
         }
         #[inline(always)]
-        pub(in crate::analysis::pair) fn raw(self) -> __m128d {
+        pub(in crate::analysis::lanes) fn raw(self) -> __m128d {
             self.0
         }
         #[inline(always)]
-        pub(in crate::analysis::pair) fn from_raw(x: __m128d) -> F2 {
+        pub(in crate::analysis::lanes) fn from_raw(x: __m128d) -> F2 {
             F2(x)
         }
     }
