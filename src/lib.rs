@@ -10,6 +10,7 @@
 pub mod analysis;
 pub mod commands;
 pub mod contact;
+pub mod format;
 pub mod irregularity;
 pub mod output;
 pub mod plot;

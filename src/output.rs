@@ -236,7 +236,10 @@ pub fn maxima_table(r: &RunResult) -> String {
         "maximum", "unit", "value"
     ));
     for (n, u, v) in rows {
-        s.push_str(&format!("{n:<26} {u:>8} {v:>12.4}\n"));
+        s.push_str(&format!(
+            "{n:<26} {u:>8} {:>12}\n",
+            crate::format::result(v)
+        ));
     }
     s
 }

@@ -26,7 +26,12 @@ fn import_graph() -> BTreeMap<String, BTreeSet<String>> {
     let mut graph: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
     for f in files {
         let rel = f.strip_prefix(&src).unwrap();
-        let first = rel.components().next().unwrap().as_os_str().to_string_lossy();
+        let first = rel
+            .components()
+            .next()
+            .unwrap()
+            .as_os_str()
+            .to_string_lossy();
         let module = first.trim_end_matches(".rs").to_string();
         if module == "lib" || module == "bin" {
             continue;
@@ -141,7 +146,9 @@ fn the_layers_of_docs_model_md_hold() {
     }
     for (m, _) in g.iter().filter(|(m, _)| m.as_str() != "commands") {
         if uses(m, "commands") {
-            bad.push(format!("the library module `{m}` uses a command (`commands`)"));
+            bad.push(format!(
+                "the library module `{m}` uses a command (`commands`)"
+            ));
         }
     }
     if let Some(c) = cycle(&g) {

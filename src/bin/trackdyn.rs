@@ -150,9 +150,13 @@ enum MethodArg {
     Ifft,
 }
 
+/// Print `msg` as errors and return `code`. A message that starts as an error or a
+/// warning is printed as it is (rendered diagnostics, with their `-->` and `|` lines);
+/// in any other, each line becomes an error.
 fn fail(code: u8, msg: &str) -> ExitCode {
+    let rendered = msg.starts_with("error") || msg.starts_with("warning");
     for l in msg.lines() {
-        if l.starts_with("error") || l.starts_with("warning") {
+        if rendered || l.starts_with("error") || l.starts_with("warning") {
             eprintln!("{l}");
         } else {
             eprintln!("error: {l}");
@@ -336,18 +340,10 @@ fn cmd_study(
             );
             print!("{}", study::table::terminal_table(&r));
             if let Some(d) = &r.design_rule {
-                match d.min_stiffness_n_per_mm3 {
-                    Some(k) => println!(
-                        "design rule: rail displacement <= {} mm needs a mat stiffness of at least {:.4} N/mm^3 ({}); tunnel vibration level there {:.2} dB, {:.2} dB below {}",
-                        d.rail_displacement_limit_mm,
-                        k,
-                        d.basis,
-                        d.tunnel_vibration_level_db.unwrap_or(f64::NAN),
-                        d.vibration_reduction_db.unwrap_or(f64::NAN),
-                        r.spec.reference
-                    ),
-                    None => println!("design rule: {}", d.basis),
-                }
+                println!(
+                    "design rule: {}",
+                    study::table::design_rule_sentence(d, &r.spec.reference)
+                );
             }
             println!("results in {}", out.display());
             ExitCode::SUCCESS

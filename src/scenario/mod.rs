@@ -1,14 +1,17 @@
-//! Scenario files: plain data, defaults from ../shared/reference/MODEL.md (the paper's
-//! Tables 1 and 2 and the pinned gaps), validated before anything is allocated.
+//! Scenario files: plain data, with the defaults and their sources listed in
+//! docs/parameters.md (the paper's Tables 1 and 2 and the values it leaves out),
+//! validated before anything is allocated.
 //!
 //! Units are in the key names. Every key has a default; a scenario file only states
 //! what differs. Unknown keys are errors.
 
+pub mod diagnostic;
 pub mod embedded;
 pub mod validate;
 
 use serde::{Deserialize, Serialize};
 
+pub use diagnostic::Diagnostic;
 pub use validate::{validate, Finding, Severity};
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -299,30 +302,23 @@ impl Default for ContactSection {
 }
 
 /// One spectrum of a random irregularity, with its wavelength band.
-#[derive(Clone, Debug, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, tag = "kind", rename_all = "kebab-case")]
+#[derive(Clone, Debug, Serialize)]
+#[serde(tag = "kind", rename_all = "kebab-case")]
 pub enum SpectrumSection {
     /// German vertical profile, low interference (Av = 4.032e-7 m rad).
     GermanLow {
-        #[serde(default = "d_german_min")]
         min_wavelength_m: f64,
-        #[serde(default = "d_german_max")]
         max_wavelength_m: f64,
     },
     /// German vertical profile, high interference (Av = 1.080e-6 m rad).
     GermanHigh {
-        #[serde(default = "d_german_min")]
         min_wavelength_m: f64,
-        #[serde(default = "d_german_max")]
         max_wavelength_m: f64,
     },
     /// Sato short-wave spectrum S = A / Omega^3.
     Sato {
-        #[serde(default = "d_sato_a")]
         a: f64,
-        #[serde(default = "d_sato_min")]
         min_wavelength_m: f64,
-        #[serde(default = "d_sato_max")]
         max_wavelength_m: f64,
     },
     /// A table file: header names the columns, `wavenumber_rad_per_m` or `wavelength_m`,
@@ -356,8 +352,8 @@ pub enum SynthesisMethod {
     Ifft,
 }
 
-#[derive(Clone, Debug, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, tag = "kind", rename_all = "kebab-case")]
+#[derive(Clone, Debug, Serialize)]
+#[serde(tag = "kind", rename_all = "kebab-case")]
 pub enum IrregularitySection {
     /// Smooth track.
     None,
@@ -370,17 +366,12 @@ pub enum IrregularitySection {
     Profile { file: String },
     /// A random sample of the sum of the listed spectra.
     Random {
-        #[serde(default = "d_spectra")]
         spectra: Vec<SpectrumSection>,
-        #[serde(default = "d_seed")]
         seed: u64,
-        #[serde(default = "d_method")]
         method: SynthesisMethod,
         /// Sample spacing of the profile; at most the shortest wavelength / 8.
-        #[serde(default = "d_dx")]
         sample_spacing_m: f64,
         /// Length of the cosine taper at each end of the profile.
-        #[serde(default = "d_taper")]
         taper_m: f64,
     },
 }
@@ -408,6 +399,180 @@ fn d_dx() -> f64 {
 }
 fn d_taper() -> f64 {
     5.0
+}
+
+// The two tables with a `kind` are read through a table of every key of every kind
+// (`IrregularityKeys`, `SpectrumKeys`): each key is then checked for its type under its
+// own dotted path (`irregularity.seed`, `irregularity.spectra[0].min_wavelength_m`),
+// which serde's internally tagged enums lose, and a key of another kind is an unknown
+// key of this one.
+
+#[derive(Deserialize)]
+#[serde(rename_all = "kebab-case")]
+enum IrregularityKind {
+    None,
+    Harmonic,
+    Profile,
+    Random,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct IrregularityKeys {
+    kind: IrregularityKind,
+    amplitude_mm: Option<f64>,
+    wavelength_m: Option<f64>,
+    file: Option<String>,
+    spectra: Option<Vec<SpectrumSection>>,
+    seed: Option<u64>,
+    method: Option<SynthesisMethod>,
+    sample_spacing_m: Option<f64>,
+    taper_m: Option<f64>,
+}
+
+#[derive(Deserialize)]
+#[serde(rename_all = "kebab-case")]
+enum SpectrumKind {
+    GermanLow,
+    GermanHigh,
+    Sato,
+    Table,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SpectrumKeys {
+    kind: SpectrumKind,
+    a: Option<f64>,
+    file: Option<String>,
+    min_wavelength_m: Option<f64>,
+    max_wavelength_m: Option<f64>,
+}
+
+/// The error for the first key of `given` (name, present) that `allowed` lacks.
+fn keys_of_kind<E: serde::de::Error>(
+    given: &[(&'static str, bool)],
+    allowed: &'static [&'static str],
+) -> Result<(), E> {
+    match given
+        .iter()
+        .find(|(k, there)| *there && !allowed.contains(k))
+    {
+        Some((k, _)) => Err(E::unknown_field(k, allowed)),
+        None => Ok(()),
+    }
+}
+
+fn required<T, E: serde::de::Error>(v: Option<T>, key: &'static str) -> Result<T, E> {
+    v.ok_or_else(|| E::missing_field(key))
+}
+
+impl<'de> Deserialize<'de> for IrregularitySection {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let k = IrregularityKeys::deserialize(d)?;
+        let given = [
+            ("amplitude_mm", k.amplitude_mm.is_some()),
+            ("wavelength_m", k.wavelength_m.is_some()),
+            ("file", k.file.is_some()),
+            ("spectra", k.spectra.is_some()),
+            ("seed", k.seed.is_some()),
+            ("method", k.method.is_some()),
+            ("sample_spacing_m", k.sample_spacing_m.is_some()),
+            ("taper_m", k.taper_m.is_some()),
+        ];
+        Ok(match k.kind {
+            IrregularityKind::None => {
+                keys_of_kind(&given, &["kind"])?;
+                IrregularitySection::None
+            }
+            IrregularityKind::Harmonic => {
+                keys_of_kind(&given, &["kind", "amplitude_mm", "wavelength_m"])?;
+                IrregularitySection::Harmonic {
+                    amplitude_mm: required(k.amplitude_mm, "amplitude_mm")?,
+                    wavelength_m: required(k.wavelength_m, "wavelength_m")?,
+                }
+            }
+            IrregularityKind::Profile => {
+                keys_of_kind(&given, &["kind", "file"])?;
+                IrregularitySection::Profile {
+                    file: required(k.file, "file")?,
+                }
+            }
+            IrregularityKind::Random => {
+                keys_of_kind(
+                    &given,
+                    &[
+                        "kind",
+                        "spectra",
+                        "seed",
+                        "method",
+                        "sample_spacing_m",
+                        "taper_m",
+                    ],
+                )?;
+                IrregularitySection::Random {
+                    spectra: k.spectra.unwrap_or_else(d_spectra),
+                    seed: k.seed.unwrap_or_else(d_seed),
+                    method: k.method.unwrap_or_else(d_method),
+                    sample_spacing_m: k.sample_spacing_m.unwrap_or_else(d_dx),
+                    taper_m: k.taper_m.unwrap_or_else(d_taper),
+                }
+            }
+        })
+    }
+}
+
+impl<'de> Deserialize<'de> for SpectrumSection {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let k = SpectrumKeys::deserialize(d)?;
+        let given = [
+            ("a", k.a.is_some()),
+            ("file", k.file.is_some()),
+            ("min_wavelength_m", k.min_wavelength_m.is_some()),
+            ("max_wavelength_m", k.max_wavelength_m.is_some()),
+        ];
+        const GERMAN: &[&str] = &["kind", "min_wavelength_m", "max_wavelength_m"];
+        Ok(match k.kind {
+            SpectrumKind::GermanLow | SpectrumKind::GermanHigh => {
+                keys_of_kind(&given, GERMAN)?;
+                let min_wavelength_m = k.min_wavelength_m.unwrap_or_else(d_german_min);
+                let max_wavelength_m = k.max_wavelength_m.unwrap_or_else(d_german_max);
+                if matches!(k.kind, SpectrumKind::GermanLow) {
+                    SpectrumSection::GermanLow {
+                        min_wavelength_m,
+                        max_wavelength_m,
+                    }
+                } else {
+                    SpectrumSection::GermanHigh {
+                        min_wavelength_m,
+                        max_wavelength_m,
+                    }
+                }
+            }
+            SpectrumKind::Sato => {
+                keys_of_kind(
+                    &given,
+                    &["kind", "a", "min_wavelength_m", "max_wavelength_m"],
+                )?;
+                SpectrumSection::Sato {
+                    a: k.a.unwrap_or_else(d_sato_a),
+                    min_wavelength_m: k.min_wavelength_m.unwrap_or_else(d_sato_min),
+                    max_wavelength_m: k.max_wavelength_m.unwrap_or_else(d_sato_max),
+                }
+            }
+            SpectrumKind::Table => {
+                keys_of_kind(
+                    &given,
+                    &["kind", "file", "min_wavelength_m", "max_wavelength_m"],
+                )?;
+                SpectrumSection::Table {
+                    file: required(k.file, "file")?,
+                    min_wavelength_m: required(k.min_wavelength_m, "min_wavelength_m")?,
+                    max_wavelength_m: required(k.max_wavelength_m, "max_wavelength_m")?,
+                }
+            }
+        })
+    }
 }
 
 impl Default for IrregularitySection {
@@ -497,79 +662,34 @@ impl Default for OutputSection {
 /// A problem reading a scenario.
 #[derive(Debug, thiserror::Error)]
 pub enum ScenarioError {
-    #[error("{0}")]
-    Parse(String),
+    /// Every problem of the document (syntax, unknown keys, wrong types, overrides),
+    /// rendered the rustc way by `Display`.
+    #[error("{}", diagnostic::render_all(.0))]
+    Input(Vec<Diagnostic>),
     #[error("unknown scenario '{0}': not a file and not an embedded scenario (see `trackdyn scenarios`)")]
     Unknown(String),
     #[error("cannot read {path}: {err}")]
     Io { path: String, err: std::io::Error },
-    #[error("--set {0}: expected dotted.key=value")]
-    BadSet(String),
-    #[error("invalid scenario:\n{0}")]
-    Invalid(String),
 }
 
-/// Parse scenario text, apply `key=value` overrides, and deserialize with the path of
-/// any offending key in the message.
+impl ScenarioError {
+    /// One line a problem: `file:line:column: key: message`.
+    pub fn one_line(&self) -> String {
+        match self {
+            ScenarioError::Input(d) => d
+                .iter()
+                .map(Diagnostic::one_line)
+                .collect::<Vec<_>>()
+                .join("\n"),
+            e => e.to_string(),
+        }
+    }
+}
+
+/// Parse scenario text (named `origin` in messages), apply `key=value` overrides, and
+/// deserialize it; every problem is reported with its place (`diagnostic`).
 pub fn parse(text: &str, origin: &str, sets: &[String]) -> Result<Scenario, ScenarioError> {
-    let mut table: toml::Table = text.parse().map_err(|e: toml::de::Error| {
-        ScenarioError::Parse(format!("{origin}: {}", one_line(&e.to_string())))
-    })?;
-    for s in sets {
-        let (k, v) = s
-            .split_once('=')
-            .ok_or_else(|| ScenarioError::BadSet(s.clone()))?;
-        let value: toml::Value = match format!("x = {v}").parse::<toml::Table>() {
-            Ok(mut t) => t.remove("x").unwrap_or(toml::Value::String(v.to_string())),
-            Err(_) => toml::Value::String(v.to_string()),
-        };
-        set_path(&mut table, k.trim(), value).map_err(|_| ScenarioError::BadSet(s.clone()))?;
-    }
-    let text2 = if sets.is_empty() {
-        text.to_string()
-    } else {
-        toml::to_string(&table).map_err(|e| ScenarioError::Parse(e.to_string()))?
-    };
-    let de = toml::Deserializer::parse(&text2)
-        .map_err(|e| ScenarioError::Parse(format!("{origin}: {}", one_line(&e.to_string()))))?;
-    let sc: Scenario = serde_path_to_error::deserialize(de).map_err(|e| {
-        let path = e.path().to_string();
-        let inner = one_line(&e.into_inner().to_string());
-        ScenarioError::Parse(format!("{origin}: {path}: {inner}"))
-    })?;
-    Ok(sc)
-}
-
-fn one_line(s: &str) -> String {
-    // toml's messages span several lines (with a caret under the column); keep them on
-    // one line: "TOML parse error at line 3, column 5 | ... | message".
-    s.lines()
-        .map(str::trim)
-        .filter(|l| !l.is_empty() && *l != "|")
-        .collect::<Vec<_>>()
-        .join(" ")
-}
-
-fn set_path(t: &mut toml::Table, key: &str, value: toml::Value) -> Result<(), ()> {
-    let mut parts = key.split('.').peekable();
-    let mut cur = t;
-    while let Some(p) = parts.next() {
-        if p.is_empty() {
-            return Err(());
-        }
-        if parts.peek().is_none() {
-            cur.insert(p.to_string(), value);
-            return Ok(());
-        }
-        let entry = cur
-            .entry(p.to_string())
-            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
-        cur = match entry {
-            toml::Value::Table(t) => t,
-            _ => return Err(()),
-        };
-    }
-    Err(())
+    diagnostic::read_document(text, origin, sets).map_err(ScenarioError::Input)
 }
 
 /// Load a scenario by file path or embedded name.

@@ -66,28 +66,9 @@ pub fn load(spec: Option<&str>) -> Result<(StudySpec, PathBuf), StudyError> {
             (text, p.to_string(), dir)
         }
     };
-    let de = toml::Deserializer::parse(&text).map_err(|e| {
-        StudyError::Invalid(format!(
-            "error: study {origin}: {}",
-            one_line(&e.to_string())
-        ))
-    })?;
-    let s: StudySpec = serde_path_to_error::deserialize(de).map_err(|e| {
-        let path = e.path().to_string();
-        StudyError::Invalid(format!(
-            "error: study {origin}: {path}: {}",
-            one_line(&e.into_inner().to_string())
-        ))
-    })?;
+    let s: StudySpec = crate::scenario::diagnostic::read_document(&text, &origin, &[])
+        .map_err(|d| StudyError::Invalid(crate::scenario::diagnostic::render_all(&d)))?;
     Ok((s, dir))
-}
-
-fn one_line(s: &str) -> String {
-    s.lines()
-        .map(str::trim)
-        .filter(|l| !l.is_empty() && !l.starts_with('|'))
-        .collect::<Vec<_>>()
-        .join("; ")
 }
 
 impl StudySpec {

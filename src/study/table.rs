@@ -1,6 +1,7 @@
 //! Table 5: per case and quantity the mean, standard deviation and range over the
 //! seeds; the vibration-suppression effect against the reference case; the design rule.
 
+use crate::format;
 use std::collections::BTreeMap;
 
 use serde::Serialize;
@@ -256,7 +257,7 @@ pub fn design_rule(
             Some(pts[0].2),
             format!(
                 "the softest case ({} N/mm^3) already meets the limit; the rule's stiffness is at most this",
-                pts[0].0
+                format::input(pts[0].0)
             ),
         ),
         Some(i) => {
@@ -267,8 +268,11 @@ pub fn design_rule(
                 Some(lk.exp()),
                 Some(a.2 + t * (b.2 - a.2)),
                 format!(
-                    "interpolated in log stiffness between {} N/mm^3 ({:.3} mm) and {} N/mm^3 ({:.3} mm)",
-                    a.0, a.1, b.0, b.1
+                    "interpolated in log stiffness between {} N/mm^3 ({} mm) and {} N/mm^3 ({} mm)",
+                    format::input(a.0),
+                    format::result(a.1),
+                    format::input(b.0),
+                    format::result(b.1)
                 ),
             )
         }
@@ -284,14 +288,6 @@ pub fn design_rule(
             _ => None,
         },
     }))
-}
-
-fn unit_digits(unit: &str) -> usize {
-    match unit {
-        "MPa" => 4,
-        "mm" => 3,
-        _ => 2,
-    }
 }
 
 /// One row a quantity; per case four columns: mean, sd, min, max.
@@ -319,19 +315,36 @@ pub fn table5_csv(cases: &[CaseStats]) -> String {
     s
 }
 
-/// A cell: the mean; with several seeds also "± sd (min–max)".
-pub fn cell(st: &Stats, digits: usize) -> String {
+/// A cell: the mean to `format::RESULT_DIGITS` significant digits; with several seeds
+/// also "± sd (min–max)", to the mean's decimal place.
+pub fn cell(st: &Stats) -> String {
+    let mean = format::result(st.mean);
     if st.n > 1 {
+        let d = format::decimals(st.mean, format::RESULT_DIGITS);
         format!(
-            "{:.d$} ± {:.d$} ({:.d$}–{:.d$})",
-            st.mean,
-            st.sd,
-            st.min,
-            st.max,
-            d = digits
+            "{mean} ± {} ({}–{})",
+            format::to_places(st.sd, d),
+            format::to_places(st.min, d),
+            format::to_places(st.max, d)
         )
     } else {
-        format!("{:.d$}", st.mean, d = digits)
+        mean
+    }
+}
+
+/// The design rule in one sentence, for table5.md and the terminal.
+pub fn design_rule_sentence(d: &DesignRule, reference: &str) -> String {
+    match d.min_stiffness_n_per_mm3 {
+        Some(k) => format!(
+            "rail displacement <= {} mm needs a mat stiffness of at least {} N/mm^3 ({}); tunnel vibration level there {} dB, {} dB below {}",
+            format::input(d.rail_displacement_limit_mm),
+            format::result(k),
+            d.basis,
+            format::result(d.tunnel_vibration_level_db.unwrap_or(f64::NAN)),
+            format::result(d.vibration_reduction_db.unwrap_or(f64::NAN)),
+            reference
+        ),
+        None => d.basis.clone(),
     }
 }
 
@@ -353,8 +366,8 @@ pub fn table5_markdown(r: &super::StudyResult) -> String {
     s.push_str("| Mat stiffness | N/mm^3 |");
     for c in &r.cases {
         let z: Vec<String> = match c.uniform_mat_stiffness_n_per_mm3 {
-            Some(k) => vec![format!("{k}")],
-            None => c.zones.iter().map(|z| format!("{}", z.2)).collect(),
+            Some(k) => vec![format::input(k)],
+            None => c.zones.iter().map(|z| format::input(z.2)).collect(),
         };
         s.push_str(&format!(" {} |", z.join("-")));
     }
@@ -363,7 +376,7 @@ pub fn table5_markdown(r: &super::StudyResult) -> String {
         s.push_str(&format!("| {label} | {unit} |"));
         for c in &r.cases {
             match c.quantities.get(*key) {
-                Some(st) => s.push_str(&format!(" {} |", cell(st, unit_digits(unit)))),
+                Some(st) => s.push_str(&format!(" {} |", cell(st))),
                 None => s.push_str(" – |"),
             }
         }
@@ -371,20 +384,9 @@ pub fn table5_markdown(r: &super::StudyResult) -> String {
     }
     if let Some(d) = &r.design_rule {
         s.push_str(&format!(
-            "\n**Design rule** (rail displacement <= {} mm): ",
-            d.rail_displacement_limit_mm
+            "\n**Design rule**: {}.\n",
+            design_rule_sentence(d, &r.spec.reference)
         ));
-        match d.min_stiffness_n_per_mm3 {
-            Some(k) => s.push_str(&format!(
-                "lowest mat stiffness {:.4} N/mm^3 ({}); tunnel vibration level there {:.2} dB, a reduction of {:.2} dB against {}.\n",
-                k,
-                d.basis,
-                d.tunnel_vibration_level_db.unwrap_or(f64::NAN),
-                d.vibration_reduction_db.unwrap_or(f64::NAN),
-                r.spec.reference
-            )),
-            None => s.push_str(&format!("{}.\n", d.basis)),
-        }
     }
     s
 }
@@ -402,9 +404,14 @@ pub fn terminal_table(r: &super::StudyResult) -> String {
         for c in &r.cases {
             let t = match c.quantities.get(*key) {
                 Some(st) if st.n > 1 => {
-                    format!("{:.d$}±{:.d$}", st.mean, st.sd, d = unit_digits(unit))
+                    let d = format::decimals(st.mean, format::RESULT_DIGITS);
+                    format!(
+                        "{}±{}",
+                        format::result(st.mean),
+                        format::to_places(st.sd, d)
+                    )
                 }
-                Some(st) => format!("{:.d$}", st.mean, d = unit_digits(unit)),
+                Some(st) => format::result(st.mean),
                 None => "-".into(),
             };
             s.push_str(&format!(" {t:>w$}"));

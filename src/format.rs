@@ -1,0 +1,93 @@
+//! How numbers are printed for people (the terminal, table5.md): one rule, significant
+//! digits. A result is shown with `RESULT_DIGITS` significant digits whatever its size
+//! (a rail acceleration of 2307 m/s², a tunnel acceleration of 0.02130 m/s²), and
+//! numbers printed beside it (a spread, a range) to the same decimal place. An input
+//! value (a mat stiffness of 0.06 N/mm³) is shown as written, without the digits that
+//! a conversion of units adds (`0.060000000000000005`). Files for programs (CSV, JSON)
+//! keep every digit.
+
+/// Significant digits of a computed result.
+pub const RESULT_DIGITS: usize = 4;
+
+/// Decimal places that give `x` `digits` significant digits (0 for large numbers).
+pub fn decimals(x: f64, digits: usize) -> usize {
+    if x == 0.0 || !x.is_finite() {
+        return digits.saturating_sub(1);
+    }
+    // Round first, so that 9.9996 with four digits counts as 10.00, not 9.9996.
+    let e = x.abs().log10().floor() as i64;
+    let rounded = round_to(x, (digits as i64 - 1 - e).max(0) as usize);
+    let e = rounded.abs().log10().floor() as i64;
+    (digits as i64 - 1 - e).max(0) as usize
+}
+
+fn round_to(x: f64, d: usize) -> f64 {
+    format!("{x:.d$}").parse().unwrap_or(x)
+}
+
+/// `x` with `digits` significant digits, trailing zeros kept (they are significant);
+/// large numbers are rounded to the unit (2306.51 with four digits is 2307).
+pub fn significant(x: f64, digits: usize) -> String {
+    if !x.is_finite() {
+        return format!("{x}");
+    }
+    let d = decimals(x, digits);
+    if d == 0 {
+        let p = 10f64.powi((x.abs().log10().floor() as i32 + 1 - digits as i32).max(0));
+        return format!("{:.0}", (x / p).round() * p);
+    }
+    format!("{x:.d$}")
+}
+
+/// A result: `significant(x, RESULT_DIGITS)`.
+pub fn result(x: f64) -> String {
+    significant(x, RESULT_DIGITS)
+}
+
+/// `x` to `decimals` places: a number shown beside a result, to its decimal place.
+pub fn to_places(x: f64, decimals: usize) -> String {
+    format!("{x:.decimals$}")
+}
+
+/// An input value as written: twelve significant digits at most, trailing zeros (and
+/// a trailing point) dropped.
+pub fn input(x: f64) -> String {
+    let s = significant(x, 12);
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn four_significant_digits_at_every_size() {
+        assert_eq!(result(2306.5089), "2307");
+        assert_eq!(result(154.1579), "154.2");
+        assert_eq!(result(74.9489), "74.95");
+        assert_eq!(result(2.664), "2.664");
+        assert_eq!(result(0.2524), "0.2524");
+        assert_eq!(result(0.0213), "0.02130");
+        assert_eq!(result(0.0406), "0.04060");
+        assert_eq!(result(12345.6), "12350");
+        assert_eq!(result(0.0), "0.000");
+        assert_eq!(result(-4.44611), "-4.446");
+        // Rounding that carries into the next decade.
+        assert_eq!(result(9.99996), "10.00");
+        assert_eq!(decimals(9.99996, 4), 2);
+        assert_eq!(decimals(0.0213, 4), 5);
+    }
+
+    #[test]
+    fn inputs_as_written() {
+        assert_eq!(input(0.060000000000000005), "0.06");
+        assert_eq!(input(4.0), "4");
+        assert_eq!(input(0.04), "0.04");
+        assert_eq!(input(2.5e-7), "0.00000025");
+        assert_eq!(input(17.375), "17.375");
+    }
+}
