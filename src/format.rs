@@ -26,10 +26,15 @@ fn round_to(x: f64, d: usize) -> f64 {
 }
 
 /// `x` with `digits` significant digits, trailing zeros kept (they are significant);
-/// large numbers are rounded to the unit (2306.51 with four digits is 2307).
+/// large numbers are rounded to the unit (2306.51 with four digits is 2307), and an
+/// exact zero is `0`.
 pub fn significant(x: f64, digits: usize) -> String {
     if !x.is_finite() {
         return format!("{x}");
+    }
+    if x == 0.0 {
+        // No digit of an exact zero is significant.
+        return "0".to_string();
     }
     let d = decimals(x, digits);
     if d == 0 {
@@ -74,7 +79,7 @@ mod tests {
         assert_eq!(result(0.0213), "0.02130");
         assert_eq!(result(0.0406), "0.04060");
         assert_eq!(result(12345.6), "12350");
-        assert_eq!(result(0.0), "0.000");
+        assert_eq!(result(0.0), "0");
         assert_eq!(result(-4.44611), "-4.446");
         // Rounding that carries into the next decade.
         assert_eq!(result(9.99996), "10.00");

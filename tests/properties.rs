@@ -6,6 +6,8 @@
 //! 2. Random mutations of the default scenario file (a value replaced by garbage, a
 //!    negative, zero, a huge number, NaN, or a line dropped or duplicated): parsing and
 //!    validation never panic; whatever validates runs a shortened version without panic.
+//! 3. Any text, TOML-like or not (with multi-byte characters), and any overrides: the
+//!    reader gives a scenario or diagnostics, and the diagnostics render, never a panic.
 
 use proptest::prelude::*;
 use std::path::Path;
@@ -141,6 +143,23 @@ observation_points_m = [{obs}]
             if run::check(&sc).is_ok() && sc.steps() <= 20_000 && sc.track.length_m <= 400.0 {
                 let r = run_checked(&sc);
                 prop_assert!(r.is_ok(), "{}", r.unwrap_err());
+            }
+        }
+    }
+
+    #[test]
+    fn any_text_and_overrides_give_a_scenario_or_diagnostics(
+        text in "(\\[{1,2}[a-z_.é]{0,14}\\]{0,2}\n|[a-z_€]{1,14} = (\"[^\"\n]{0,6}\"|[0-9.e+-]{1,6}|nan|true|\\[[0-9, ]{0,6}\\]?|\\{[a-z=0-9 ,]{0,8}\\}?|😀)?\n|\\PC{0,6}\n){0,14}",
+        sets in proptest::collection::vec("([a-z_.\\[\\]0-9]{0,20}=[^\n]{0,10})|\\PC{0,12}", 0..4),
+    ) {
+        match scenario::parse(&text, "any.toml", &sets) {
+            Ok(sc) => {
+                let _ = scenario::validate(&sc);
+            }
+            Err(e) => {
+                let (full, short) = (e.to_string(), e.one_line());
+                prop_assert!(full.starts_with("error"), "{full}");
+                prop_assert!(!short.is_empty());
             }
         }
     }

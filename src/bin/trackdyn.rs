@@ -12,6 +12,7 @@ use std::sync::Arc;
 use clap::{Parser, Subcommand};
 
 use trackdyn::analysis::AnalysisError;
+use trackdyn::format;
 use trackdyn::output;
 use trackdyn::run::{self, RunError};
 use trackdyn::scenario::{self, embedded};
@@ -260,12 +261,16 @@ fn main() -> ExitCode {
                     );
                     for b in &r.bands {
                         println!(
-                            "{:<12} {:>18} {:>16.4} {:>16.4} {:>8.3}",
+                            "{:<12} {:>18} {:>16} {:>16} {:>8}",
                             b.label,
-                            format!("{} - {}", b.min_wavelength_m, b.max_wavelength_m),
-                            b.target_sd_mm,
-                            b.sample_sd_mm,
-                            b.sample_sd_mm / b.target_sd_mm
+                            format!(
+                                "{} - {}",
+                                format::input(b.min_wavelength_m),
+                                format::input(b.max_wavelength_m)
+                            ),
+                            format::result(b.target_sd_mm),
+                            format::result(b.sample_sd_mm),
+                            format::result(b.sample_sd_mm / b.target_sd_mm)
                         );
                     }
                     let worst = r
@@ -274,9 +279,9 @@ fn main() -> ExitCode {
                         .map(|t| t.difference_db.abs())
                         .fold(0.0, f64::max);
                     println!(
-                        "PSD estimate against target: {} third-octave bands, largest difference {:.2} dB",
+                        "PSD estimate against target: {} third-octave bands, largest difference {} dB",
                         r.third_octaves.len(),
-                        worst
+                        format::result(worst)
                     );
                     println!("wrote {}", out.display());
                     ExitCode::SUCCESS

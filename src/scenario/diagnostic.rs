@@ -31,7 +31,15 @@ pub struct Location {
 
 impl Location {
     fn new(source: &Arc<str>, span: Range<usize>) -> Self {
-        let start = span.start.min(source.len());
+        let boundary = |mut i: usize| {
+            i = i.min(source.len());
+            while !source.is_char_boundary(i) {
+                i -= 1;
+            }
+            i
+        };
+        let (start, end) = (boundary(span.start), boundary(span.end));
+        let span = start..end;
         let before = &source[..start];
         let line = before.matches('\n').count() + 1;
         let line_start = before.rfind('\n').map_or(0, |i| i + 1);

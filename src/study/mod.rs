@@ -117,13 +117,12 @@ pub fn case_scenario(
     let mut sets = c.set.clone();
     sets.extend_from_slice(extra);
     scenario::load(Some(&spec), &sets).map_err(|e| {
-        StudyError::Invalid(
-            e.to_string()
-                .lines()
-                .map(|l| format!("case {}: {l}", c.name))
-                .collect::<Vec<_>>()
-                .join("\n"),
-        )
+        // The case named once, then its scenario's diagnostics as they are (an override
+        // there is one of the case's `set` entries).
+        StudyError::Invalid(format!(
+            "error: case {}: its scenario {spec} cannot be read\n{e}",
+            c.name
+        ))
     })
 }
 
