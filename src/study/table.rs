@@ -316,10 +316,10 @@ pub fn table5_csv(cases: &[CaseStats]) -> String {
 }
 
 /// A cell: the mean to `format::RESULT_DIGITS` significant digits; with several seeds
-/// also "± sd (min–max)", to the mean's decimal place.
+/// that differ also "± sd (min–max)", to the mean's decimal place.
 pub fn cell(st: &Stats) -> String {
     let mean = format::result(st.mean);
-    if st.n > 1 {
+    if st.n > 1 && st.min != st.max {
         let d = format::decimals(st.mean, format::RESULT_DIGITS);
         format!(
             "{mean} ± {} ({}–{})",
@@ -403,7 +403,7 @@ pub fn terminal_table(r: &super::StudyResult) -> String {
         s.push_str(&format!("{:<52} {:>7}", label, unit));
         for c in &r.cases {
             let t = match c.quantities.get(*key) {
-                Some(st) if st.n > 1 => {
+                Some(st) if st.n > 1 && st.min != st.max => {
                     let d = format::decimals(st.mean, format::RESULT_DIGITS);
                     format!(
                         "{}±{}",
