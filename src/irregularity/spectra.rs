@@ -1,5 +1,5 @@
 //! One-sided vertical-profile PSDs, S(Omega) in m^2/(rad/m) over the wavenumber Omega
-//! in rad/m (paper Eqs. 2 and 3; MODEL.md section 1). To convert to cycles/m:
+//! in rad/m (paper Eqs. 2 and 3). To convert to cycles/m:
 //! S(f) = 2 pi S(Omega).
 
 use crate::units::Wavenumber;
@@ -102,7 +102,8 @@ impl Band {
 #[cfg(test)]
 mod tests {
     use super::*;
-    /// Known answers of MODEL.md section 1.
+    /// Known answers: German low over 0.5–80 m gives 2.07 mm, Sato (A = 3.15e-7) over
+    /// 0.01–1 m gives 0.063 mm.
     #[test]
     fn band_standard_deviations() {
         let g = Band {

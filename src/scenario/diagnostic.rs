@@ -65,8 +65,6 @@ pub struct Diagnostic {
     pub origin: String,
     /// Where in the file, when the key is written there.
     pub location: Option<Location>,
-    /// The text under the caret.
-    pub label: String,
     /// A suggestion (`did you mean `speed_km_h`?`).
     pub help: Option<String>,
 }
@@ -79,7 +77,6 @@ impl Diagnostic {
             key,
             origin: origin.to_string(),
             location: None,
-            label: String::new(),
             help: None,
         }
     }
@@ -115,11 +112,8 @@ impl Diagnostic {
         };
         let mut group = Group::with_title(level.primary_title(title));
         if let Some(l) = &self.location {
-            let label = if self.label.is_empty() {
-                self.help.clone().unwrap_or_default()
-            } else {
-                self.label.clone()
-            };
+            // The suggestion goes under the caret, where the eye already is.
+            let label = self.help.clone().unwrap_or_default();
             group = group.element(
                 Snippet::source(&*l.source)
                     .path(self.origin.as_str())
@@ -130,7 +124,7 @@ impl Diagnostic {
             }
         }
         if let Some(h) = &self.help {
-            if self.location.is_none() || !self.label.is_empty() {
+            if self.location.is_none() {
                 group = group.element(Level::HELP.message(h.as_str()));
             }
         }

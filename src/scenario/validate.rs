@@ -72,7 +72,7 @@ impl V {
 /// Lowest of three estimates of the track's critical speed (m/s): the rail on its
 /// fasteners over a rigid slab, rail and slab on the softest mat over a rigid tunnel,
 /// and the whole track on the tunnel foundation; each v = (4 k EI / m^2)^(1/4) for a
-/// beam on a Winkler foundation (MODEL.md section 4). An estimate, documented as such.
+/// beam on a Winkler foundation (Hetényi 1946). An estimate, documented as such.
 pub fn critical_speed_estimate(sc: &Scenario) -> f64 {
     let ts = sc.track_spec();
     let vcr = |k: f64, ei: f64, m: f64| (4.0 * k * ei / (m * m)).powf(0.25);

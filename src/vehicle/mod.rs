@@ -247,7 +247,8 @@ mod tests {
                 assert_eq!(v.damping[(i, j)], v.damping[(j, i)]);
             }
         }
-        // MODEL.md section 1 terms (magnitudes; signs follow the nose-down pitch).
+        // The 10-DOF model's stiffness terms written out (magnitudes; signs follow the
+        // nose-down pitch).
         let rel = |a: f64, b: f64| ((a - b) / b).abs() < 1e-12;
         assert!(rel(v.stiffness[(0, 0)], 2.0 * ks));
         assert!(rel(v.stiffness[(1, 1)], 2.0 * ks * lc * lc));
