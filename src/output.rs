@@ -122,6 +122,44 @@ fn csv_bytes(header: &[String], rows: &[f64], ncol: usize) -> Vec<u8> {
     w.into_inner().expect("in-memory csv")
 }
 
+/// The envelopes along the track as envelope.csv holds them: the column names (units
+/// in the names) and the rows, node by node, flattened.
+pub fn envelope_table(sc: &Scenario, r: &RunResult) -> (Vec<String>, Vec<f64>) {
+    let e = &r.envelope;
+    let header: Vec<String> = [
+        "x_m",
+        "rail_displacement_mm",
+        "rail_acceleration_m_s2",
+        "slab_acceleration_m_s2",
+        "slab_positive_moment_kn_m_per_m",
+        "slab_negative_moment_kn_m_per_m",
+        "fastener_compression_kn",
+        "fastener_tension_kn",
+        "mat_compressive_stress_mpa",
+        "tunnel_acceleration_m_s2",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    let w = sc.track.slab.width_m;
+    let mut rows = Vec::with_capacity(r.node_x.len() * header.len());
+    for i in 0..r.node_x.len() {
+        rows.extend_from_slice(&[
+            r.node_x[i],
+            e.rail_displacement[i] * 1e3,
+            e.rail_acceleration[i],
+            e.slab_acceleration[i],
+            e.slab_moment_max[i] / 1e3 / w,
+            e.slab_moment_min[i] / 1e3 / w,
+            e.fastener_compression[i] / 1e3,
+            e.fastener_tension[i] / 1e3,
+            e.mat_stress[i] / 1e6,
+            e.tunnel_acceleration[i],
+        ]);
+    }
+    (header, rows)
+}
+
 /// Write every result file, summary.json last.
 pub fn write_results(
     dir: &Path,
@@ -134,38 +172,7 @@ pub fn write_results(
         written.push(dir.join("timeseries.csv"));
     }
     if sc.output.envelopes {
-        let e = &r.envelope;
-        let header: Vec<String> = [
-            "x_m",
-            "rail_displacement_mm",
-            "rail_acceleration_m_s2",
-            "slab_acceleration_m_s2",
-            "slab_positive_moment_kn_m_per_m",
-            "slab_negative_moment_kn_m_per_m",
-            "fastener_compression_kn",
-            "fastener_tension_kn",
-            "mat_compressive_stress_mpa",
-            "tunnel_acceleration_m_s2",
-        ]
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
-        let w = sc.track.slab.width_m;
-        let mut rows = Vec::new();
-        for i in 0..r.node_x.len() {
-            rows.extend_from_slice(&[
-                r.node_x[i],
-                e.rail_displacement[i] * 1e3,
-                e.rail_acceleration[i],
-                e.slab_acceleration[i],
-                e.slab_moment_max[i] / 1e3 / w,
-                e.slab_moment_min[i] / 1e3 / w,
-                e.fastener_compression[i] / 1e3,
-                e.fastener_tension[i] / 1e3,
-                e.mat_stress[i] / 1e6,
-                e.tunnel_acceleration[i],
-            ]);
-        }
+        let (header, rows) = envelope_table(sc, r);
         write_atomic(
             dir,
             "envelope.csv",

@@ -173,15 +173,28 @@ pub fn validate(o: &Options, bands: &[Band]) -> Result<Vec<String>, CommandError
     Ok(warns)
 }
 
-pub fn execute(o: &Options) -> Result<Report, CommandError> {
+/// A sample and its checks, computed but not written: what `execute` writes, and
+/// what the Python package hands back.
+pub struct Analysis {
+    pub bands: Vec<Band>,
+    pub warnings: Vec<String>,
+    pub sample: crate::irregularity::Sample,
+    pub generation_s: f64,
+    pub stats: Vec<BandStat>,
+    /// Points of a Welch segment.
+    pub segment: usize,
+    pub psd: check::PsdEstimate,
+    pub third_octaves: Vec<ThirdOctave>,
+}
+
+/// Parse and check the options, draw the sample, estimate its PSD.
+pub fn analyse(o: &Options) -> Result<Analysis, CommandError> {
     let bands: Vec<Band> = o
         .spectra
         .iter()
         .map(|s| parse_band(s.trim(), o.sato_a))
         .collect::<Result<_, _>>()?;
     let warnings = validate(o, &bands)?;
-    std::fs::create_dir_all(&o.out)
-        .map_err(|e| CommandError::Io(format!("error: cannot create {}: {e}", o.out.display())))?;
     let spec = SampleSpec {
         length_m: o.length_m,
         dx_m: o.dx_m,
@@ -193,8 +206,8 @@ pub fn execute(o: &Options) -> Result<Report, CommandError> {
     let sample = generate(&bands, &spec);
     let generation_s = t0.elapsed().as_secs_f64();
     let stats = check::band_stats(&bands, &sample);
-    let seg = check::default_segment(sample.z_m.len());
-    let psd = check::psd_estimate(&bands, &sample.z_m, o.dx_m, seg);
+    let segment = check::default_segment(sample.z_m.len());
+    let psd = check::psd_estimate(&bands, &sample.z_m, o.dx_m, segment);
     let lo = bands
         .iter()
         .map(|b| b.omega_range().0 .0)
@@ -203,12 +216,37 @@ pub fn execute(o: &Options) -> Result<Report, CommandError> {
         .iter()
         .map(|b| b.omega_range().1 .0)
         .fold(0.0, f64::max);
-    let thirds = check::third_octaves(
+    let third_octaves = check::third_octaves(
         &psd,
         crate::units::Wavenumber(lo),
         crate::units::Wavenumber(hi),
         3,
     );
+    Ok(Analysis {
+        bands,
+        warnings,
+        sample,
+        generation_s,
+        stats,
+        segment,
+        psd,
+        third_octaves,
+    })
+}
+
+pub fn execute(o: &Options) -> Result<Report, CommandError> {
+    let Analysis {
+        bands,
+        warnings,
+        sample,
+        generation_s,
+        stats,
+        segment: seg,
+        psd,
+        third_octaves: thirds,
+    } = analyse(o)?;
+    std::fs::create_dir_all(&o.out)
+        .map_err(|e| CommandError::Io(format!("error: cannot create {}: {e}", o.out.display())))?;
     let io = |e: crate::output::OutputError| CommandError::Io(format!("error: {e}"));
     let mut files = Vec::new();
     // profile.csv is a valid profile file for a scenario ([irregularity] kind = "profile").

@@ -1,0 +1,241 @@
+"""The Python package against the command line: the same scenario gives the same
+numbers bit for bit, the same files, the same messages. The binary is
+``$TRACKDYN_BIN`` or ``target/release/trackdyn`` of the repository (``cargo build
+--release`` first; ``.ci/run`` does it)."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import trackdyn
+
+ROOT = Path(__file__).resolve().parents[2]
+BIN = Path(os.environ.get("TRACKDYN_BIN", ROOT / "target" / "release" / "trackdyn"))
+
+# A short run of the reference scenario: 20 m of travel, every key of the run as in
+# the default otherwise.
+SHORT = ["run.run_distance_m=20.0", "evaluation.start_time_s=0.05"]
+
+
+def binary(*args: str, check: bool = True) -> subprocess.CompletedProcess[str]:
+    if not BIN.exists():
+        pytest.skip(f"{BIN} not built (cargo build --release)")
+    p = subprocess.run([str(BIN), *args], capture_output=True, text=True)
+    if check and p.returncode != 0:
+        raise AssertionError(f"trackdyn {' '.join(args)} failed: {p.stderr}")
+    return p
+
+
+def short_scenario() -> trackdyn.Scenario:
+    sc = trackdyn.Scenario.default()
+    for s in SHORT:
+        k, v = s.split("=")
+        sc.set(k, float(v))
+    return sc
+
+
+def sets() -> list[str]:
+    return [a for s in SHORT for a in ("--set", s)]
+
+
+def test_maxima_equal_the_binary_bit_for_bit(tmp_path: Path) -> None:
+    binary("run", *sets(), "--threads", "1", "--out", str(tmp_path / "cli"))
+    cli = json.loads((tmp_path / "cli" / "summary.json").read_text())
+    r = trackdyn.run(short_scenario(), threads=1, progress=False)
+    assert r.status == "complete"
+    assert len(r.maxima) == 17
+    assert r.maxima == cli["maxima"]
+    assert r.static == cli["static"]
+    # Two threads give the same numbers.
+    assert trackdyn.run(short_scenario(), threads=2, progress=False).maxima == cli["maxima"]
+
+
+def test_write_produces_the_files_of_the_binary(tmp_path: Path) -> None:
+    binary("run", *sets(), "--threads", "1", "--out", str(tmp_path / "cli"))
+    r = trackdyn.run(short_scenario(), threads=1, progress=False)
+    files = r.write(tmp_path / "py")
+    assert sorted(Path(f).name for f in files) == sorted(
+        p.name for p in (tmp_path / "cli").iterdir())
+    for name in ["timeseries.csv", "envelope.csv", "irregularity.csv"]:
+        assert (tmp_path / "py" / name).read_bytes() == (tmp_path / "cli" / name).read_bytes(), name
+    a = json.loads((tmp_path / "py" / "summary.json").read_text())
+    b = json.loads((tmp_path / "cli" / "summary.json").read_text())
+    for d in (a, b):
+        d["solver"].pop("wall_time_s")
+    assert a == b
+    with pytest.raises(FileExistsError):
+        r.write(tmp_path / "py")
+    r.write(tmp_path / "py", force=True)
+
+
+def test_tables_and_arrays(tmp_path: Path) -> None:
+    r = trackdyn.run(short_scenario(), progress=False)
+    ts, env = r.timeseries, r.envelope
+    assert ts is not None and ts.columns[0] == "time_s"
+    assert ts.values.shape == (len(ts), len(ts.columns))
+    assert np.all(np.diff(ts["time_s"]) > 0)
+    assert env.columns[0] == "x_m" and len(env) == 1281
+    assert np.max(env["rail_displacement_mm"]) >= r.maxima["rail_displacement_mm"]
+    x, z = r.irregularity
+    assert len(x) == len(z) and x[1] - x[0] == pytest.approx(0.00125)
+    pd = pytest.importorskip("pandas")
+    df = env.to_pandas()
+    assert isinstance(df, pd.DataFrame) and list(df.columns) == env.columns
+
+
+def test_the_sample_equals_the_binary(tmp_path: Path) -> None:
+    binary("irregularity", "--seed", "7", "--length", "50", "--out", str(tmp_path / "irr"))
+    s = trackdyn.irregularity.sample(seed=7, length_m=50.0)
+    x, z = s
+    rows = np.loadtxt(tmp_path / "irr" / "profile.csv", delimiter=",", skiprows=1)
+    assert len(rows) == len(z)
+    # The file holds z to ten significant digits: the sample rounded the same way.
+    assert np.array_equal(rows[:, 1], np.array([float(f"{v:.9e}") for v in z]))
+    assert np.array_equal(rows[:, 0], np.array([float(f"{v:.6f}") for v in x]))
+    summary = json.loads((tmp_path / "irr" / "summary.json").read_text())
+    assert s.bands == summary["bands"]
+    assert s.third_octaves == summary["third_octaves"]
+    assert list(s.parts) == ["german-low", "sato"]
+    assert np.allclose(sum(s.parts.values()), z, rtol=0, atol=1e-15)
+
+
+def test_scenario_api() -> None:
+    names = [n for n, _ in trackdyn.scenarios()]
+    assert "paper-case3" in names and len(names) == 11
+    sc = trackdyn.Scenario.embedded("paper-case7")
+    assert sc.name == "paper-case7"
+    assert sc["track.mat.zones[0].stiffness_n_per_mm3"] == 4.0
+    assert sc["run.speed_km_h"] == 300.0 and sc.get("run.nothing") is None
+    sc2 = sc.copy().set("run.speed_km_h", 250).set("consist.vehicles", 2)
+    assert sc2["run.speed_km_h"] == 250.0 and sc2["consist.vehicles"] == 2
+    assert sc["run.speed_km_h"] == 300.0
+    again = trackdyn.Scenario.from_toml(sc2.to_toml())
+    assert again.to_dict() == sc2.to_dict()
+    assert sc2.steps > sc.steps  # slower: more steps over the same distance
+    assert sc.check() == []
+
+
+def test_scenario_errors_carry_the_command_lines_message(tmp_path: Path) -> None:
+    f = tmp_path / "x.toml"
+    f.write_text("[run]\nsped_km_h = 250.0\n")
+    with pytest.raises(trackdyn.ScenarioError) as e:
+        trackdyn.Scenario.from_file(f)
+    assert isinstance(e.value, ValueError)
+    msg = str(e.value)
+    assert msg == f"{f}:2:1: run.sped_km_h: unknown key `sped_km_h` in `run` (did you mean `speed_km_h`?)"
+    cli = binary("run", str(f), "--out", str(tmp_path / "o"), check=False)
+    assert cli.returncode == 2 and f"{f}:2:1" in cli.stderr and "did you mean `speed_km_h`?" in cli.stderr
+    with pytest.raises(trackdyn.ScenarioError, match=r'--set run.speed_km_h="fast": expected a number'):
+        trackdyn.Scenario.default().set("run.speed_km_h", "fast")
+    with pytest.raises(trackdyn.ScenarioError, match=r"irregularity.seed"):
+        trackdyn.Scenario.default().set("irregularity.seed", "abc")
+    with pytest.raises(trackdyn.ScenarioError, match=r"unknown scenario 'nope'"):
+        trackdyn.Scenario.embedded("nope")
+    # A value the validation rejects: the same line as the command line, without `error: `.
+    sc = trackdyn.Scenario.default().set("run.speed_km_h", 0)
+    with pytest.raises(trackdyn.ScenarioError) as e:
+        trackdyn.run(sc, progress=False)
+    cli = binary("run", "--set", "run.speed_km_h=0", "--out", str(tmp_path / "o2"), check=False)
+    assert cli.returncode == 2
+    assert f"error: {str(e.value).splitlines()[0]}" in cli.stderr.splitlines()
+    with pytest.raises(trackdyn.ScenarioError, match=r'threads = 3: must be "auto", 1 or 2'):
+        trackdyn.run(short_scenario(), threads=3)
+    with pytest.raises(trackdyn.ScenarioError, match="method"):
+        trackdyn.irregularity.sample(method="fft")
+    with pytest.raises(trackdyn.ScenarioError, match="spectrum"):
+        trackdyn.irregularity.sample(spectra=["german-lo"])
+
+
+def test_a_numerical_failure_is_a_run_error() -> None:
+    # One contact iteration cannot meet a tolerance of 1e-15 of the wheel load.
+    sc = short_scenario().set("run.contact_max_iterations", 1).set("run.contact_tolerance", 1e-15)
+    with pytest.raises(trackdyn.RunError, match="contact"):
+        trackdyn.run(sc, progress=False)
+
+
+def test_the_gil_is_released_while_a_run_computes() -> None:
+    ticks = 0
+    running = True
+
+    def count() -> None:
+        nonlocal ticks
+        while running:
+            ticks += 1
+            time.sleep(0.005)
+
+    t = threading.Thread(target=count)
+    t.start()
+    t0 = time.time()
+    trackdyn.run(short_scenario(), threads=1, progress=False)
+    elapsed = time.time() - t0
+    running = False
+    t.join()
+    # A thread that held the GIL for the run would let the counter tick once or twice.
+    assert ticks > 0.3 * elapsed / 0.005
+
+
+def test_ctrl_c_raises_keyboard_interrupt_within_a_fraction_of_a_second() -> None:
+    sc = trackdyn.Scenario.default()  # about 7 s: the signal comes long before its end
+    sent = []
+
+    def interrupt() -> None:
+        sent.append(time.time())
+        os.kill(os.getpid(), signal.SIGINT)
+
+    timer = threading.Timer(0.5, interrupt)
+    timer.start()
+    with pytest.raises(KeyboardInterrupt):
+        trackdyn.run(sc, threads=1, progress=False)
+    latency = time.time() - sent[0]
+    timer.join()
+    assert latency < 0.5, latency
+
+
+def test_progress_false_is_quiet(capfd: pytest.CaptureFixture[str]) -> None:
+    trackdyn.run(short_scenario(), progress=False)
+    out, err = capfd.readouterr()
+    assert out == "" and err == ""
+
+
+def test_a_reduced_study_equals_the_binarys(tmp_path: Path) -> None:
+    pd = pytest.importorskip("pandas")
+    common = ('set = ["track.length_m=60.0", "track.element_size_m=0.3125", '
+              '"track.foundation.absorbing_length_m=10.0", "run.time_step_s=5e-5", '
+              '"run.start_position_m=20.0", "run.run_distance_m=20.0", '
+              '"evaluation.window_start_m=20.0", "evaluation.window_end_m=40.0", '
+              '"evaluation.start_time_s=0.05", "output.observation_points_m=[30.0]", '
+              '"irregularity={kind=\\"harmonic\\",amplitude_mm=0.2,wavelength_m=0.63}", ')
+    text = ('name = "reduced"\ndescription = "three mats"\nreference = "stiff"\n\n'
+            '[design_rule]\nrail_displacement_limit_mm = 2.0\ncases = ["soft", "medium", "stiff"]\n')
+    for name, k in [("soft", 0.02), ("medium", 0.1), ("stiff", 4.0)]:
+        text += (f'\n[[cases]]\nname = "{name}"\nscenario = "paper-case3"\n'
+                 f'{common}"track.mat.zones=[{{start_m=0.0,stiffness_n_per_mm3={k}}}]"]\n')
+    f = tmp_path / "reduced.toml"
+    f.write_text(text)
+    binary("study", str(f), "--out", str(tmp_path / "cli"), "--no-plots")
+    cli = json.loads((tmp_path / "cli" / "study.json").read_text())
+    res = trackdyn.study(f, progress=False)
+    assert res.status == "complete" and res.out is None
+    df = res.table
+    assert isinstance(df, pd.DataFrame)
+    assert set(df.index.get_level_values("case")) == {"soft", "medium", "stiff"}
+    for c in cli["cases"]:
+        for key, st in c["quantities"].items():
+            assert df.loc[(c["name"], key), "mean"] == st["mean"], (c["name"], key)
+    assert res.design_rule == cli["design_rule"]
+    assert res.design_rule_sentence
+    # With an output directory the study writes what the binary writes.
+    res2 = trackdyn.study(f, out=tmp_path / "py", plots=False, progress=False)
+    assert (tmp_path / "py" / "table5.md").read_text() == (tmp_path / "cli" / "table5.md").read_text()
+    assert res2.out == str(tmp_path / "py")
+    with pytest.raises(trackdyn.ScenarioError, match="study"):
+        trackdyn.study(tmp_path / "missing.toml", progress=False)
