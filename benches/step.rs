@@ -17,8 +17,7 @@ fn bench(c: &mut Criterion) {
         });
         g.bench_function("rhs_product_m_c", |b| b.iter(|| sim.bench_rhs_product()));
         // The right-hand side and the solve in one call, through the staged solve that
-        // the step uses (`BandCholesky::streamed`; until session 8 the right-hand side
-        // was streamed into the forward sweep).
+        // the step uses (`BandCholesky::streamed`).
         g.bench_function("rhs_and_solve_fused", |b| {
             b.iter(|| sim.bench_rhs_solve(true))
         });

@@ -286,9 +286,9 @@ impl BandCholesky {
     /// the rows hold z = L1^-1 r, for the split solve's separator to read and correct),
     /// then `finish_with`, which hands each unknown to a sink as the backward sweep makes
     /// it final. `BLOCK` is the rows a node; the node-by-node sweeps need whole nodes.
-    /// The result is the same, bit for bit, as `solve_in_place`. (Until session 8 the
-    /// right-hand side was streamed into the forward sweep block by block; with the
-    /// node-by-node sweeps that cost more than it saved, docs/performance.md.)
+    /// The result is the same, bit for bit, as `solve_in_place`. (Streaming the
+    /// right-hand side into the forward sweep block by block costs more than it saves
+    /// with the node-by-node sweeps: the right-hand side is formed first.)
     pub fn streamed<'r, const BLOCK: usize>(&'r self, r: &'r mut [f64]) -> Streamed<'r, BLOCK> {
         let n = self.n;
         Streamed {

@@ -150,7 +150,7 @@ mod imp {
 pub use imp::F2;
 
 /// The lane-by-lane operations that kernels written once for `F2` and for
-/// `quad::F4` use (`track::TrackModel::mass_damping_stream_nodes`).
+/// `quad::F4` use (`analysis::mass_damping::stream_nodes`).
 pub trait Lanes: Copy {
     fn add(self, o: Self) -> Self;
     fn sub(self, o: Self) -> Self;

@@ -258,7 +258,7 @@ where
     stream_nodes(tr, x, 0..tr.n_nodes, sink);
 }
 
-/// `mass_damping_stream` for the nodes `nodes` only (it reads the predictors of one
+/// `stream` for the nodes `nodes` only (it reads the predictors of one
 /// node more on each side).
 #[inline(always)]
 pub(crate) fn stream_nodes<X, S>(tr: &TrackModel, x: &X, nodes: std::ops::Range<usize>, mut sink: S)
@@ -355,7 +355,7 @@ fn finish_node(
     out
 }
 
-/// `mass_damping_stream_nodes` over two node ranges side by side, in one AVX
+/// `stream_nodes` over two node ranges side by side, in one AVX
 /// register a pair of each (`lanes::quad::F4`): node `na.start + k` of `xa` with node
 /// `nb.start + k` of `xb`, each handed to its own sink, in increasing order in
 /// each range. Lane by lane the operations of the one-range pass, so the numbers
@@ -449,7 +449,7 @@ fn stream_pair<XA, XB, SA, SB>(
 
 /// The right-hand sides of a one-thread split step for the paired sweeps
 /// (`SplitSolver::solve_dual`): `split_top_rhs` and `split_bottom_rhs` at once, the
-/// top nodes side by side with the bottom ones (`mass_damping_stream_pair`). The
+/// top nodes side by side with the bottom ones (`stream_pair`). The
 /// same numbers. `dual` vouches that the machine has AVX.
 pub(crate) fn split_rhs_dual(
     tr: &TrackModel,
@@ -494,10 +494,9 @@ pub(crate) fn split_rhs_dual(
     }
 }
 
-/// Solve `K_eff y = M x1 + C x2`: `apply_mass_damping`, then the sweeps of
-/// `factor` through `BandCholesky::streamed` (the same numbers as
-/// `factor.solve_in_place`; the benchmark's "fused" path, which until session 8
-/// streamed the right-hand side into the forward sweep).
+/// Solve `K_eff y = M x1 + C x2`: `apply`, then the sweeps of `factor` through
+/// `BandCholesky::streamed` (the same numbers as `factor.solve_in_place`; the
+/// benchmark's "fused" path).
 pub fn newmark_rhs_solve(
     tr: &TrackModel,
     x1: &[f64],
@@ -554,7 +553,7 @@ pub(crate) fn split_top_forward<'r>(
     sol
 }
 
-/// `mass_damping_stream_pair`, callable where a `Dual` vouches for AVX.
+/// `stream_pair`, callable where a `Dual` vouches for AVX.
 #[inline(always)]
 fn rhs_pair<XA, XB, SA, SB>(
     tr: &TrackModel,
@@ -684,7 +683,7 @@ mod tests {
     /// Every right-hand side of a split step (the top part streamed or with its two
     /// halves side by side, the bottom part in reverse order, and both parts side by
     /// side for the one-thread paired sweeps) holds, bit for bit, the entries of the
-    /// one-pass product `apply_mass_damping` in its own layout. Where the machine has
+    /// one-pass product `apply` in its own layout. Where the machine has
     /// no AVX the paired paths are not taken and the test checks the plain ones.
     #[test]
     fn split_right_hand_sides_equal_the_plain_product_bit_for_bit() {
