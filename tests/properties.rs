@@ -146,6 +146,11 @@ observation_points_m = [{obs}]
             }
         }
     }
+}
+
+proptest! {
+    // Reading is cheap: many cases.
+    #![proptest_config(ProptestConfig { cases: 1024, .. ProptestConfig::default() })]
 
     #[test]
     fn any_text_and_overrides_give_a_scenario_or_diagnostics(
