@@ -382,6 +382,24 @@ fn run_scenario(
 ) -> PyResult<NativeResult> {
     let threads = threads_arg(threads)?;
     let (sc, base) = (scenario.sc.clone(), scenario.base.clone());
+    // The validation's errors point at their values in the file, as on the command line.
+    let errors: Vec<_> = scenario::validate(&sc)
+        .into_iter()
+        .filter(|f| f.severity == scenario::Severity::Error)
+        .collect();
+    if !errors.is_empty() {
+        let src = scenario::Source {
+            text: scenario.text.clone(),
+            origin: scenario.origin.clone(),
+            base: base.clone(),
+        };
+        let lines: Vec<String> = src
+            .locate(&errors, &scenario.sets)
+            .iter()
+            .map(|d| d.one_line())
+            .collect();
+        return Err(scenario_error(lines.join("\n")));
+    }
     run::check_inputs(&sc, Some(&base)).map_err(|e| run_error(&e))?;
     let stop = AtomicBool::new(false);
     let at = AtomicUsize::new(0);

@@ -147,6 +147,14 @@ def test_scenario_errors_carry_the_command_lines_message(tmp_path: Path) -> None
     cli = binary("run", "--set", "run.speed_km_h=0", "--out", str(tmp_path / "o2"), check=False)
     assert cli.returncode == 2
     assert f"error: {str(e.value).splitlines()[0]}" in cli.stderr.splitlines()
+    # A value the file states: the message points at it, as the command line does.
+    g = tmp_path / "slow.toml"
+    g.write_text("[run]\nspeed_km_h = 0.0\n")
+    with pytest.raises(trackdyn.ScenarioError) as e:
+        trackdyn.run(trackdyn.Scenario.from_file(g), progress=False)
+    assert str(e.value) == f"{g}:2:14: run.speed_km_h = 0: must be > 0"
+    cli = binary("run", str(g), "--out", str(tmp_path / "o3"), check=False)
+    assert cli.returncode == 2 and f"--> {g}:2:14" in cli.stderr
     with pytest.raises(trackdyn.ScenarioError, match=r'threads = 3: must be "auto", 1 or 2'):
         trackdyn.run(short_scenario(), threads=3)
     with pytest.raises(trackdyn.ScenarioError, match="method"):

@@ -15,6 +15,7 @@ use trackdyn::analysis::AnalysisError;
 use trackdyn::format;
 use trackdyn::output;
 use trackdyn::run::{self, RunError};
+use trackdyn::scenario::diagnostic::render_all;
 use trackdyn::scenario::{self, embedded};
 
 #[derive(Parser)]
@@ -397,23 +398,36 @@ fn cmd_run(
     check_only: bool,
     threads: run::Threads,
 ) -> ExitCode {
-    let (sc, base) = match scenario::load(spec, sets) {
+    let src = match scenario::Source::read(spec) {
         Ok(x) => x,
         Err(e) => return fail(2, &e.to_string()),
     };
-    let warnings = match run::check_inputs(&sc, Some(&base)) {
-        Ok(w) => w,
+    let sc = match src.parse(sets) {
+        Ok(x) => x,
         Err(e) => return fail(2, &e.to_string()),
     };
+    let base = src.base.clone();
+    // The validation's findings point at their values in the file: errors first, then
+    // the warnings.
+    let findings = scenario::validate(&sc);
+    let (errors, warned): (Vec<_>, Vec<_>) = findings
+        .into_iter()
+        .partition(|f| f.severity == scenario::Severity::Error);
+    if !errors.is_empty() {
+        let all: Vec<_> = errors.into_iter().chain(warned).collect();
+        return fail(2, &render_all(&src.locate(&all, sets)));
+    }
+    // Then the files the scenario names.
+    if let Err(e) = run::check_inputs(&sc, Some(&base)) {
+        return fail(2, &e.to_string());
+    }
+    let warnings = src.locate(&warned, sets);
+    if !warnings.is_empty() {
+        eprintln!("{}", render_all(&warnings));
+    }
     if check_only {
-        for w in &warnings {
-            eprintln!("{w}");
-        }
         println!("{}: valid ({} warnings)", sc.name, warnings.len());
         return ExitCode::SUCCESS;
-    }
-    for w in &warnings {
-        eprintln!("{w}");
     }
     if let Err(e) = output::prepare_dir(out, force) {
         return fail(2, &e.to_string());

@@ -18,7 +18,7 @@ use serde::de::DeserializeOwned;
 use toml::de::{DeTable, DeValue};
 use toml::Spanned;
 
-use super::validate::Severity;
+use super::validate::{Finding, Severity};
 
 /// Where a problem is in a document: its text, the byte span, and line and column (1-based).
 #[derive(Clone, Debug)]
@@ -87,7 +87,9 @@ impl Diagnostic {
         if let Some(l) = &self.location {
             s += &format!(":{}:{}", l.line, l.column);
         }
-        s += ": ";
+        if !s.is_empty() {
+            s += ": ";
+        }
         if let Some(k) = &self.key {
             s += &format!("{k}: ");
         }
@@ -106,9 +108,11 @@ impl Diagnostic {
             Severity::Warning => Level::WARNING,
         };
         let title = match (&self.key, &self.location) {
+            (_, Some(_)) => self.message.clone(),
+            (Some(k), None) if self.origin.is_empty() => format!("{k}: {}", self.message),
+            (None, None) if self.origin.is_empty() => self.message.clone(),
             (Some(k), None) => format!("{}: {k}: {}", self.origin, self.message),
             (None, None) => format!("{}: {}", self.origin, self.message),
-            (_, Some(_)) => self.message.clone(),
         };
         let mut group = Group::with_title(level.primary_title(title));
         if let Some(l) = &self.location {
@@ -546,6 +550,50 @@ pub fn read_document<T: DeserializeOwned>(
     Err(found)
 }
 
+/// The validation's findings (`key = value: what is allowed`), each pointing at its
+/// key's value in the document where the file states it. A finding on a default value
+/// or on an override keeps its one line.
+pub fn locate_findings(
+    findings: &[Finding],
+    text: &str,
+    origin: &str,
+    sets: &[String],
+) -> Vec<Diagnostic> {
+    let source: Arc<str> = Arc::from(text);
+    let doc = DeTable::parse(text).ok();
+    let overridden: Vec<Vec<Seg>> = sets
+        .iter()
+        .filter_map(|s| s.split_once('=').map(|(k, _)| parse_dotted(k.trim())))
+        .collect();
+    findings
+        .iter()
+        .map(|f| {
+            let path = parse_dotted(&f.key);
+            let covered = overridden
+                .iter()
+                .any(|o| path.starts_with(o) || o.starts_with(&path));
+            let location = match &doc {
+                Some(doc) if !covered && !path.is_empty() => {
+                    find_spans(doc, &path).map(|(_, value)| Location::new(&source, value))
+                }
+                _ => None,
+            };
+            Diagnostic {
+                severity: f.severity,
+                message: format!("{} = {}: {}", f.key, f.value, f.message),
+                key: None,
+                origin: if location.is_some() {
+                    origin.to_string()
+                } else {
+                    String::new()
+                },
+                location,
+                help: None,
+            }
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -640,5 +688,40 @@ mod tests {
     fn dotted_keys_round_trip() {
         let p = parse_dotted("track.mat.zones[1].start_m");
         assert_eq!(dotted(&p), "track.mat.zones[1].start_m");
+    }
+
+    #[test]
+    fn findings_point_at_their_value() {
+        let f = |key: &str| Finding {
+            severity: Severity::Error,
+            key: key.into(),
+            value: "0".into(),
+            message: "must be > 0".into(),
+        };
+        let text = "[run]\nspeed_km_h = 0.0\n[[list]]\na = 1.0\n[[list]]\na = 0.0\n";
+        let d = locate_findings(
+            &[
+                f("run.speed_km_h"),
+                f("list[1].a"),
+                f("run.steps"),
+                f("run.x"),
+            ],
+            text,
+            "t.toml",
+            &["run.x=0".into()],
+        );
+        let l = d[0].location.as_ref().unwrap();
+        assert_eq!((l.line, l.column), (2, 14));
+        assert_eq!(
+            d[0].one_line(),
+            "t.toml:2:14: run.speed_km_h = 0: must be > 0"
+        );
+        assert_eq!(d[1].location.as_ref().unwrap().line, 6);
+        // A default value and an override keep the plain line.
+        assert_eq!(d[2].one_line(), "run.steps = 0: must be > 0");
+        assert!(d[2]
+            .render()
+            .starts_with("error: run.steps = 0: must be > 0"));
+        assert!(d[3].location.is_none());
     }
 }

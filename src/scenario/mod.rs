@@ -692,25 +692,62 @@ pub fn parse(text: &str, origin: &str, sets: &[String]) -> Result<Scenario, Scen
     diagnostic::read_document(text, origin, sets).map_err(ScenarioError::Input)
 }
 
+/// A scenario's text as read: from a file or an embedded scenario.
+#[derive(Clone, Debug)]
+pub struct Source {
+    pub text: String,
+    /// How messages name it: the path or the embedded name.
+    pub origin: String,
+    /// Where the files it names resolve.
+    pub base: std::path::PathBuf,
+}
+
+impl Source {
+    /// The scenario file `spec`, or the embedded scenario of that name (the default
+    /// scenario when None).
+    pub fn read(spec: Option<&str>) -> Result<Source, ScenarioError> {
+        let spec = spec.unwrap_or(embedded::DEFAULT);
+        let path = std::path::Path::new(spec);
+        if path.exists() {
+            let text = std::fs::read_to_string(path).map_err(|err| ScenarioError::Io {
+                path: spec.into(),
+                err,
+            })?;
+            let base = path.parent().map(|p| p.to_path_buf()).unwrap_or_default();
+            return Ok(Source {
+                text,
+                origin: spec.into(),
+                base,
+            });
+        }
+        match embedded::get(spec) {
+            Some(text) => Ok(Source {
+                text: text.into(),
+                origin: spec.into(),
+                base: std::path::PathBuf::from("."),
+            }),
+            None => Err(ScenarioError::Unknown(spec.into())),
+        }
+    }
+
+    /// The scenario, with the overrides `sets`.
+    pub fn parse(&self, sets: &[String]) -> Result<Scenario, ScenarioError> {
+        parse(&self.text, &self.origin, sets)
+    }
+
+    /// The validation's findings, each pointing at its value in this text.
+    pub fn locate(&self, findings: &[Finding], sets: &[String]) -> Vec<Diagnostic> {
+        diagnostic::locate_findings(findings, &self.text, &self.origin, sets)
+    }
+}
+
 /// Load a scenario by file path or embedded name.
 pub fn load(
     spec: Option<&str>,
     sets: &[String],
 ) -> Result<(Scenario, std::path::PathBuf), ScenarioError> {
-    let spec = spec.unwrap_or(embedded::DEFAULT);
-    let path = std::path::Path::new(spec);
-    if path.exists() {
-        let text = std::fs::read_to_string(path).map_err(|err| ScenarioError::Io {
-            path: spec.into(),
-            err,
-        })?;
-        let dir = path.parent().map(|p| p.to_path_buf()).unwrap_or_default();
-        return Ok((parse(&text, spec, sets)?, dir));
-    }
-    match embedded::get(spec) {
-        Some(text) => Ok((parse(text, spec, sets)?, std::path::PathBuf::from("."))),
-        None => Err(ScenarioError::Unknown(spec.into())),
-    }
+    let src = Source::read(spec)?;
+    Ok((src.parse(sets)?, src.base))
 }
 
 impl Scenario {
