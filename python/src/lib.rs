@@ -124,14 +124,21 @@ fn toml_literal(v: &Bound<'_, PyAny>) -> PyResult<String> {
 
 /// Run `work` on a thread of its own while this one, without the GIL, waits for it and
 /// checks for Ctrl-C every 25 ms; on an interrupt it sets `stop`, waits for the work to
-/// notice, and returns the `KeyboardInterrupt`. `tick` is called while waiting.
+/// notice, and returns the `KeyboardInterrupt`. While waiting, the progress bar (if
+/// any) shows the count the work keeps in `done`; it is cleared at the end.
 fn compute<T: Send>(
     py: Python<'_>,
     stop: &AtomicBool,
     work: impl FnOnce() -> T + Send,
-    mut tick: impl FnMut(),
+    bar: Option<indicatif::ProgressBar>,
+    done: &AtomicUsize,
 ) -> PyResult<T> {
-    std::thread::scope(|s| {
+    let tick = || {
+        if let Some(b) = &bar {
+            b.set_position(done.load(Ordering::Relaxed) as u64);
+        }
+    };
+    let r = std::thread::scope(|s| {
         let h = s.spawn(work);
         loop {
             py.detach(|| std::thread::sleep(Duration::from_millis(25)));
@@ -152,7 +159,11 @@ fn compute<T: Send>(
         }
         h.join()
             .map_err(|_| RunError_::new_err("the computation panicked"))
-    })
+    });
+    if let Some(b) = &bar {
+        b.finish_and_clear();
+    }
+    r
 }
 
 fn progress_bar(show: bool, len: u64, message: &str) -> Option<indicatif::ProgressBar> {
@@ -416,15 +427,9 @@ fn run_scenario(
                 threads,
             )
         },
-        || {
-            if let Some(b) = &bar {
-                b.set_position(at.load(Ordering::Relaxed) as u64);
-            }
-        },
+        bar,
+        &at,
     );
-    if let Some(b) = &bar {
-        b.finish_and_clear();
-    }
     let r = r?.map_err(|e| run_error(&e))?;
     Ok(NativeResult { sc, r })
 }
@@ -532,15 +537,9 @@ fn run_study(
                 done.fetch_add(1, Ordering::Relaxed);
             })
         },
-        || {
-            if let Some(b) = &bar {
-                b.set_position(done.load(Ordering::Relaxed) as u64);
-            }
-        },
+        bar,
+        &done,
     );
-    if let Some(b) = &bar {
-        b.finish_and_clear();
-    }
     let r = r?.map_err(|e| study_error(&e))?;
     let v = serde_json::json!({
         "study": r.spec.name,
