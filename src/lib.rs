@@ -8,6 +8,7 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod analysis;
+pub mod assess;
 pub mod commands;
 pub mod contact;
 pub mod format;
