@@ -394,21 +394,14 @@ fn run_scenario(
     let threads = threads_arg(threads)?;
     let (sc, base) = (scenario.sc.clone(), scenario.base.clone());
     // The validation's errors point at their values in the file, as on the command line.
-    let errors: Vec<_> = scenario::validate(&sc)
-        .into_iter()
-        .filter(|f| f.severity == scenario::Severity::Error)
-        .collect();
+    let src = scenario::Source {
+        text: scenario.text.clone(),
+        origin: scenario.origin.clone(),
+        base: base.clone(),
+    };
+    let (errors, _) = src.validate(&sc, &scenario.sets);
     if !errors.is_empty() {
-        let src = scenario::Source {
-            text: scenario.text.clone(),
-            origin: scenario.origin.clone(),
-            base: base.clone(),
-        };
-        let lines: Vec<String> = src
-            .locate(&errors, &scenario.sets)
-            .iter()
-            .map(|d| d.one_line())
-            .collect();
+        let lines: Vec<String> = errors.iter().map(|d| d.one_line()).collect();
         return Err(scenario_error(lines.join("\n")));
     }
     run::check_inputs(&sc, Some(&base)).map_err(|e| run_error(&e))?;

@@ -409,19 +409,15 @@ fn cmd_run(
     let base = src.base.clone();
     // The validation's findings point at their values in the file: errors first, then
     // the warnings.
-    let findings = scenario::validate(&sc);
-    let (errors, warned): (Vec<_>, Vec<_>) = findings
-        .into_iter()
-        .partition(|f| f.severity == scenario::Severity::Error);
+    let (errors, warnings) = src.validate(&sc, sets);
     if !errors.is_empty() {
-        let all: Vec<_> = errors.into_iter().chain(warned).collect();
-        return fail(2, &render_all(&src.locate(&all, sets)));
+        let all: Vec<_> = errors.into_iter().chain(warnings).collect();
+        return fail(2, &render_all(&all));
     }
     // Then the files the scenario names.
     if let Err(e) = run::check_inputs(&sc, Some(&base)) {
         return fail(2, &e.to_string());
     }
-    let warnings = src.locate(&warned, sets);
     if !warnings.is_empty() {
         eprintln!("{}", render_all(&warnings));
     }

@@ -735,9 +735,14 @@ impl Source {
         parse(&self.text, &self.origin, sets)
     }
 
-    /// The validation's findings, each pointing at its value in this text.
-    pub fn locate(&self, findings: &[Finding], sets: &[String]) -> Vec<Diagnostic> {
-        diagnostic::locate_findings(findings, &self.text, &self.origin, sets)
+    /// Validate `sc` (read from this text with the overrides `sets`): the errors and
+    /// the warnings, each pointing at its value in this text.
+    pub fn validate(&self, sc: &Scenario, sets: &[String]) -> (Vec<Diagnostic>, Vec<Diagnostic>) {
+        let (errors, warnings): (Vec<_>, Vec<_>) = validate(sc)
+            .into_iter()
+            .partition(|f| f.severity == Severity::Error);
+        let locate = |f: &[Finding]| diagnostic::locate_findings(f, &self.text, &self.origin, sets);
+        (locate(&errors), locate(&warnings))
     }
 }
 
