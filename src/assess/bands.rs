@@ -34,6 +34,32 @@ impl Band {
         }
     }
 
+    /// The band whose centre `f` is, nominal or exact (within 2 %: the nominal
+    /// centres differ from the exact ones by at most 1.3 %).
+    pub fn at(f: FrequencyHz) -> Result<Band, crate::assess::AssessError> {
+        let x = if f.0 > 0.0 && f.0.is_finite() {
+            (10.0 * (f.0 / 1000.0).log10()).round() as i32
+        } else {
+            -30
+        };
+        let b = Band::new(x);
+        if (f.0 / b.nominal_hz() - 1.0).abs() < 0.02 || (f.0 / b.centre.0 - 1.0).abs() < 0.02 {
+            Ok(b)
+        } else {
+            Err(crate::assess::AssessError::NotABand {
+                f_hz: f.0,
+                nearest_hz: b.nominal_hz(),
+            })
+        }
+    }
+
+    /// The nominal centre (IEC 61260-1 Annex E: the R10 series), the name of the band.
+    pub fn nominal_hz(&self) -> f64 {
+        const R10: [f64; 10] = [1.0, 1.25, 1.6, 2.0, 2.5, 3.15, 4.0, 5.0, 6.3, 8.0];
+        let k = self.index + 30;
+        R10[k.rem_euclid(10) as usize] * 10f64.powi(k.div_euclid(10))
+    }
+
     /// The bands from the one centred at `lowest` (or the next above it) up to the
     /// highest whose upper edge lies below a third of the sampling rate `fs`.
     pub fn series(lowest: FrequencyHz, fs: FrequencyHz) -> Vec<Band> {
@@ -137,14 +163,32 @@ impl BandFilter {
 
     /// The band-limited signal.
     pub fn apply(&self, x: &[f64]) -> Vec<f64> {
+        self.apply_with_tail(x, 0)
+    }
+
+    /// The band-limited signal of `x` followed by `tail` zeros: the filter's output
+    /// over the record and while it rings out after it.
+    pub fn apply_with_tail(&self, x: &[f64], tail: usize) -> Vec<f64> {
         let mut y: Vec<f64> = x.iter().map(|v| v * self.gain).collect();
-        let mut tmp = vec![0.0; x.len()];
+        y.resize(x.len() + tail, 0.0);
+        let mut tmp = vec![0.0; y.len()];
         for s in &self.sections {
             s.run(&y, &mut tmp);
             std::mem::swap(&mut y, &mut tmp);
         }
         y
     }
+}
+
+/// Samples after the end of a record over which a band's filter is followed while it
+/// rings out: 24 / (pi B) seconds for a band B Hz wide. The slowest poles of the
+/// 8-pole Butterworth band-pass decay as exp(-sin(pi/8) pi B t), so its impulse
+/// response has lost more than 60 dB by then (tested: less than 1e-6 of its energy
+/// lies beyond), and the band keeps the energy the filter's delay would otherwise
+/// push past the end of the record.
+pub fn ring_out_samples(band: &Band, fs: FrequencyHz) -> usize {
+    let b = band.upper.0 - band.lower.0;
+    (24.0 / (std::f64::consts::PI * b) * fs.0).ceil() as usize
 }
 
 /// A level in dB re `REFERENCE_M_S2` of a root-mean-square acceleration.
@@ -171,70 +215,39 @@ pub fn max_running_rms(x: &[f64], window: usize) -> Option<f64> {
     Some((best.max(0.0) / window as f64).sqrt())
 }
 
-/// The levels of one time history in each band.
-#[derive(Clone, Debug)]
-pub struct BandLevels {
-    pub bands: Vec<Band>,
-    /// RMS over the whole record, dB re 1e-6 m/s².
-    pub rms_db: Vec<f64>,
-    /// The maximum of the running RMS over the window, dB re 1e-6 m/s².
-    pub max_running_db: Vec<f64>,
-}
-
-/// Why band levels cannot be formed.
-#[derive(Debug, thiserror::Error, PartialEq)]
-pub enum BandError {
-    #[error("running RMS window = {window_s} s: longer than the record ({record_s} s)")]
-    WindowTooLong { window_s: f64, record_s: f64 },
-    #[error("no one-third-octave band from {lowest_hz} Hz lies below a third of the sampling rate ({fs_hz} Hz)")]
-    NoBand { lowest_hz: f64, fs_hz: f64 },
-}
-
-/// The band levels of the acceleration `x` (m/s²) sampled at `fs`, from the band at
-/// `lowest` up, with a running-RMS window of `window_s`.
-pub fn band_levels(
-    x: &[f64],
-    fs: FrequencyHz,
-    lowest: FrequencyHz,
-    window_s: f64,
-) -> Result<BandLevels, BandError> {
-    let window = (window_s * fs.0).round() as usize;
-    let record_s = x.len() as f64 / fs.0;
-    if window == 0 || window > x.len() {
-        return Err(BandError::WindowTooLong { window_s, record_s });
-    }
-    let bands = Band::series(lowest, fs);
-    if bands.is_empty() {
-        return Err(BandError::NoBand {
-            lowest_hz: lowest.0,
-            fs_hz: fs.0,
-        });
-    }
-    let (mut rms_db, mut max_running_db) = (Vec::new(), Vec::new());
-    for b in &bands {
-        let y = BandFilter::new(b, fs).apply(x);
-        rms_db.push(level_db(rms(&y)));
-        max_running_db.push(level_db(max_running_rms(&y, window).unwrap_or(0.0)));
-    }
-    Ok(BandLevels {
-        bands,
-        rms_db,
-        max_running_db,
-    })
-}
-
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use rand::SeedableRng;
     use rand_distr::{Distribution, StandardNormal};
 
     const FS: FrequencyHz = FrequencyHz(4096.0);
 
+    fn levels(x: &[f64], lowest: FrequencyHz) -> crate::assess::Levels {
+        let s = crate::assess::Settings {
+            lowest,
+            highest: None,
+            window_s: 1.0,
+        };
+        crate::assess::assess(x, FS, &s).unwrap()
+    }
+
     fn sine(f: f64, amplitude: f64, seconds: f64) -> Vec<f64> {
         let n = (seconds * FS.0) as usize;
         (0..n)
             .map(|i| amplitude * (2.0 * std::f64::consts::PI * f * i as f64 / FS.0).sin())
+            .collect()
+    }
+
+    /// `x` switched on and off by half-cosine ramps of `ramp` samples.
+    pub(crate) fn switched(x: &[f64], ramp: f64) -> Vec<f64> {
+        let n = x.len();
+        x.iter()
+            .enumerate()
+            .map(|(i, v)| {
+                let r = (i.min(n - 1 - i) as f64 / ramp).min(1.0);
+                v * (0.5 - 0.5 * (std::f64::consts::PI * r).cos())
+            })
             .collect()
     }
 
@@ -287,24 +300,16 @@ mod tests {
         }
     }
 
-    /// A sine at a band's centre, switched on over 2 s (so that no start-up transient
-    /// spreads over the other bands): its RMS level in that band within 0.1 dB, at
+    /// A sine at a band's centre, switched on and off over 2 s (so that no switching
+    /// transient spreads over the other bands): its RMS level in that band within 0.1 dB, at
     /// least 40 dB less two bands away, and a running RMS that equals the steady sine's.
     #[test]
     fn a_sine_at_a_centre_gives_its_rms_there_and_40_db_less_two_bands_away() {
         for x in [-20, -10, -5, -2] {
             let b = Band::new(x);
-            let ramp = 2.0 * FS.0;
-            let s: Vec<f64> = sine(b.centre.0, 2.0, 40.0)
-                .iter()
-                .enumerate()
-                .map(|(i, v)| {
-                    let r = (i as f64 / ramp).min(1.0);
-                    v * (0.5 - 0.5 * (std::f64::consts::PI * r).cos())
-                })
-                .collect();
+            let s = switched(&sine(b.centre.0, 2.0, 40.0), 2.0 * FS.0);
             let want = level_db(rms(&s));
-            let l = band_levels(&s, FS, Band::new(x - 2).centre, 1.0).unwrap();
+            let l = levels(&s, Band::new(x - 2).centre);
             let at = |ix: i32| l.bands.iter().position(|c| c.index == ix).unwrap();
             let got = l.rms_db[at(x)];
             assert!((got - want).abs() < 0.1, "band {x}: {got} against {want}");
@@ -324,9 +329,9 @@ mod tests {
     #[test]
     fn white_noise_rises_by_the_bandwidth_ratio() {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
-        let n = (120.0 * FS.0) as usize;
+        let n = (400.0 * FS.0) as usize;
         let x: Vec<f64> = (0..n).map(|_| StandardNormal.sample(&mut rng)).collect();
-        let l = band_levels(&x, FS, FrequencyHz(20.0), 1.0).unwrap();
+        let l = levels(&x, FrequencyHz(20.0));
         // 1 dB a band (10 log10 of the ratio of bandwidths, 10^0.1), from 20 Hz to 1 kHz.
         for i in 1..l.bands.len() {
             if l.bands[i].centre.0 > 1000.0 {
@@ -341,27 +346,96 @@ mod tests {
         }
     }
 
+    /// The class-1 mask of IEC 61260:1995 (ANSI S1.11-2004) for one-third-octave
+    /// filters: the relative attenuation at the breakpoints of the octave mask (G^0,
+    /// G^(1/8), G^(1/4), G^(3/8), G^(1/2), G, G², G³, G⁴) mapped to one-third octaves
+    /// by the standard's formula 1 + (G^(1/6) − 1)/(G^(1/2) − 1) (Ω − 1) above the
+    /// centre and its reciprocal below. IEC 61260-1:2014 keeps these breakpoints. Every
+    /// band of the reference output rate (25 kHz, 1 Hz to 6.3 kHz) and of a coarse one.
+    #[test]
+    fn every_band_filter_meets_the_class_1_mask() {
+        let g = 10f64.powf(0.3);
+        // (octave exponent, least and largest relative attenuation in dB)
+        let mask: [(f64, f64, f64); 10] = [
+            (0.0, -0.3, 0.3),
+            (0.125, -0.3, 0.4),
+            (0.25, -0.3, 0.6),
+            (0.375, -0.3, 1.3),
+            (0.5, -0.3, 5.0),
+            (0.5, 2.0, 5.0),
+            (1.0, 17.5, f64::INFINITY),
+            (2.0, 42.0, f64::INFINITY),
+            (3.0, 61.0, f64::INFINITY),
+            (4.0, 70.0, f64::INFINITY),
+        ];
+        let k = (g.powf(1.0 / 6.0) - 1.0) / (g.sqrt() - 1.0);
+        for fs in [FrequencyHz(25_000.0), FrequencyHz(2_000.0)] {
+            let bands = Band::series(FrequencyHz(1.0), fs);
+            for b in &bands {
+                let f = BandFilter::new(b, fs);
+                for (i, &(e, lo, hi)) in mask.iter().enumerate() {
+                    let mut omega = 1.0 + k * (g.powf(e) - 1.0);
+                    // At the band edge itself the pass-band limit applies just inside
+                    // and the stop-band limit just outside.
+                    if i == 4 {
+                        omega /= 1.0 + 1e-9;
+                    } else if i == 5 {
+                        omega *= 1.0 + 1e-9;
+                    }
+                    for r in [omega, 1.0 / omega] {
+                        let fr = b.centre.0 * r;
+                        if fr >= fs.0 / 2.0 {
+                            continue;
+                        }
+                        let att = -20.0 * f.magnitude(FrequencyHz(fr), fs).log10();
+                        assert!(
+                            att >= lo - 1e-6 && att <= hi + 1e-6,
+                            "fs {} band {} Hz at {fr} Hz: {att} dB outside [{lo}, {hi}]",
+                            fs.0,
+                            b.nominal_hz()
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    /// The ring-out: less than 1e-6 of the impulse response's energy lies beyond it.
+    #[test]
+    fn the_filters_ring_out_within_the_tail() {
+        let fs = FrequencyHz(2_000.0);
+        for b in [Band::new(-30), Band::new(-20), Band::new(-10)] {
+            let tail = ring_out_samples(&b, fs);
+            let y = BandFilter::new(&b, fs).apply_with_tail(&[1.0], 3 * tail);
+            let total: f64 = y.iter().map(|v| v * v).sum();
+            let beyond: f64 = y[tail..].iter().map(|v| v * v).sum();
+            assert!(
+                beyond < 1e-6 * total,
+                "band {}: {}",
+                b.index,
+                beyond / total
+            );
+        }
+    }
+
+    #[test]
+    fn nominal_centres() {
+        let names: Vec<f64> = (-30..=-20).map(|x| Band::new(x).nominal_hz()).collect();
+        assert_eq!(
+            names,
+            [1.0, 1.25, 1.6, 2.0, 2.5, 3.15, 4.0, 5.0, 6.3, 8.0, 10.0]
+        );
+        assert_eq!(Band::new(8).nominal_hz(), 6300.0);
+        assert_eq!(Band::at(FrequencyHz(3.15)).unwrap().index, -25);
+        assert_eq!(Band::at(FrequencyHz(1000.0)).unwrap().index, 0);
+        assert!(Band::at(FrequencyHz(1.12)).is_err());
+    }
+
     #[test]
     fn the_running_rms_of_a_steady_sine_is_its_rms() {
         let s = sine(50.0, 3.0, 4.0);
         let r = max_running_rms(&s, FS.0 as usize).unwrap();
         assert!((r - 3.0 / 2f64.sqrt()).abs() < 1e-3 * r);
         assert_eq!(max_running_rms(&s, s.len() + 1), None);
-    }
-
-    #[test]
-    fn bad_input_is_named() {
-        let s = sine(50.0, 1.0, 0.5);
-        assert_eq!(
-            band_levels(&s, FS, FrequencyHz(1.0), 1.0).unwrap_err(),
-            BandError::WindowTooLong {
-                window_s: 1.0,
-                record_s: 0.5
-            }
-        );
-        assert!(matches!(
-            band_levels(&s, FS, FrequencyHz(5000.0), 0.1),
-            Err(BandError::NoBand { .. })
-        ));
     }
 }
