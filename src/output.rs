@@ -49,6 +49,7 @@ pub fn prepare_dir(dir: &Path, force: bool) -> Result<(), OutputError> {
         "timeseries.csv",
         "envelope.csv",
         "irregularity.csv",
+        "spectra.csv",
         "summary.json",
     ] {
         let _ = std::fs::remove_file(dir.join(f));
@@ -105,9 +106,75 @@ pub fn summary_json(sc: &Scenario, r: &RunResult) -> serde_json::Value {
         "static": r.statics,
         "solver": r.solver,
         "contact_loss": r.contact_loss,
+        "assessment": r.assessment.as_ref().map(assessment_json),
         "warnings": r.warnings,
         "scenario": sc,
     })
+}
+
+/// The weighted levels of a run as summary.json holds them, point by point.
+pub fn assessment_json(a: &crate::run::Assessment) -> serde_json::Value {
+    let mut points: Vec<serde_json::Value> = Vec::new();
+    for (x, q, l) in &a.points {
+        if points.last().and_then(|p| p["x_m"].as_f64()) != Some(*x) {
+            points.push(serde_json::json!({ "x_m": x }));
+        }
+        let p = points.last_mut().expect("a point");
+        p[*q] = serde_json::to_value(l.weighted).expect("json");
+    }
+    let bands: Vec<f64> = a
+        .points
+        .first()
+        .map(|(_, _, l)| l.bands.iter().map(|b| b.nominal_hz()).collect())
+        .unwrap_or_default();
+    serde_json::json!({
+        "reference_m_s2": crate::assess::REFERENCE_M_S2,
+        "sampling_hz": a.sampling_hz,
+        "running_rms_window_s": a.window_s,
+        "record_s": a.record_s,
+        "bands_hz": bands,
+        "wall_time_s": a.wall_time_s,
+        "points": points,
+    })
+}
+
+/// The tunnel's weighted levels at each observation point, one line each, for the
+/// terminal.
+pub fn assessment_lines(a: &crate::run::Assessment) -> String {
+    use crate::format::result;
+    let mut s = String::new();
+    for (x, q, l) in a.points.iter().filter(|p| p.1 == "tunnel") {
+        let w = &l.weighted;
+        let opt = |v: Option<f64>| v.map(result).unwrap_or_else(|| "-".into());
+        s.push_str(&format!(
+            "{q} at {} m, dB re 1e-6 m/s^2: VAL {}, VLz (Wk) {}, VLz (ISO 2631:1985) {}, peak {} (running RMS over {} s; bands in spectra.csv)\n",
+            crate::format::input(*x),
+            opt(w.val_db),
+            result(w.vlz_wk_db),
+            opt(w.vlz_iso2631_1985_db),
+            result(w.peak_level_db),
+            crate::format::input(a.window_s),
+        ));
+    }
+    s
+}
+
+/// spectra.csv: the one-third-octave band levels of every beam at every point.
+pub fn spectra_csv(a: &crate::run::Assessment) -> String {
+    let mut s = String::from("x_m,quantity,band_hz,exact_centre_hz,rms_db,max_running_rms_db\n");
+    for (x, q, l) in &a.points {
+        for (i, b) in l.bands.iter().enumerate() {
+            s.push_str(&format!(
+                "{},{q},{},{:.6},{:.4},{:.4}\n",
+                crate::format::input(*x),
+                b.nominal_hz(),
+                b.centre.0,
+                l.rms_db[i],
+                l.max_running_db[i]
+            ));
+        }
+    }
+    s
 }
 
 fn csv_bytes(header: &[String], rows: &[f64], ncol: usize) -> Vec<u8> {
@@ -179,6 +246,10 @@ pub fn write_results(
             &csv_bytes(&header, &rows, header.len()),
         )?;
         written.push(dir.join("envelope.csv"));
+    }
+    if let Some(a) = &r.assessment {
+        write_atomic(dir, "spectra.csv", spectra_csv(a).as_bytes())?;
+        written.push(dir.join("spectra.csv"));
     }
     if let Some((dx, z)) = &r.profile {
         let mut s = String::with_capacity(z.len() * 30);

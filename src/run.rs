@@ -9,7 +9,9 @@ use serde::Serialize;
 
 pub use crate::analysis::Threads;
 use crate::analysis::{AnalysisError, CoupledModel, RunConfig, Simulation};
+use crate::assess;
 use crate::irregularity::{self, Band, Profile, Spectrum};
+use crate::record::acceleration::{AccelerationRecorder, QUANTITIES};
 use crate::record::maxima::{ContactLoss, Envelope};
 use crate::record::{Maxima, MaximaRecorder, TimeseriesRecorder};
 use crate::scenario::{
@@ -63,8 +65,21 @@ pub struct SolverSummary {
     pub column_solves_per_step: f64,
 }
 
+/// The vibration assessment of a run: levels of each beam at each observation point.
+#[derive(Clone, Debug)]
+pub struct Assessment {
+    pub sampling_hz: f64,
+    pub window_s: f64,
+    /// Length of the assessed record (from evaluation.start_time_s to the end), s.
+    pub record_s: f64,
+    /// (x, quantity "rail" | "slab" | "tunnel", levels), point by point.
+    pub points: Vec<(f64, &'static str, assess::Levels)>,
+    pub wall_time_s: f64,
+}
+
 pub struct RunResult {
     pub maxima: Maxima,
+    pub assessment: Option<Assessment>,
     pub statics: StaticSummary,
     pub solver: SolverSummary,
     pub contact_loss: ContactLoss,
@@ -474,15 +489,27 @@ pub fn execute_threads(
     } else {
         None
     };
+    let mut acc = (sc.assessment.bands && !sc.output.observation_points_m.is_empty()).then(|| {
+        AccelerationRecorder::new(
+            track,
+            &sc.output.observation_points_m,
+            sc.output.timeseries_every_steps,
+            sc.evaluation.start_time_s,
+        )
+    });
     struct Both<'a, 'b> {
         m: &'a mut MaximaRecorder<'b>,
         t: Option<&'a mut TimeseriesRecorder<'b>>,
+        a: Option<&'a mut AccelerationRecorder<'b>>,
     }
     impl crate::analysis::Observer for Both<'_, '_> {
         fn observe(&mut self, s: &crate::analysis::StepView<'_>) {
             self.m.observe(s);
             if let Some(t) = self.t.as_mut() {
                 t.observe(s);
+            }
+            if let Some(a) = self.a.as_mut() {
+                a.observe(s);
             }
         }
         fn hand_over_nodes(
@@ -499,10 +526,15 @@ pub fn execute_threads(
         let mut both = Both {
             m: &mut maxima,
             t: ts.as_mut(),
+            a: acc.as_mut(),
         };
         sim.run_threads(threads, &mut both, stop, &mut |s| progress(s, steps))?;
     }
     maxima.finish_loss();
+    let assessment = match &acc {
+        Some(rec) => Some(assess_run(sc, rec)?),
+        None => None,
+    };
     let wall = t0.elapsed().as_secs_f64();
     let solver = SolverSummary {
         dof: track.ndof() + consist.count * consist.vehicle.ndof(),
@@ -526,6 +558,7 @@ pub fn execute_threads(
     };
     Ok(RunResult {
         maxima: maxima.maxima(),
+        assessment,
         statics,
         solver,
         contact_loss: maxima.loss.clone(),
@@ -534,6 +567,31 @@ pub fn execute_threads(
         timeseries: ts.map(|t| (t.header.clone(), t.rows)),
         profile: prof,
         warnings,
+    })
+}
+
+/// The assessment of the recorded accelerations (validation has checked the bands
+/// and the window, so an error here is one validation missed: reported as input).
+fn assess_run(sc: &Scenario, rec: &AccelerationRecorder<'_>) -> Result<Assessment, RunError> {
+    let t0 = Instant::now();
+    let fs = sc.output_sampling_hz();
+    let record_s = rec.samples() as f64 / fs;
+    let settings = sc.assessment_settings(record_s);
+    let mut points = Vec::new();
+    for (p, &x) in sc.output.observation_points_m.iter().enumerate() {
+        for (q, (name, _)) in QUANTITIES.iter().enumerate() {
+            let series = rec.series(p, q);
+            let levels = assess::assess(&series, crate::units::FrequencyHz(fs), &settings)
+                .map_err(|e| RunError::Invalid(format!("error: assessment: {e}")))?;
+            points.push((x, *name, levels));
+        }
+    }
+    Ok(Assessment {
+        sampling_hz: fs,
+        window_s: settings.window_s,
+        record_s,
+        points,
+        wall_time_s: t0.elapsed().as_secs_f64(),
     })
 }
 

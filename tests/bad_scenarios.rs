@@ -146,6 +146,11 @@ fn documents() -> Vec<toml::Value> {
         }
         .into()]),
     );
+    set_leaf(
+        &mut base,
+        "assessment",
+        toml::toml! { bands = true lowest_band_hz = 1.0 highest_band_hz = 6300.0 running_rms_window_s = 1.0 }.into(),
+    );
     let kinds = [
         toml::toml! { kind = "random" seed = 1 method = "ifft" sample_spacing_m = 0.00125 taper_m = 5.0
         [[spectra]] kind = "german-high" min_wavelength_m = 1.0 max_wavelength_m = 80.0
@@ -213,6 +218,9 @@ fn a_wrong_type_in_every_key_is_named_with_its_place() {
         "irregularity.spectra[1].file",
         "contact.constant_m_per_n2_3",
         "track.mat.zones[0].end_m",
+        "assessment.bands",
+        "assessment.highest_band_hz",
+        "assessment.running_rms_window_s",
     ] {
         assert!(checked.contains(k), "{k} not checked");
     }

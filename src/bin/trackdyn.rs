@@ -483,6 +483,9 @@ fn cmd_run(
                 r.contact_loss.duration_s,
                 if r.contact_loss.worst_wheel > 0 { format!(", worst wheel {}", r.contact_loss.worst_wheel) } else { String::new() }
             );
+            if let Some(a) = &r.assessment {
+                print!("{}", output::assessment_lines(a));
+            }
             println!("results in {}", out.display());
             ExitCode::SUCCESS
         }

@@ -3,7 +3,9 @@
 //! forces come from the track's physics modules (track::beam, track::fastener,
 //! track::mat); this layer only decides where and when to look.
 
+pub mod acceleration;
 pub mod maxima;
 pub mod timeseries;
+pub use acceleration::AccelerationRecorder;
 pub use maxima::{Maxima, MaximaRecorder};
 pub use timeseries::TimeseriesRecorder;

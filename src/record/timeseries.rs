@@ -78,6 +78,23 @@ impl<'a> TimeseriesRecorder<'a> {
     }
 }
 
+/// Displacement and acceleration of the beam at offset `off` (RAIL, SLAB, TUNNEL) at
+/// local coordinate `xi` of element `e`, from its Hermite interpolation.
+pub(crate) fn at_point(
+    tr: &TrackModel,
+    s: &StepView<'_>,
+    e: usize,
+    xi: f64,
+    off: usize,
+) -> (f64, f64) {
+    let n = beam::shape(xi, tr.h);
+    let du = tr.beam_values(s.u, e, off);
+    let da = tr.beam_dofs(e, off).map(|i| s.track.acceleration(i));
+    let w: f64 = (0..4).map(|k| n[k] * du[k]).sum();
+    let acc: f64 = (0..4).map(|k| n[k] * da[k]).sum();
+    (w, acc)
+}
+
 impl Observer for TimeseriesRecorder<'_> {
     fn observe(&mut self, s: &StepView<'_>) {
         if !s.step.is_multiple_of(self.every) {
@@ -86,12 +103,8 @@ impl Observer for TimeseriesRecorder<'_> {
         let tr = self.track;
         self.rows.push(s.time_s);
         for &(e, xi) in &self.points {
-            let n = beam::shape(xi, tr.h);
             for off in [RAIL, SLAB, TUNNEL] {
-                let du = tr.beam_values(s.u, e, off);
-                let da = tr.beam_dofs(e, off).map(|i| s.track.acceleration(i));
-                let w: f64 = (0..4).map(|k| n[k] * du[k]).sum();
-                let acc: f64 = (0..4).map(|k| n[k] * da[k]).sum();
+                let (w, acc) = at_point(tr, s, e, xi, off);
                 self.rows.push(w * 1e3);
                 self.rows.push(acc);
             }

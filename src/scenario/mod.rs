@@ -27,6 +27,7 @@ pub struct Scenario {
     pub run: RunSection,
     pub evaluation: EvaluationSection,
     pub output: OutputSection,
+    pub assessment: AssessmentSection,
 }
 
 impl Default for Scenario {
@@ -42,6 +43,7 @@ impl Default for Scenario {
             run: Default::default(),
             evaluation: Default::default(),
             output: Default::default(),
+            assessment: Default::default(),
         }
     }
 }
@@ -655,6 +657,59 @@ impl Default for OutputSection {
             timeseries: true,
             timeseries_every_steps: 5,
             envelopes: true,
+        }
+    }
+}
+
+/// The running-RMS window when none is given (ISO 2631-1's and GB 10071's 1 s).
+pub const DEFAULT_RUNNING_RMS_WINDOW_S: f64 = 1.0;
+
+/// Vibration assessment of the accelerations at the observation points, sampled as
+/// the time series are (every `output.timeseries_every_steps` steps), from
+/// `evaluation.start_time_s` to the end of the run (docs/assessment.md).
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct AssessmentSection {
+    /// One-third-octave band levels (spectra.csv) and weighted levels (summary.json).
+    pub bands: bool,
+    /// Centre of the lowest band, Hz (nominal or exact).
+    pub lowest_band_hz: f64,
+    /// Centre of the highest band, Hz; None: the highest whose upper edge lies below a
+    /// third of the sampling rate.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub highest_band_hz: Option<f64>,
+    /// Window of the running RMS, s; None: 1 s, or the whole record if it is shorter.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub running_rms_window_s: Option<f64>,
+}
+
+impl Default for AssessmentSection {
+    fn default() -> Self {
+        AssessmentSection {
+            bands: true,
+            lowest_band_hz: 1.0,
+            highest_band_hz: None,
+            running_rms_window_s: None,
+        }
+    }
+}
+
+impl Scenario {
+    /// The sampling rate of the time series and of the assessment.
+    pub fn output_sampling_hz(&self) -> f64 {
+        1.0 / (self.run.time_step_s * self.output.timeseries_every_steps.max(1) as f64)
+    }
+
+    /// The assessment's settings in the library's terms, for a record of `record_s`.
+    pub fn assessment_settings(&self, record_s: f64) -> crate::assess::Settings {
+        use crate::units::FrequencyHz;
+        crate::assess::Settings {
+            lowest: FrequencyHz(self.assessment.lowest_band_hz),
+            highest: self.assessment.highest_band_hz.map(FrequencyHz),
+            window_s: self
+                .assessment
+                .running_rms_window_s
+                .unwrap_or(DEFAULT_RUNNING_RMS_WINDOW_S.min(record_s)),
         }
     }
 }

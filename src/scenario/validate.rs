@@ -69,6 +69,85 @@ impl V {
     }
 }
 
+/// The assessment's band range against the sampling rate, and its window against the
+/// record (from evaluation.start_time_s to the end of the run).
+fn assessment(v: &mut V, sc: &Scenario, dur: f64) {
+    use crate::assess::{self, AssessError};
+    use crate::units::FrequencyHz;
+    let a = &sc.assessment;
+    let lo_ok = v.finite("assessment.lowest_band_hz", a.lowest_band_hz);
+    let hi_ok = a
+        .highest_band_hz
+        .is_none_or(|h| v.finite("assessment.highest_band_hz", h));
+    let window = a.running_rms_window_s;
+    let w_ok = window.is_none_or(|w| v.finite("assessment.running_rms_window_s", w));
+    if !a.bands {
+        return;
+    }
+    let fs_ok = sc.run.time_step_s.is_finite()
+        && sc.run.time_step_s > 0.0
+        && sc.output.timeseries_every_steps > 0;
+    if lo_ok && hi_ok && fs_ok {
+        let fs = sc.output_sampling_hz();
+        let how = format!(
+            "the time series are sampled at {} Hz (1 / (run.time_step_s x output.timeseries_every_steps))",
+            crate::format::input(fs)
+        );
+        let top = assess::highest_supported(FrequencyHz(fs));
+        let mut chosen = Vec::new();
+        for (key, f) in [
+            ("assessment.lowest_band_hz", Some(a.lowest_band_hz)),
+            ("assessment.highest_band_hz", a.highest_band_hz),
+        ] {
+            let Some(f) = f else { continue };
+            match assess::Band::at(FrequencyHz(f)) {
+                Err(AssessError::NotABand { nearest_hz, .. }) => v.err(
+                    key,
+                    f,
+                    format!("not a one-third-octave band centre (1, 1.25, 1.6, 2, 2.5, 3.15, 4, 5, 6.3 or 8 Hz times a power of ten); nearest: {nearest_hz} Hz"),
+                ),
+                Err(e) => v.err(key, f, e.to_string()),
+                Ok(b) if b.upper.0 >= fs / 3.0 => v.err(
+                    key,
+                    f,
+                    format!(
+                        "its band reaches above a third of the sampling rate: {how}, which supports bands up to {} Hz; choose a lower band or sample more often",
+                        top.map(|t| t.nominal_hz()).unwrap_or(0.0)
+                    ),
+                ),
+                Ok(b) => chosen.push(b),
+            }
+        }
+        if let [lo, hi] = chosen[..] {
+            if hi.index < lo.index {
+                v.err(
+                    "assessment.highest_band_hz",
+                    a.highest_band_hz.unwrap_or(0.0),
+                    format!(
+                        "must be at least assessment.lowest_band_hz = {}",
+                        a.lowest_band_hz
+                    ),
+                );
+            }
+        }
+    }
+    if let (true, Some(w)) = (w_ok, window) {
+        let record = dur - sc.evaluation.start_time_s.max(0.0);
+        if w <= 0.0 {
+            v.err("assessment.running_rms_window_s", w, "must be > 0");
+        } else if record.is_finite() && w > record {
+            v.err(
+                "assessment.running_rms_window_s",
+                w,
+                format!(
+                    "longer than the record the assessment reads ({} s: the run's duration less evaluation.start_time_s); shorten the window or lengthen run.run_distance_m",
+                    crate::format::input(record)
+                ),
+            );
+        }
+    }
+}
+
 /// Lowest of three estimates of the track's critical speed (m/s): the rail on its
 /// fasteners over a rigid slab, rail and slab on the softest mat over a rigid tunnel,
 /// and the whole track on the tunnel foundation; each v = (4 k EI / m^2)^(1/4) for a
@@ -499,6 +578,7 @@ pub fn validate(sc: &Scenario) -> Vec<Finding> {
     if sc.output.timeseries_every_steps == 0 {
         v.err("output.timeseries_every_steps", 0, "must be >= 1");
     }
+    assessment(&mut v, sc, dur);
     // Irregularity.
     match &sc.irregularity {
         IrregularitySection::None => {}
