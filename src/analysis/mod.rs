@@ -9,12 +9,14 @@
 //! - `split`: the solve in two parts, on one thread or two.
 //! - `sparse_cholesky`: faer's sparse Cholesky (static state, reference in tests).
 //! - `lanes`: the SIMD lane types the kernels compute with.
+//! - `receptance`: the track's receptances in the frequency domain.
 pub mod band;
 pub mod coupled;
 pub(crate) mod lanes;
 pub mod mass_damping;
 pub mod moving_load;
 pub mod newmark;
+pub mod receptance;
 pub mod sparse_cholesky;
 pub mod split;
 pub use coupled::{

@@ -111,6 +111,32 @@ enum Cmd {
         #[arg(long)]
         no_plots: bool,
     },
+    /// The track's receptances: rail point and rail-to-slab and rail-to-tunnel transfer
+    /// receptances for a unit harmonic force on the rail above a fastener and at
+    /// mid-span, with the resonances found (CSV, JSON and a plot).
+    Receptance {
+        /// Scenario file or embedded scenario name (default: paper-case3).
+        scenario: Option<String>,
+        /// Where to load the rail, m: the fastener nearest it and the mid-span after it
+        /// (default: the first observation point).
+        #[arg(long)]
+        at: Option<f64>,
+        /// Frequency range LOW:HIGH, Hz.
+        #[arg(long, default_value = "1:5000")]
+        band: String,
+        /// Frequencies a decade (logarithmic grid).
+        #[arg(long, default_value_t = 200)]
+        per_decade: usize,
+        /// Override a scenario key, e.g. --set track.mat.zones[0].stiffness_n_per_mm3=0.02.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
+        /// Output directory.
+        #[arg(long, default_value = "receptance")]
+        out: PathBuf,
+        /// Overwrite results already in the output directory.
+        #[arg(long)]
+        force: bool,
+    },
     /// Draw a random irregularity sample; write it, its PSD against the target and plots.
     Irregularity {
         /// Spectra to sum, each optionally with its wavelength band in m:
@@ -291,6 +317,23 @@ fn main() -> ExitCode {
                 Err(ic::CommandError::Io(m)) => fail(1, &m),
             }
         }
+        Cmd::Receptance {
+            scenario,
+            at,
+            band,
+            per_decade,
+            sets,
+            out,
+            force,
+        } => cmd_receptance(
+            scenario.as_deref(),
+            at,
+            &band,
+            per_decade,
+            &sets,
+            out,
+            force,
+        ),
         Cmd::Run {
             scenario,
             out,
@@ -306,6 +349,93 @@ fn main() -> ExitCode {
             check,
             threads.into(),
         ),
+    }
+}
+
+fn cmd_receptance(
+    spec: Option<&str>,
+    at: Option<f64>,
+    band: &str,
+    per_decade: usize,
+    sets: &[String],
+    out: PathBuf,
+    force: bool,
+) -> ExitCode {
+    use trackdyn::commands::irregularity::CommandError;
+    use trackdyn::commands::receptance as rc;
+    let src = match scenario::Source::read(spec) {
+        Ok(x) => x,
+        Err(e) => return fail(2, &e.to_string()),
+    };
+    let sc = match src.parse(sets) {
+        Ok(x) => x,
+        Err(e) => return fail(2, &e.to_string()),
+    };
+    let (errors, _) = src.validate(&sc, sets);
+    if !errors.is_empty() {
+        return fail(2, &render_all(&errors));
+    }
+    let band_hz = match rc::parse_band(band) {
+        Ok(b) => b,
+        Err(e) => return fail(2, &e.to_string()),
+    };
+    let opts = rc::Options {
+        at_m: at,
+        band_hz,
+        per_decade,
+        out: out.clone(),
+    };
+    if let Err(e) = rc::check(&sc, &opts) {
+        return fail(2, &e.to_string());
+    }
+    if out.join("receptance.json").exists() && !force {
+        return fail(
+            2,
+            &format!(
+                "{} holds results already; pass --force to overwrite",
+                out.display()
+            ),
+        );
+    }
+    let _ = std::fs::remove_file(out.join("receptance.json"));
+    match rc::run(&sc, &opts) {
+        Ok(r) => {
+            println!(
+                "{}: receptances for a unit force on the rail at {} m (fastener) and {} m (mid-span), {} frequencies, {:.2} s",
+                r.scenario,
+                format::input(r.fastener_x_m),
+                format::input(r.mid_span_x_m),
+                r.frequencies,
+                r.wall_time_s
+            );
+            let e = &r.estimates;
+            println!(
+                "hand estimates: track on foundation {} Hz, slab on mat {} Hz, rail on fasteners {} Hz, pinned-pinned {} Hz",
+                format::result(e.track_on_foundation_hz),
+                format::result(e.slab_on_mat_hz),
+                format::result(e.rail_on_fasteners_hz),
+                format::result(e.pinned_pinned_hz)
+            );
+            println!(
+                "{:<10} {:<8} {:>12} {:>14} {:>16}  nearest estimate",
+                "force at", "response", "peak (Hz)", "|x/F| (m/N)", "prominence (dB)"
+            );
+            for x in &r.resonances {
+                println!(
+                    "{:<10} {:<8} {:>12} {:>14} {:>16}  {}",
+                    x.load,
+                    x.response,
+                    format::result(x.peak.frequency_hz),
+                    format!("{:.3e}", x.peak.magnitude_m_per_n),
+                    format::result(x.peak.prominence_db),
+                    x.nearest_estimate.as_deref().unwrap_or("-")
+                );
+            }
+            println!("results in {}", out.display());
+            ExitCode::SUCCESS
+        }
+        Err(CommandError::Invalid(m)) => fail(2, &m),
+        Err(CommandError::Io(m)) => fail(1, &m),
     }
 }
 

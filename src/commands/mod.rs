@@ -2,3 +2,4 @@
 //! parsed options, calls the library and writes its files. The binary only parses
 //! arguments and maps errors to exit codes.
 pub mod irregularity;
+pub mod receptance;

@@ -1,0 +1,233 @@
+//! The track's receptances in the frequency domain: for a unit harmonic force on the
+//! rail at x, the steady displacement amplitudes of rail, slab and tunnel at x, from
+//! (K − ω² M + i ω C) x = f on the assembled FE matrices. One symbolic LU of the
+//! pattern (faer), one numeric factorisation per frequency; the loads share it.
+
+use faer::linalg::solvers::Solve;
+use faer::sparse::linalg::solvers::{Lu, SymbolicLu};
+use faer::sparse::{SparseColMat, SymbolicSparseColMat};
+use faer::{c64, Mat};
+use rayon::prelude::*;
+
+use crate::track::{beam, TrackModel, RAIL, SLAB, TUNNEL};
+use crate::units::FrequencyHz;
+
+/// The beams whose response is given, in order.
+pub const BEAMS: [(&str, usize); 3] = [("rail", RAIL), ("slab", SLAB), ("tunnel", TUNNEL)];
+
+#[derive(Debug, thiserror::Error)]
+pub enum ReceptanceError {
+    #[error("the dynamic stiffness matrix at {f_hz} Hz cannot be factored: {detail}")]
+    Factor { f_hz: f64, detail: String },
+}
+
+/// Receptances of one load position: `values[b][i]` is the displacement of beam b
+/// (BEAMS) at the load's x per newton at frequency i, m/N (complex: magnitude and
+/// phase against the force; displacements positive downward like the force).
+#[derive(Clone, Debug)]
+pub struct PointReceptance {
+    pub x_m: f64,
+    pub values: [Vec<c64>; 3],
+}
+
+/// Logarithmically spaced frequencies from `lo` to `hi`, `per_decade` a decade, both
+/// ends included.
+pub fn log_grid(lo: FrequencyHz, hi: FrequencyHz, per_decade: usize) -> Vec<FrequencyHz> {
+    let decades = (hi.0 / lo.0).log10();
+    let n = ((decades * per_decade as f64).ceil() as usize).max(1);
+    (0..=n)
+        .map(|i| FrequencyHz(lo.0 * 10f64.powf(decades * i as f64 / n as f64)))
+        .collect()
+}
+
+/// The receptances of the track for unit forces on the rail at each of `loads_m`,
+/// at every frequency of `freqs`.
+pub fn receptances(
+    track: &TrackModel,
+    loads_m: &[f64],
+    freqs: &[FrequencyHz],
+) -> Result<Vec<PointReceptance>, ReceptanceError> {
+    let p = &track.matrices;
+    let n = p.n;
+    // The pattern holds both triangles row by row; being symmetric, its rows are the
+    // columns of a column-major matrix.
+    let col_ptr = p.row_ptr.clone();
+    let row_idx: Vec<usize> = p.col.iter().map(|&c| c as usize).collect();
+    let sym = SymbolicSparseColMat::new_checked(n, n, col_ptr, None, row_idx);
+    let symbolic = SymbolicLu::try_new(sym.as_ref()).map_err(|e| ReceptanceError::Factor {
+        f_hz: freqs.first().map(|f| f.0).unwrap_or(0.0),
+        detail: format!("{e:?}"),
+    })?;
+    // Load vectors and the interpolation of the response at each load's x.
+    let shapes: Vec<(usize, [f64; 4])> = loads_m
+        .iter()
+        .map(|&x| {
+            let (e, xi) = track.locate(x);
+            (e, beam::shape(xi, track.h))
+        })
+        .collect();
+    // Frequencies are independent: chunks of them on the available cores, each with
+    // its own numeric factorisation (the numbers do not depend on the split).
+    let solve_one =
+        |f: &FrequencyHz, vals: &mut Vec<c64>| -> Result<Vec<[c64; 3]>, ReceptanceError> {
+            let w = 2.0 * std::f64::consts::PI * f.0;
+            for q in 0..vals.len() {
+                vals[q] = c64::new(p.k[q] - w * w * p.m[q], w * p.c[q]);
+            }
+            let a = SparseColMat::new(sym.clone(), vals.clone());
+            let lu = Lu::try_new_with_symbolic(symbolic.clone(), a.as_ref()).map_err(|e| {
+                ReceptanceError::Factor {
+                    f_hz: f.0,
+                    detail: format!("{e:?}"),
+                }
+            })?;
+            let mut rhs = Mat::<c64>::zeros(n, loads_m.len());
+            for (j, (e, nsh)) in shapes.iter().enumerate() {
+                for (a, d) in track.rail_dofs(*e).iter().enumerate() {
+                    if !track.constrained.contains(d) {
+                        rhs[(*d, j)] += c64::new(nsh[a], 0.0);
+                    }
+                }
+            }
+            lu.solve_in_place(rhs.as_mut());
+            Ok(shapes
+                .iter()
+                .enumerate()
+                .map(|(j, (e, nsh))| {
+                    BEAMS.map(|(_, off)| {
+                        let dofs = track.beam_dofs(*e, off);
+                        (0..4).map(|k| rhs[(dofs[k], j)] * nsh[k]).sum()
+                    })
+                })
+                .collect())
+        };
+    let threads = rayon::current_num_threads().max(1);
+    let chunk = freqs.len().div_ceil(threads).max(1);
+    let parts: Vec<Result<Vec<Vec<[c64; 3]>>, ReceptanceError>> = freqs
+        .par_chunks(chunk)
+        .map(|fs| {
+            let mut vals = vec![c64::new(0.0, 0.0); p.k.len()];
+            fs.iter().map(|f| solve_one(f, &mut vals)).collect()
+        })
+        .collect();
+    let mut out: Vec<PointReceptance> = loads_m
+        .iter()
+        .map(|&x| PointReceptance {
+            x_m: x,
+            values: [
+                Vec::with_capacity(freqs.len()),
+                Vec::with_capacity(freqs.len()),
+                Vec::with_capacity(freqs.len()),
+            ],
+        })
+        .collect();
+    for part in parts {
+        for at_f in part? {
+            for (j, beams) in at_f.iter().enumerate() {
+                for b in 0..3 {
+                    out[j].values[b].push(beams[b]);
+                }
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// A resonance read off a receptance curve: a local maximum of its magnitude, refined
+/// by a parabola through the three grid points in (log f, dB).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct Peak {
+    pub frequency_hz: f64,
+    pub magnitude_m_per_n: f64,
+    /// How far the peak stands above the higher of the minima on either side, dB.
+    pub prominence_db: f64,
+}
+
+/// The peaks of `|values|` on `freqs` standing at least `min_prominence_db` above
+/// their surroundings.
+pub fn peaks(freqs: &[FrequencyHz], values: &[c64], min_prominence_db: f64) -> Vec<Peak> {
+    let db: Vec<f64> = values.iter().map(|v| 20.0 * v.norm().log10()).collect();
+    let mut out = Vec::new();
+    for i in 1..db.len().saturating_sub(1) {
+        if !(db[i] > db[i - 1] && db[i] >= db[i + 1]) {
+            continue;
+        }
+        // Prominence: descend each side until a higher point or the end.
+        let side = |range: &mut dyn Iterator<Item = usize>| {
+            let mut m = db[i];
+            for j in range {
+                if db[j] > db[i] {
+                    break;
+                }
+                m = m.min(db[j]);
+            }
+            m
+        };
+        let left = side(&mut (0..i).rev());
+        let right = side(&mut (i + 1..db.len()));
+        let prom = db[i] - left.max(right);
+        if prom < min_prominence_db {
+            continue;
+        }
+        let (x0, x1, x2) = (
+            freqs[i - 1].0.log10(),
+            freqs[i].0.log10(),
+            freqs[i + 1].0.log10(),
+        );
+        let (y0, y1, y2) = (db[i - 1], db[i], db[i + 1]);
+        let d = (x0 - x1) * (x0 - x2) * (x1 - x2);
+        let a = (x2 * (y1 - y0) + x1 * (y0 - y2) + x0 * (y2 - y1)) / d;
+        let b = (x2 * x2 * (y0 - y1) + x1 * x1 * (y2 - y0) + x0 * x0 * (y1 - y2)) / d;
+        let (xv, yv) = if a < 0.0 {
+            let xv = -b / (2.0 * a);
+            let c = y1 - a * x1 * x1 - b * x1;
+            (xv.clamp(x0, x2), a * xv * xv + b * xv + c)
+        } else {
+            (x1, y1)
+        };
+        out.push(Peak {
+            frequency_hz: 10f64.powf(xv),
+            magnitude_m_per_n: 10f64.powf(yv / 20.0),
+            prominence_db: prom,
+        });
+    }
+    out
+}
+
+/// Hand estimates of the track's resonances, Hz, for naming the peaks.
+#[derive(Clone, Copy, Debug, serde::Serialize)]
+pub struct Estimates {
+    /// Rail and slab per metre as two masses on the fastener and mat springs over a
+    /// rigid tunnel: the lower mode (slab on mat, rail moving with it).
+    pub slab_on_mat_hz: f64,
+    /// The upper mode of the same two-mass system (rail on fasteners, against the slab).
+    pub rail_on_fasteners_hz: f64,
+    /// The pinned–pinned frequency of the rail between fasteners: (π / 2 s²) √(EI / m).
+    pub pinned_pinned_hz: f64,
+    /// The whole track on the tunnel foundation: √(k_foundation / Σ m) / 2π.
+    pub track_on_foundation_hz: f64,
+}
+
+/// The estimates of `Estimates` for a track model (mat stiffness of the zone at `x_m`).
+pub fn estimates(track: &TrackModel, x_m: f64) -> Estimates {
+    let s = &track.spec;
+    let node = ((x_m / track.h).round() as usize).min(track.n_nodes - 1);
+    let kf = s.fastener.stiffness_n_per_m / s.fastener.spacing_m;
+    let km = track.node_zone(node).stiffness_n_per_m3 * s.slab_width_m;
+    let (mr, ms, mt) = (s.rail.mass_per_m, s.slab.mass_per_m, s.tunnel.mass_per_m);
+    // det([kf - w² mr, -kf; -kf, kf + km - w² ms]) = 0, a quadratic in w².
+    let a = mr * ms;
+    let b = -(kf * ms + (kf + km) * mr);
+    let c = kf * km;
+    let disc = (b * b - 4.0 * a * c).max(0.0).sqrt();
+    let two_pi = 2.0 * std::f64::consts::PI;
+    let lo = ((-b - disc) / (2.0 * a)).sqrt() / two_pi;
+    let hi = ((-b + disc) / (2.0 * a)).sqrt() / two_pi;
+    let sp = s.fastener.spacing_m;
+    Estimates {
+        slab_on_mat_hz: lo,
+        rail_on_fasteners_hz: hi,
+        pinned_pinned_hz: std::f64::consts::PI / (2.0 * sp * sp) * (s.rail.ei / mr).sqrt(),
+        track_on_foundation_hz: (s.foundation.stiffness_n_per_m2 / (mr + ms + mt)).sqrt() / two_pi,
+    }
+}

@@ -1,0 +1,286 @@
+//! `trackdyn receptance`: the track's point and transfer receptances for a unit
+//! harmonic force on the rail above a fastener and at mid-span, on a logarithmic
+//! frequency grid; CSV, JSON with the resonances found and their hand estimates, and a
+//! plot.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use serde::Serialize;
+
+use crate::analysis::receptance::{self, Estimates, Peak, PointReceptance, BEAMS};
+use crate::commands::irregularity::CommandError;
+use crate::output::write_atomic;
+use crate::plot;
+use crate::scenario::Scenario;
+use crate::track::{FastenerModel, TrackModel};
+use crate::units::FrequencyHz;
+
+#[derive(Clone, Debug)]
+pub struct Options {
+    /// Where to load the rail (the nearest fastener and the mid-span after it); None:
+    /// the first observation point.
+    pub at_m: Option<f64>,
+    pub band_hz: (f64, f64),
+    pub per_decade: usize,
+    pub out: PathBuf,
+}
+
+/// A resonance found on one curve, named after the nearest hand estimate.
+#[derive(Clone, Debug, Serialize)]
+pub struct Resonance {
+    pub load: String,
+    pub response: String,
+    #[serde(flatten)]
+    pub peak: Peak,
+    /// The estimate it lies nearest to (within a factor 1.5), or None.
+    pub nearest_estimate: Option<String>,
+}
+
+#[derive(Debug, Serialize)]
+pub struct Report {
+    pub scenario: String,
+    pub fastener_x_m: f64,
+    pub mid_span_x_m: f64,
+    pub frequencies: usize,
+    pub band_hz: (f64, f64),
+    pub estimates: Estimates,
+    pub resonances: Vec<Resonance>,
+    pub wall_time_s: f64,
+    #[serde(skip)]
+    pub files: Vec<PathBuf>,
+}
+
+/// Parse `LOW:HIGH` (Hz).
+pub fn parse_band(s: &str) -> Result<(f64, f64), CommandError> {
+    let bad = || {
+        CommandError::Invalid(format!(
+            "error: --band = {s}: must be LOW:HIGH in Hz with 0 < LOW < HIGH, for example 1:5000"
+        ))
+    };
+    let (a, b) = s.split_once(':').ok_or_else(bad)?;
+    let lo: f64 = a.trim().parse().map_err(|_| bad())?;
+    let hi: f64 = b.trim().parse().map_err(|_| bad())?;
+    if !(lo.is_finite() && hi.is_finite() && lo > 0.0 && hi > lo) {
+        return Err(bad());
+    }
+    Ok((lo, hi))
+}
+
+/// The loaded positions: the fastener nearest `x` and the mid-span after it (before
+/// it at the end of the track).
+pub fn load_positions(track: &TrackModel, x: f64) -> (f64, f64) {
+    let f = &track.spec.fastener;
+    let len = track.spec.length_m;
+    let k = ((x - f.first_m) / f.spacing_m).round();
+    let mut xf = f.first_m + k * f.spacing_m;
+    if xf > len {
+        xf -= f.spacing_m;
+    }
+    if xf < 0.0 {
+        xf += f.spacing_m;
+    }
+    let mid = if xf + 0.5 * f.spacing_m <= len {
+        xf + 0.5 * f.spacing_m
+    } else {
+        xf - 0.5 * f.spacing_m
+    };
+    (xf, mid)
+}
+
+/// Check the options against the scenario, before anything is computed.
+pub fn check(sc: &Scenario, opts: &Options) -> Result<f64, CommandError> {
+    let len = sc.track.length_m;
+    let x = opts
+        .at_m
+        .or_else(|| sc.output.observation_points_m.first().copied())
+        .unwrap_or(len / 2.0);
+    if !(x.is_finite() && (0.0..=len).contains(&x)) {
+        return Err(CommandError::Invalid(format!(
+            "error: --at = {x}: off the track; the rail runs from 0 to {len} m"
+        )));
+    }
+    if opts.per_decade < 10 || opts.per_decade > 10_000 {
+        return Err(CommandError::Invalid(format!(
+            "error: --per-decade = {}: must be 10 to 10000",
+            opts.per_decade
+        )));
+    }
+    Ok(x)
+}
+
+/// The name of the estimate nearest `f` within a factor 1.5.
+fn nearest(e: &Estimates, f: f64) -> Option<String> {
+    [
+        ("track on foundation", e.track_on_foundation_hz),
+        ("slab on mat", e.slab_on_mat_hz),
+        ("rail on fasteners", e.rail_on_fasteners_hz),
+        ("pinned-pinned", e.pinned_pinned_hz),
+    ]
+    .iter()
+    .map(|(n, v)| (n, (f / v).ln().abs()))
+    .filter(|(_, d)| *d < 1.5f64.ln())
+    .min_by(|a, b| a.1.total_cmp(&b.1))
+    .map(|(n, _)| n.to_string())
+}
+
+/// The receptances of the scenario's track at its two load positions.
+pub fn compute(
+    sc: &Scenario,
+    opts: &Options,
+) -> Result<(TrackModel, Vec<FrequencyHz>, Vec<PointReceptance>), CommandError> {
+    let x = check(sc, opts)?;
+    let track = TrackModel::build(&sc.track_spec())
+        .map_err(|e| CommandError::Invalid(format!("error: {e}")))?;
+    let (xf, xm) = load_positions(&track, x);
+    let freqs = receptance::log_grid(
+        FrequencyHz(opts.band_hz.0),
+        FrequencyHz(opts.band_hz.1),
+        opts.per_decade,
+    );
+    let r = receptance::receptances(&track, &[xf, xm], &freqs)
+        .map_err(|e| CommandError::Io(format!("error: {e}")))?;
+    Ok((track, freqs, r))
+}
+
+pub fn run(sc: &Scenario, opts: &Options) -> Result<Report, CommandError> {
+    let t0 = Instant::now();
+    let (track, freqs, r) = compute(sc, opts)?;
+    std::fs::create_dir_all(&opts.out).map_err(|e| {
+        CommandError::Io(format!("error: cannot create {}: {e}", opts.out.display()))
+    })?;
+    let est = receptance::estimates(&track, r[0].x_m);
+    let loads = if track.spec.fastener.model == FastenerModel::Discrete {
+        ["fastener", "mid_span"]
+    } else {
+        ["load1", "load2"]
+    };
+    let mut resonances = Vec::new();
+    for (j, p) in r.iter().enumerate() {
+        for (b, (name, _)) in BEAMS.iter().enumerate() {
+            // Peaks of at least 3 dB, within 40 dB of the curve's largest value.
+            let top = p.values[b].iter().map(|v| v.norm()).fold(0.0, f64::max);
+            for peak in receptance::peaks(&freqs, &p.values[b], 3.0)
+                .into_iter()
+                .filter(|k| k.magnitude_m_per_n >= 1e-2 * top)
+            {
+                resonances.push(Resonance {
+                    load: loads[j].into(),
+                    response: name.to_string(),
+                    nearest_estimate: nearest(&est, peak.frequency_hz),
+                    peak,
+                });
+            }
+        }
+    }
+    let mut files = Vec::new();
+    let io = |e: crate::output::OutputError| CommandError::Io(format!("error: {e}"));
+    write_atomic(
+        &opts.out,
+        "receptance.csv",
+        csv(&freqs, &r, &loads).as_bytes(),
+    )
+    .map_err(io)?;
+    files.push(opts.out.join("receptance.csv"));
+    files.extend(draw(&opts.out, &freqs, &r, &loads, &resonances)?);
+    let mut report = Report {
+        scenario: sc.name.clone(),
+        fastener_x_m: r[0].x_m,
+        mid_span_x_m: r[1].x_m,
+        frequencies: freqs.len(),
+        band_hz: opts.band_hz,
+        estimates: est,
+        resonances,
+        wall_time_s: 0.0,
+        files,
+    };
+    report.wall_time_s = t0.elapsed().as_secs_f64();
+    let js = serde_json::to_string_pretty(&report).expect("json");
+    write_atomic(&opts.out, "receptance.json", js.as_bytes()).map_err(io)?;
+    report.files.push(opts.out.join("receptance.json"));
+    Ok(report)
+}
+
+fn csv(freqs: &[FrequencyHz], r: &[PointReceptance], loads: &[&str; 2]) -> String {
+    let mut s = String::from("frequency_hz");
+    for l in loads {
+        for (b, _) in BEAMS {
+            s.push_str(&format!(",{l}_{b}_magnitude_m_per_n,{l}_{b}_phase_deg"));
+        }
+    }
+    s.push('\n');
+    for (i, f) in freqs.iter().enumerate() {
+        s.push_str(&format!("{:.6e}", f.0));
+        for p in r {
+            for b in 0..3 {
+                let v = p.values[b][i];
+                s.push_str(&format!(",{:.6e},{:.3}", v.norm(), v.arg().to_degrees()));
+            }
+        }
+        s.push('\n');
+    }
+    s
+}
+
+fn draw(
+    dir: &Path,
+    freqs: &[FrequencyHz],
+    r: &[PointReceptance],
+    loads: &[&str; 2],
+    res: &[Resonance],
+) -> Result<Vec<PathBuf>, CommandError> {
+    let mut mag = plot::Chart {
+        title: "Receptance for a unit force on the rail".into(),
+        x_label: "frequency (Hz)".into(),
+        y_label: "|displacement / force| (m/N)".into(),
+        x_log: true,
+        y_log: true,
+        ..Default::default()
+    };
+    let mut phase = plot::Chart {
+        title: "Phase of the rail point receptance".into(),
+        x_label: "frequency (Hz)".into(),
+        y_label: "phase (degrees)".into(),
+        x_log: true,
+        ..Default::default()
+    };
+    for (j, p) in r.iter().enumerate() {
+        for (b, (name, _)) in BEAMS.iter().enumerate() {
+            mag.lines.push(plot::Line {
+                label: format!("{name}, force at {}", loads[j].replace('_', "-")),
+                points: freqs
+                    .iter()
+                    .zip(&p.values[b])
+                    .map(|(f, v)| (f.0, v.norm()))
+                    .collect(),
+                color: 3 * j + b,
+                markers: false,
+            });
+        }
+        phase.lines.push(plot::Line {
+            label: format!("rail, force at {}", loads[j].replace('_', "-")),
+            points: freqs
+                .iter()
+                .zip(&p.values[0])
+                .map(|(f, v)| (f.0, v.arg().to_degrees()))
+                .collect(),
+            color: 3 * j,
+            markers: false,
+        });
+    }
+    let named: Vec<(f64, f64)> = res
+        .iter()
+        .filter(|x| x.nearest_estimate.is_some())
+        .map(|x| (x.peak.frequency_hz, x.peak.magnitude_m_per_n))
+        .collect();
+    if !named.is_empty() {
+        mag.lines.push(plot::Line {
+            label: "resonances (receptance.json names them)".into(),
+            points: named,
+            color: 6,
+            markers: true,
+        });
+    }
+    plot::save(&dir.join("receptance"), &[mag, phase], 1000, 520)
+        .map_err(|e| CommandError::Io(format!("error: {e}")))
+}
