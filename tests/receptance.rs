@@ -96,8 +96,8 @@ fn rail_point_receptance_matches_the_infinite_winkler_beam() {
 #[test]
 fn a_single_dof_receptance_peaks_at_its_natural_frequency() {
     for (m, k, zeta) in [(100.0, 4e6, 0.01), (570.0, 4.8e7, 0.05), (2.0, 1e9, 0.02)] {
-        let fnat = (k / m as f64).sqrt() / (2.0 * PI);
-        let c = 2.0 * zeta * (k * m as f64).sqrt();
+        let fnat = (k / m).sqrt() / (2.0 * PI);
+        let c = 2.0 * zeta * (k * m).sqrt();
         let freqs = log_grid(FrequencyHz(1.0), FrequencyHz(10_000.0), 200);
         let v: Vec<c64> = freqs
             .iter()
