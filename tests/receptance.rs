@@ -95,7 +95,11 @@ fn rail_point_receptance_matches_the_infinite_winkler_beam() {
 /// grid finds it to better than that.
 #[test]
 fn a_single_dof_receptance_peaks_at_its_natural_frequency() {
-    for (m, k, zeta) in [(100.0, 4e6, 0.01), (570.0, 4.8e7, 0.05), (2.0, 1e9, 0.02)] {
+    for (m, k, zeta) in [
+        (100.0f64, 4e6f64, 0.01f64),
+        (570.0, 4.8e7, 0.05),
+        (2.0, 1e9, 0.02),
+    ] {
         let fnat = (k / m).sqrt() / (2.0 * PI);
         let c = 2.0 * zeta * (k * m).sqrt();
         let freqs = log_grid(FrequencyHz(1.0), FrequencyHz(10_000.0), 200);
