@@ -27,6 +27,11 @@ fn study_file(dir: &Path) -> PathBuf {
             "\n[[cases]]\nname = \"{name}\"\nscenario = \"paper-case3\"\n{common}\"track.mat.zones=[{{start_m=0.0,stiffness_n_per_mm3={k}}}]\"]\n"
         ));
     }
+    // A smooth track against the harmonic reference: no like-for-like comparison.
+    s.push_str(&format!(
+        "\n[[cases]]\nname = \"smooth\"\nscenario = \"paper-case3\"\n{}\"track.mat.zones=[{{start_m=0.0,stiffness_n_per_mm3=0.02}}]\"]\n",
+        common.replace("irregularity={kind=\\\"harmonic\\\",amplitude_mm=0.2,wavelength_m=0.63}", "irregularity={kind=\\\"none\\\"}")
+    ));
     let p = dir.join("reduced.toml");
     std::fs::create_dir_all(dir).unwrap();
     std::fs::write(&p, s).unwrap();
@@ -69,6 +74,10 @@ fn reduced_study_obeys_the_physics() {
         "plots/stiffness.png",
         "plots/stiffness.svg",
         "plots/soft-accelerations.png",
+        "insertion_loss.csv",
+        "insertion_loss.md",
+        "plots/band-spectra.png",
+        "plots/insertion-loss.png",
     ] {
         assert!(dir.join("a").join(f).exists(), "{f} missing");
     }
@@ -87,6 +96,58 @@ fn reduced_study_obeys_the_physics() {
     assert_eq!(q(&v, 2, "vibration_suppression_effect_db"), 0.0);
     assert!(
         q(&v, 0, "vibration_suppression_effect_db") > q(&v, 1, "vibration_suppression_effect_db")
+    );
+    // Insertion loss: none for the reference against itself, positive for the soft mat
+    // on every single number and in the bands well above its resonance (31 Hz), in the
+    // time domain and as the transfer receptances predict; and only a reason for the
+    // smooth track.
+    let il = v["insertion_loss"].as_array().unwrap();
+    let levels = |case: &str| -> Vec<serde_json::Value> {
+        il.iter().find(|c| c["case"] == case).unwrap()["levels"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|r| r["quantity"] == "tunnel")
+            .cloned()
+            .collect()
+    };
+    for r in levels("stiff") {
+        assert_eq!(r["loss_db"]["mean"], 0.0, "{r}");
+    }
+    for r in levels("soft") {
+        assert!(r["loss_db"]["mean"].as_f64().unwrap() > 1.0, "{r}");
+    }
+    let smooth = il.iter().find(|c| c["case"] == "smooth").unwrap();
+    assert!(smooth["note"]
+        .as_str()
+        .unwrap()
+        .contains("a smooth track against a harmonic"));
+    assert!(levels("smooth").iter().all(|r| r["loss_db"].is_null()));
+    assert!(v["cases"][3]["quantities"]["vibration_suppression_effect_db"].is_null());
+    let csv = std::fs::read_to_string(dir.join("a/insertion_loss.csv")).unwrap();
+    let mut checked = 0;
+    for line in csv.lines().skip(1) {
+        let f: Vec<&str> = line.split(',').collect();
+        let band: f64 = f[4].parse().unwrap_or(0.0);
+        if f[2] != "tunnel" || band < 100.0 {
+            continue;
+        }
+        let (loss, pred) = (f[5].parse::<f64>().ok(), f[10].parse::<f64>().ok());
+        match f[0] {
+            "stiff" => assert_eq!((loss, pred), (Some(0.0), Some(0.0)), "{line}"),
+            "soft" => {
+                assert!(loss.unwrap() > 0.0 && pred.unwrap() > 0.0, "{line}");
+                checked += 1;
+            }
+            "smooth" => assert!(loss.is_none() && pred.is_some(), "{line}"),
+            _ => {}
+        }
+    }
+    assert!(checked >= 8, "{checked} bands of the soft case checked");
+    let md = std::fs::read_to_string(dir.join("a/insertion_loss.md")).unwrap();
+    assert!(
+        md.contains("| **VAL** |") && md.contains("- smooth: a smooth track"),
+        "{md}"
     );
     // Mat stress against stiffness x compression (the scenario's mat damping, 3.5e4 N s/m^3).
     let c = 3.5e4;

@@ -9,6 +9,7 @@
 //! depend on the number of threads), `table` condenses and formats, `plots` draws from
 //! the written files.
 
+pub mod insertion;
 pub mod plots;
 pub mod spec;
 pub mod table;
@@ -100,6 +101,8 @@ pub struct StudyResult {
     pub files: Vec<PathBuf>,
     pub jobs: usize,
     pub seeds: usize,
+    /// Insertion loss of every case against the reference (None: no assessment).
+    pub insertion_loss: Option<Vec<insertion::CaseLoss>>,
 }
 
 /// The scenario of a case with its overrides, and the directory it resolves files in.
@@ -423,6 +426,7 @@ pub fn execute(
         jobs: threads,
         seeds,
         spec,
+        insertion_loss: None,
     };
     if status != "complete" {
         result.wall_time_s = t0.elapsed().as_secs_f64();
@@ -444,6 +448,19 @@ pub fn execute(
     let md = table::table5_markdown(&result);
     output::write_atomic(&opts.out, "table5.md", md.as_bytes()).map_err(io)?;
     files.push(opts.out.join("table5.md"));
+    result.insertion_loss = insertion::insertion_losses(&result, &jobs)?;
+    if let Some(l) = &result.insertion_loss {
+        output::write_atomic(
+            &opts.out,
+            "insertion_loss.csv",
+            insertion::csv(l).as_bytes(),
+        )
+        .map_err(io)?;
+        files.push(opts.out.join("insertion_loss.csv"));
+        let md = insertion::markdown(&result, l);
+        output::write_atomic(&opts.out, "insertion_loss.md", md.as_bytes()).map_err(io)?;
+        files.push(opts.out.join("insertion_loss.md"));
+    }
     if opts.plots {
         files.extend(plots::draw_all(&result, &jobs, &opts.out)?);
     }
@@ -485,6 +502,7 @@ fn write_study_json(out: &Path, r: &StudyResult, reason: &str) -> Result<(), Stu
         "wall_time_s": r.wall_time_s,
         "cases": r.cases,
         "design_rule": r.design_rule,
+        "insertion_loss": r.insertion_loss.as_ref().map(|l| insertion::single_numbers(l)),
         "runs": r.runs,
     });
     output::write_atomic(

@@ -6,7 +6,11 @@
 //! - `stiffness`: rail displacement and tunnel vibration level against mat stiffness,
 //!   with the displacement limit (the design rule);
 //! - `<case>-envelopes`: for cases with several mat zones, the maxima along the track
-//!   with the zones drawn in.
+//!   with the zones drawn in;
+//! - `band-spectra`: the tunnel's one-third-octave band levels at the first
+//!   observation point, every case (mean over the seeds);
+//! - `insertion-loss`: each case's insertion loss against the reference band by band,
+//!   mean and seed spread, with the loss the transfer receptances predict.
 
 use std::path::{Path, PathBuf};
 
@@ -186,6 +190,9 @@ pub fn draw_all(r: &StudyResult, jobs: &[Job], out: &Path) -> Result<Vec<PathBuf
             files.extend(plot::save(&dir.join("irregularity"), &charts, 1100, 280).map_err(perr)?);
         }
     }
+    if let Some(l) = &r.insertion_loss {
+        files.extend(assessment_plots(r, jobs, l, &dir)?);
+    }
     if let Some(d) = &r.design_rule {
         let disp: Vec<(f64, f64)> = d.points.iter().map(|p| (p.0, p.1)).collect();
         let lev: Vec<(f64, f64)> = d.points.iter().map(|p| (p.0, p.2)).collect();
@@ -263,6 +270,110 @@ pub fn draw_all(r: &StudyResult, jobs: &[Job], out: &Path) -> Result<Vec<PathBuf
             },
         ];
         files.extend(plot::save(&dir.join("stiffness"), &charts, 900, 380).map_err(perr)?);
+    }
+    Ok(files)
+}
+
+/// The band spectra of every case and the insertion loss of each against the reference.
+fn assessment_plots(
+    r: &StudyResult,
+    jobs: &[Job],
+    losses: &[super::insertion::CaseLoss],
+    dir: &Path,
+) -> Result<Vec<PathBuf>, StudyError> {
+    let mut files = Vec::new();
+    let Some(x) = losses
+        .iter()
+        .flat_map(|c| c.rows.iter())
+        .find(|row| row.quantity == "tunnel")
+        .map(|row| row.x_m.clone())
+    else {
+        return Ok(files);
+    };
+    let key = (x.clone(), "tunnel".to_string());
+    let mut spectra = Chart {
+        title: format!("Tunnel acceleration at x = {x} m: one-third-octave band levels (RMS over the pass, mean over the seeds)"),
+        x_label: "band centre frequency (Hz)".into(),
+        y_label: "level (dB re 1e-6 m/s^2)".into(),
+        x_log: true,
+        ..Default::default()
+    };
+    for (ci, c) in r.spec.cases.iter().enumerate() {
+        let pts = super::insertion::mean_spectrum(jobs, ci, &key)?;
+        if !pts.is_empty() {
+            spectra.lines.push(Line {
+                label: c.name.clone(),
+                points: pts,
+                color: ci,
+                markers: false,
+            });
+        }
+    }
+    files.extend(plot::save(&dir.join("band-spectra"), &[spectra], 1000, 520).map_err(perr)?);
+    let mut charts = Vec::new();
+    for (ci, c) in losses.iter().enumerate() {
+        if c.case == r.spec.reference || c.note.is_some() {
+            continue;
+        }
+        let rows: Vec<&super::insertion::Row> = c
+            .rows
+            .iter()
+            .filter(|row| row.quantity == "tunnel" && row.x_m == x && row.band_hz.is_some())
+            .collect();
+        let pick = |f: &dyn Fn(&super::insertion::Row) -> Option<f64>| -> Vec<(f64, f64)> {
+            rows.iter()
+                .filter_map(|row| Some((row.band_hz?, f(row)?)))
+                .collect()
+        };
+        let mean = pick(&|row| row.loss_db.map(|s| s.mean));
+        let many = rows.iter().any(|row| row.loss_db.is_some_and(|s| s.n > 1));
+        let mut lines = vec![Line {
+            label: "time domain, moving train (mean over the seeds)".into(),
+            points: mean,
+            color: ci,
+            markers: false,
+        }];
+        if many {
+            lines.push(Line {
+                label: "mean ± standard deviation over the seeds".into(),
+                points: pick(&|row| row.loss_db.map(|s| s.mean - s.sd)),
+                color: 7,
+                markers: true,
+            });
+            lines.push(Line {
+                label: String::new(),
+                points: pick(&|row| row.loss_db.map(|s| s.mean + s.sd)),
+                color: 7,
+                markers: true,
+            });
+        }
+        let pred = pick(&|row| row.predicted_db);
+        if !pred.is_empty() {
+            lines.push(Line {
+                label: "predicted from the tunnel transfer receptances".into(),
+                points: pred,
+                color: 1,
+                markers: true,
+            });
+        }
+        charts.push(Chart {
+            title: format!(
+                "{}: insertion loss against {}, tunnel at x = {x} m",
+                c.case, r.spec.reference
+            ),
+            x_label: "band centre frequency (Hz)".into(),
+            y_label: "insertion loss (dB)".into(),
+            x_log: true,
+            lines,
+            hlines: vec![HLine {
+                y: 0.0,
+                label: String::new(),
+            }],
+            ..Default::default()
+        });
+    }
+    if !charts.is_empty() {
+        files.extend(plot::save(&dir.join("insertion-loss"), &charts, 1000, 340).map_err(perr)?);
     }
     Ok(files)
 }

@@ -156,11 +156,21 @@ pub fn case_stats(
     refs.sort_by_key(|x| x.0);
     let mut out = Vec::new();
     for (ci, c) in spec.cases.iter().enumerate() {
+        // No suppression effect between unlike irregularities (a smooth track against a
+        // random reference): the difference would be the irregularity's, not the mat's.
+        let like = match (jobs[ci].first(), jobs.get(ri).and_then(|j| j.first())) {
+            (Some(a), Some(b)) => {
+                super::insertion::incomparable(&a.scenario, &b.scenario).is_none()
+            }
+            _ => true,
+        };
         let mut samples = per_case[ci].clone();
         samples.sort_by_key(|x| x.0);
         let mut q = BTreeMap::new();
         for (key, _, _) in QUANTITIES {
-            let v: Vec<f64> = if *key == "vibration_suppression_effect_db" {
+            let v: Vec<f64> = if *key == "vibration_suppression_effect_db" && !like {
+                Vec::new()
+            } else if *key == "vibration_suppression_effect_db" {
                 samples
                     .iter()
                     .filter_map(|(k, m)| {
@@ -381,6 +391,18 @@ pub fn table5_markdown(r: &super::StudyResult) -> String {
             }
         }
         s.push('\n');
+    }
+    let unlike: Vec<&str> = r
+        .cases
+        .iter()
+        .filter(|c| !c.quantities.contains_key("vibration_suppression_effect_db"))
+        .map(|c| c.name.as_str())
+        .collect();
+    if !unlike.is_empty() {
+        s.push_str(&format!(
+            "\nNo suppression effect (–) for {}: their irregularity is not the reference's (insertion_loss.md says how), so the difference in level would be the irregularity's, not the mat's.\n",
+            unlike.join(", ")
+        ));
     }
     if let Some(d) = &r.design_rule {
         s.push_str(&format!(
