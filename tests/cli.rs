@@ -209,3 +209,68 @@ fn irregularity_command_writes_profile_psd_and_plots() {
     }
     std::fs::remove_dir_all(&d).ok();
 }
+
+/// `trackdyn receptance`: bad options are one-line errors naming the option, exit 2,
+/// nothing written; a small valid call writes its CSV, JSON and plot and finds the
+/// slab-on-mat resonance near its hand estimate.
+#[test]
+fn receptance_command_checks_its_options_and_writes_its_files() {
+    let out = tmpdir("receptance");
+    for (args, want) in [
+        (vec!["--at", "250"], "--at = 250: off the track"),
+        (vec!["--at=-1"], "--at = -1: off the track"),
+        (vec!["--band", "100:10"], "--band = 100:10"),
+        (vec!["--band", "0:100"], "--band = 0:100"),
+        (vec!["--band=-5:100"], "--band = -5:100"),
+        (vec!["--band", "fast"], "--band = fast"),
+        (vec!["--per-decade", "2"], "--per-decade = 2"),
+    ] {
+        let o = trackdyn()
+            .arg("receptance")
+            .args(&args)
+            .arg("--out")
+            .arg(&out)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(want), "{args:?}: {err}");
+        assert_eq!(err.trim().lines().count(), 1, "{args:?}: {err}");
+        assert!(!out.exists(), "{args:?} wrote {}", out.display());
+    }
+    let o = trackdyn()
+        .args([
+            "receptance",
+            "--band",
+            "20:100",
+            "--per-decade",
+            "100",
+            "--out",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for f in [
+        "receptance.csv",
+        "receptance.json",
+        "receptance.png",
+        "receptance.svg",
+    ] {
+        assert!(out.join(f).exists(), "{f} missing");
+    }
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("receptance.json")).unwrap())
+            .unwrap();
+    let est = v["estimates"]["slab_on_mat_hz"].as_f64().unwrap();
+    let slab = v["resonances"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|r| r["response"] == "slab" && r["nearest_estimate"] == "slab on mat")
+        .expect("the slab-on-mat resonance");
+    let f = slab["frequency_hz"].as_f64().unwrap();
+    // The two-mass estimate leaves out the rail's and slab's bending: 5 % apart at most.
+    assert!((f / est - 1.0).abs() < 0.05, "{f} Hz against {est} Hz");
+    std::fs::remove_dir_all(&out).ok();
+}
