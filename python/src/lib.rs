@@ -338,6 +338,10 @@ impl NativeResult {
             .as_ref()
             .map(|(h, v)| (h.clone(), PyArray1::from_slice(py, v)))
     }
+    /// spectra.csv as text, or None (no assessment).
+    fn spectra_csv(&self) -> Option<String> {
+        self.r.assessment.as_ref().map(trackdyn::output::spectra_csv)
+    }
     /// (column names, values as a flat array) of envelope.csv.
     fn envelope<'py>(&self, py: Python<'py>) -> (Vec<String>, Bound<'py, PyArray1<f64>>) {
         let (h, v) = trackdyn::output::envelope_table(&self.sc, &self.r);
@@ -541,6 +545,7 @@ fn run_study(
         "reference": r.spec.reference,
         "cases": r.cases,
         "design_rule": r.design_rule,
+        "insertion_loss": r.insertion_loss,
         "runs": r.runs,
         "wall_time_s": r.wall_time_s,
         "files": r.files,

@@ -65,12 +65,13 @@ def test_write_produces_the_files_of_the_binary(tmp_path: Path) -> None:
     files = r.write(tmp_path / "py")
     assert sorted(Path(f).name for f in files) == sorted(
         p.name for p in (tmp_path / "cli").iterdir())
-    for name in ["timeseries.csv", "envelope.csv", "irregularity.csv"]:
+    for name in ["timeseries.csv", "envelope.csv", "irregularity.csv", "spectra.csv"]:
         assert (tmp_path / "py" / name).read_bytes() == (tmp_path / "cli" / name).read_bytes(), name
     a = json.loads((tmp_path / "py" / "summary.json").read_text())
     b = json.loads((tmp_path / "cli" / "summary.json").read_text())
     for d in (a, b):
         d["solver"].pop("wall_time_s")
+        d["assessment"].pop("wall_time_s")
     assert a == b
     with pytest.raises(FileExistsError):
         r.write(tmp_path / "py")
@@ -90,6 +91,22 @@ def test_tables_and_arrays(tmp_path: Path) -> None:
     pd = pytest.importorskip("pandas")
     df = env.to_pandas()
     assert isinstance(df, pd.DataFrame) and list(df.columns) == env.columns
+
+
+def test_spectra_and_weighted_levels_equal_the_binarys(tmp_path: Path) -> None:
+    binary("run", *sets(), "--threads", "1", "--out", str(tmp_path / "cli"))
+    cli = json.loads((tmp_path / "cli" / "summary.json").read_text())
+    r = trackdyn.run(short_scenario(), threads=1, progress=False)
+    a = r.assessment
+    assert a is not None and a["points"] == cli["assessment"]["points"]
+    assert a["points"][0]["tunnel"]["vlz_wk_db"] < a["points"][0]["tunnel"]["val_db"]
+    rows = r.spectra
+    assert rows is not None
+    text = (tmp_path / "cli" / "spectra.csv").read_text().splitlines()
+    assert len(rows) == len(text) - 1
+    first = text[1].split(",")
+    assert rows[0]["quantity"] == first[1] and rows[0]["rms_db"] == float(first[4])
+    assert {r["quantity"] for r in rows} == {"rail", "slab", "tunnel"}
 
 
 def test_the_sample_equals_the_binary(tmp_path: Path) -> None:
@@ -241,6 +258,11 @@ def test_a_reduced_study_equals_the_binarys(tmp_path: Path) -> None:
             assert df.loc[(c["name"], key), "mean"] == st["mean"], (c["name"], key)
     assert res.design_rule == cli["design_rule"]
     assert res.design_rule_sentence
+    il = {c["case"]: c for c in res.insertion_loss}
+    assert set(il) == {"soft", "medium", "stiff"} and il["soft"]["note"] is None
+    singles = {(c["case"]): [r for r in c["levels"]] for c in cli["insertion_loss"]}
+    mine = {c: [r for r in il[c]["rows"] if r["band_hz"] is None] for c in il}
+    assert mine == singles
     # With an output directory the study writes what the binary writes.
     res2 = trackdyn.study(f, out=tmp_path / "py", plots=False, progress=False)
     assert (tmp_path / "py" / "table5.md").read_text() == (tmp_path / "cli" / "table5.md").read_text()

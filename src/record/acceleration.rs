@@ -1,5 +1,5 @@
 //! The accelerations of rail, slab and tunnel at the observation points, for the
-//! vibration assessment (`crate::assess`): sampled as the time series are (every n-th
+//! vibration assessment (the `assess` module reads them): sampled as the time series are (every n-th
 //! step) from a start time on, kept in memory (points x 3 x samples).
 
 use super::timeseries::at_point;

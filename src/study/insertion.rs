@@ -142,7 +142,8 @@ fn band_mean_square(freqs: &[FrequencyHz], values: &[faer::c64], band: &Band) ->
 }
 
 /// The tunnel transfer receptance of a scenario's track, band by band (mean square
-/// over 100 frequencies a decade), for a force on the rail at the fastener nearest x.
+/// over 50 frequencies a decade, five a band), for a force on the rail at the fastener
+/// nearest x.
 fn tunnel_band_transfer(sc: &Scenario, x: f64, bands: &[Band]) -> Result<Vec<f64>, StudyError> {
     let track = TrackModel::build(&sc.track_spec())
         .map_err(|e| StudyError::Invalid(format!("error: {e}")))?;
@@ -153,7 +154,7 @@ fn tunnel_band_transfer(sc: &Scenario, x: f64, bands: &[Band]) -> Result<Vec<f64
         (Some(a), Some(b)) => (a.lower, b.upper),
         _ => return Ok(Vec::new()),
     };
-    let freqs = receptance::log_grid(lo, hi, 100);
+    let freqs = receptance::log_grid(lo, hi, 50);
     let r = receptance::receptances(&track, &[xf], &freqs)
         .map_err(|e| StudyError::Io(format!("error: {e}")))?;
     Ok(bands

@@ -367,7 +367,7 @@ fn assessment_plots(
             lines,
             hlines: vec![HLine {
                 y: 0.0,
-                label: String::new(),
+                label: "no loss".into(),
             }],
             ..Default::default()
         });

@@ -16,6 +16,8 @@ within a fraction of a second.
 
 from __future__ import annotations
 
+import csv
+import io
 import os
 import tempfile
 from typing import Any, Iterator, Sequence
@@ -231,6 +233,25 @@ class Result:
         """``(x_m, z_m)`` of the irregularity profile used, or None (smooth track)."""
         return self._native.irregularity()
 
+    @property
+    def assessment(self) -> dict[str, Any] | None:
+        """The vibration assessment of ``summary.json``: VAL, VLz (Wk), VLz (ISO
+        2631:1985) and the peak level of rail, slab and tunnel at each observation
+        point, dB re 1e-6 m/s² (docs/assessment.md); None if the scenario makes none."""
+        return self._native.summary().get("assessment")
+
+    @property
+    def spectra(self) -> list[dict[str, Any]] | None:
+        """The one-third-octave band levels (``spectra.csv``), one dict a point, beam
+        and band: ``x_m``, ``quantity``, ``band_hz``, ``exact_centre_hz``, ``rms_db``,
+        ``max_running_rms_db``; None if the scenario makes no assessment.
+        ``pandas.DataFrame(result.spectra)`` makes a table of it."""
+        text = self._native.spectra_csv()
+        if text is None:
+            return None
+        rows = list(csv.DictReader(io.StringIO(text)))
+        return [{k: (v if k == "quantity" else float(v)) for k, v in r.items()} for r in rows]
+
     def summary(self) -> dict[str, Any]:
         """The whole ``summary.json`` as a dict."""
         return self._native.summary()
@@ -291,6 +312,15 @@ class StudyResult:
     def design_rule(self) -> dict[str, Any] | None:
         """The design rule (lowest mat stiffness meeting the rail displacement limit)."""
         return self._doc["design_rule"]
+
+    @property
+    def insertion_loss(self) -> list[dict[str, Any]] | None:
+        """Per case the insertion loss against the reference (``insertion_loss.csv``):
+        ``case``, ``note`` (why there is none, for unlike irregularities) and ``rows``,
+        each with ``x_m``, ``quantity``, ``measure`` ("band", "val_db", "vlz_wk_db",
+        "vlz_iso2631_1985_db"), ``band_hz``, ``loss_db`` (n, mean, sd, min, max or
+        None) and ``predicted_db`` (from the transfer receptances, tunnel bands)."""
+        return self._doc.get("insertion_loss")
 
     @property
     def design_rule_sentence(self) -> str | None:
