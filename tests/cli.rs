@@ -274,3 +274,31 @@ fn receptance_command_checks_its_options_and_writes_its_files() {
     assert!((f / est - 1.0).abs() < 0.05, "{f} Hz against {est} Hz");
     std::fs::remove_dir_all(&out).ok();
 }
+
+/// Output into a pipe that is closed (`trackdyn receptance | head -0`) ends the program
+/// quietly, without a panic.
+#[test]
+fn a_closed_pipe_is_no_panic() {
+    use std::process::Stdio;
+    let out = tmpdir("pipe");
+    let mut child = trackdyn()
+        .args([
+            "receptance",
+            "--band",
+            "10:100",
+            "--per-decade",
+            "20",
+            "--out",
+        ])
+        .arg(&out)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Close the reading end before the program prints anything.
+    drop(child.stdout.take());
+    let o = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!err.contains("panicked"), "{err}");
+    std::fs::remove_dir_all(&out).ok();
+}

@@ -194,6 +194,13 @@ fn fail(code: u8, msg: &str) -> ExitCode {
 }
 
 fn main() -> ExitCode {
+    // Output into a pipe that closes early (`trackdyn receptance | head -3`) ends the
+    // program quietly, as other Unix tools do, instead of a panic in println!.
+    #[cfg(unix)]
+    // SAFETY: restoring the default disposition of SIGPIPE before any thread starts.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     let cli = match Cli::try_parse() {
         Ok(c) => c,
         Err(e) => {
