@@ -10,8 +10,8 @@ use trackdyn::analysis::receptance::{self, log_grid, peaks};
 use trackdyn::track::*;
 use trackdyn::units::FrequencyHz;
 
-const RAIL_EI: f64 = 210e9 * 3217e-8;
-const RAIL_M: f64 = 7800.0 * 77.45e-4;
+mod common;
+use common::{rail_on_rigid_base, RAIL_EI, RAIL_M};
 
 /// The point receptance of an infinite Euler–Bernoulli beam on a damped Winkler
 /// foundation: with D = k + iωc − mω² and a = (D / EI)^(1/4) (principal root),
@@ -36,44 +36,16 @@ fn winkler_point_receptance(ei: f64, m: f64, k: f64, c: f64, f: f64) -> c64 {
 fn rail_point_receptance_matches_the_infinite_winkler_beam() {
     let (kf, cf) = (4.8e7, 3.2e4); // N/m² and N s/m² per metre of rail
     let spacing = 0.625;
-    let spec = TrackSpec {
-        length_m: 120.0,
-        element_size_m: 0.078125,
-        rail: BeamSection {
-            ei: RAIL_EI,
-            mass_per_m: RAIL_M,
-        },
-        slab: BeamSection {
-            ei: 1.0,
-            mass_per_m: 1.0,
-        },
-        tunnel: BeamSection {
-            ei: 1.0,
-            mass_per_m: 1.0,
-        },
-        slab_width_m: 1.0,
-        fastener: FastenerSpec {
-            spacing_m: spacing,
-            first_m: 0.0,
-            stiffness_n_per_m: kf * spacing,
-            damping_n_s_per_m: cf * spacing,
-            model: FastenerModel::Smeared,
-        },
-        mat_zones: vec![MatZone {
-            start_m: 0.0,
-            end_m: 120.0,
-            stiffness_n_per_m3: 1.0,
-            damping_n_s_per_m3: 0.0,
-        }],
-        foundation: Winkler {
-            stiffness_n_per_m2: 1.0,
-            damping_n_s_per_m2: 0.0,
-        },
-        rigid_base: true,
-        constraints: vec![],
-        absorbing_ends: None,
-        tunnel_ends: TunnelEnds::Free,
-    };
+    let mut spec = rail_on_rigid_base(
+        120.0,
+        0.078125,
+        RAIL_EI,
+        RAIL_M,
+        kf,
+        FastenerModel::Smeared,
+        spacing,
+    );
+    spec.fastener.damping_n_s_per_m = cf * spacing;
     let track = TrackModel::build(&spec).unwrap();
     let freqs = log_grid(FrequencyHz(5.0), FrequencyHz(2000.0), 20);
     let r = receptance::receptances(&track, &[60.0], &freqs).unwrap();

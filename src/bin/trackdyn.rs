@@ -359,6 +359,17 @@ fn main() -> ExitCode {
     }
 }
 
+/// Read a scenario (a file or an embedded name) with its overrides; a reading error is
+/// printed and becomes exit code 2.
+fn read_scenario(
+    spec: Option<&str>,
+    sets: &[String],
+) -> Result<(scenario::Source, scenario::Scenario), ExitCode> {
+    let src = scenario::Source::read(spec).map_err(|e| fail(2, &e.to_string()))?;
+    let sc = src.parse(sets).map_err(|e| fail(2, &e.to_string()))?;
+    Ok((src, sc))
+}
+
 fn cmd_receptance(
     spec: Option<&str>,
     at: Option<f64>,
@@ -370,13 +381,9 @@ fn cmd_receptance(
 ) -> ExitCode {
     use trackdyn::commands::irregularity::CommandError;
     use trackdyn::commands::receptance as rc;
-    let src = match scenario::Source::read(spec) {
+    let (src, sc) = match read_scenario(spec, sets) {
         Ok(x) => x,
-        Err(e) => return fail(2, &e.to_string()),
-    };
-    let sc = match src.parse(sets) {
-        Ok(x) => x,
-        Err(e) => return fail(2, &e.to_string()),
+        Err(code) => return code,
     };
     let (errors, _) = src.validate(&sc, sets);
     if !errors.is_empty() {
@@ -535,13 +542,9 @@ fn cmd_run(
     check_only: bool,
     threads: run::Threads,
 ) -> ExitCode {
-    let src = match scenario::Source::read(spec) {
+    let (src, sc) = match read_scenario(spec, sets) {
         Ok(x) => x,
-        Err(e) => return fail(2, &e.to_string()),
-    };
-    let sc = match src.parse(sets) {
-        Ok(x) => x,
-        Err(e) => return fail(2, &e.to_string()),
+        Err(code) => return code,
     };
     let base = src.base.clone();
     // The validation's findings point at their values in the file: errors first, then
