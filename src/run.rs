@@ -480,12 +480,16 @@ pub fn execute_threads(
     )
     .with_start_time(sc.evaluation.start_time_s);
     let mut ts = if sc.output.timeseries {
-        Some(TimeseriesRecorder::new(
+        let mut t = TimeseriesRecorder::new(
             track,
             consist,
             &sc.output.observation_points_m,
             sc.output.timeseries_every_steps,
-        ))
+        );
+        // Reserved here, so that the time loop allocates nothing.
+        let samples = steps / sc.output.timeseries_every_steps.max(1) + 1;
+        t.rows.reserve(t.ncol() * samples);
+        Some(t)
     } else {
         None
     };
@@ -495,6 +499,7 @@ pub fn execute_threads(
             &sc.output.observation_points_m,
             sc.output.timeseries_every_steps,
             sc.evaluation.start_time_s,
+            steps,
         )
     });
     struct Both<'a, 'b> {

@@ -19,13 +19,22 @@ pub struct AccelerationRecorder<'a> {
 }
 
 impl<'a> AccelerationRecorder<'a> {
-    pub fn new(track: &'a TrackModel, points_m: &[f64], every: usize, start_time_s: f64) -> Self {
+    /// A recorder for a run of `steps` steps; its memory is reserved here, so that the
+    /// time loop allocates nothing.
+    pub fn new(
+        track: &'a TrackModel,
+        points_m: &[f64],
+        every: usize,
+        start_time_s: f64,
+        steps: usize,
+    ) -> Self {
+        let every = every.max(1);
         AccelerationRecorder {
             track,
             points: points_m.iter().map(|&x| track.locate(x)).collect(),
-            every: every.max(1),
+            every,
             start_time_s,
-            rows: Vec::new(),
+            rows: Vec::with_capacity(3 * points_m.len() * (steps / every + 1)),
         }
     }
 
