@@ -30,6 +30,27 @@ pub struct PointReceptance {
     pub values: [Vec<c64>; 3],
 }
 
+/// Where a receptance loads the rail for a requested `x`: the fastener nearest it and
+/// the mid-span after it (before it at the end of the track).
+pub fn load_positions(track: &TrackModel, x: f64) -> (f64, f64) {
+    let f = &track.spec.fastener;
+    let len = track.spec.length_m;
+    let k = ((x - f.first_m) / f.spacing_m).round();
+    let mut xf = f.first_m + k * f.spacing_m;
+    if xf > len {
+        xf -= f.spacing_m;
+    }
+    if xf < 0.0 {
+        xf += f.spacing_m;
+    }
+    let mid = if xf + 0.5 * f.spacing_m <= len {
+        xf + 0.5 * f.spacing_m
+    } else {
+        xf - 0.5 * f.spacing_m
+    };
+    (xf, mid)
+}
+
 /// Logarithmically spaced frequencies from `lo` to `hi`, `per_decade` a decade, both
 /// ends included.
 pub fn log_grid(lo: FrequencyHz, hi: FrequencyHz, per_decade: usize) -> Vec<FrequencyHz> {

@@ -67,27 +67,6 @@ pub fn parse_band(s: &str) -> Result<(f64, f64), CommandError> {
     Ok((lo, hi))
 }
 
-/// The loaded positions: the fastener nearest `x` and the mid-span after it (before
-/// it at the end of the track).
-pub fn load_positions(track: &TrackModel, x: f64) -> (f64, f64) {
-    let f = &track.spec.fastener;
-    let len = track.spec.length_m;
-    let k = ((x - f.first_m) / f.spacing_m).round();
-    let mut xf = f.first_m + k * f.spacing_m;
-    if xf > len {
-        xf -= f.spacing_m;
-    }
-    if xf < 0.0 {
-        xf += f.spacing_m;
-    }
-    let mid = if xf + 0.5 * f.spacing_m <= len {
-        xf + 0.5 * f.spacing_m
-    } else {
-        xf - 0.5 * f.spacing_m
-    };
-    (xf, mid)
-}
-
 /// Check the options against the scenario, before anything is computed.
 pub fn check(sc: &Scenario, opts: &Options) -> Result<f64, CommandError> {
     let len = sc.track.length_m;
@@ -132,7 +111,7 @@ pub fn compute(
     let x = check(sc, opts)?;
     let track = TrackModel::build(&sc.track_spec())
         .map_err(|e| CommandError::Invalid(format!("error: {e}")))?;
-    let (xf, xm) = load_positions(&track, x);
+    let (xf, xm) = receptance::load_positions(&track, x);
     let freqs = receptance::log_grid(
         FrequencyHz(opts.band_hz.0),
         FrequencyHz(opts.band_hz.1),

@@ -147,9 +147,7 @@ fn band_mean_square(freqs: &[FrequencyHz], values: &[faer::c64], band: &Band) ->
 fn tunnel_band_transfer(sc: &Scenario, x: f64, bands: &[Band]) -> Result<Vec<f64>, StudyError> {
     let track = TrackModel::build(&sc.track_spec())
         .map_err(|e| StudyError::Invalid(format!("error: {e}")))?;
-    let f = &track.spec.fastener;
-    let xf = (f.first_m + ((x - f.first_m) / f.spacing_m).round() * f.spacing_m)
-        .clamp(0.0, track.spec.length_m);
+    let (xf, _) = receptance::load_positions(&track, x);
     let (lo, hi) = match (bands.first(), bands.last()) {
         (Some(a), Some(b)) => (a.lower, b.upper),
         _ => return Ok(Vec::new()),
@@ -220,6 +218,7 @@ pub fn insertion_losses(
             Vec::new()
         };
         let predicted: Option<Vec<f64>> = match (&ref_transfer, x0) {
+            (Some(rt), Some(_)) if ci == ri => Some(vec![0.0; rt.len()]),
             (Some(rt), Some(x)) => {
                 let t = tunnel_band_transfer(&job.scenario, x, &pred_bands)?;
                 Some(
