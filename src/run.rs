@@ -536,9 +536,10 @@ pub fn execute_threads(
         sim.run_threads(threads, &mut both, stop, &mut |s| progress(s, steps))?;
     }
     maxima.finish_loss();
+    // A record of fewer than two samples (a start time at the very end) has no levels.
     let assessment = match &acc {
-        Some(rec) => Some(assess_run(sc, rec)?),
-        None => None,
+        Some(rec) if rec.samples() >= 2 => Some(assess_run(sc, rec)?),
+        _ => None,
     };
     let wall = t0.elapsed().as_secs_f64();
     let solver = SolverSummary {
@@ -581,7 +582,10 @@ fn assess_run(sc: &Scenario, rec: &AccelerationRecorder<'_>) -> Result<Assessmen
     let t0 = Instant::now();
     let fs = sc.output_sampling_hz();
     let record_s = rec.samples() as f64 / fs;
-    let settings = sc.assessment_settings(record_s);
+    let mut settings = sc.assessment_settings(record_s);
+    // Validation held the window to the run's duration after the start time; the
+    // samples of that time can fall one short of it.
+    settings.window_s = settings.window_s.min(record_s);
     let mut points = Vec::new();
     for (p, &x) in sc.output.observation_points_m.iter().enumerate() {
         for (q, (name, _)) in QUANTITIES.iter().enumerate() {
