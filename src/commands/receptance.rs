@@ -214,6 +214,7 @@ fn draw(
         y_label: "|displacement / force| (m/N)".into(),
         x_log: true,
         y_log: true,
+        legend_lower_left: true,
         ..Default::default()
     };
     let mut phase = plot::Chart {
@@ -247,16 +248,32 @@ fn draw(
             markers: false,
         });
     }
-    let named: Vec<(f64, f64)> = res
+    // One marker series a named resonance, its name and frequencies in the legend.
+    let mut names: Vec<&str> = res
         .iter()
-        .filter(|x| x.nearest_estimate.is_some())
-        .map(|x| (x.peak.frequency_hz, x.peak.magnitude_m_per_n))
+        .filter_map(|x| x.nearest_estimate.as_deref())
         .collect();
-    if !named.is_empty() {
+    names.sort();
+    names.dedup();
+    for (i, name) in names.iter().enumerate() {
+        let found: Vec<&Resonance> = res
+            .iter()
+            .filter(|x| x.nearest_estimate.as_deref() == Some(*name))
+            .collect();
+        let mut freqs_hz: Vec<String> = Vec::new();
+        for x in &found {
+            let f = crate::format::result(x.peak.frequency_hz);
+            if !freqs_hz.contains(&f) {
+                freqs_hz.push(f);
+            }
+        }
         mag.lines.push(plot::Line {
-            label: "resonances (receptance.json names them)".into(),
-            points: named,
-            color: 6,
+            label: format!("{name}: {} Hz", freqs_hz.join(", ")),
+            points: found
+                .iter()
+                .map(|x| (x.peak.frequency_hz, x.peak.magnitude_m_per_n))
+                .collect(),
+            color: 6 + (i % 2),
             markers: true,
         });
     }

@@ -58,6 +58,8 @@ pub struct Chart {
     pub lines: Vec<Line>,
     pub hlines: Vec<HLine>,
     pub spans: Vec<Span>,
+    /// Put the legend in the lower left corner instead of the upper right.
+    pub legend_lower_left: bool,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -291,7 +293,11 @@ fn draw_chart<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, c: &Chart) -> R
             .background_style(WHITE.mix(0.85))
             .border_style(BLACK)
             .label_font(("sans-serif", 13))
-            .position(SeriesLabelPosition::UpperRight)
+            .position(if c.legend_lower_left {
+                SeriesLabelPosition::LowerLeft
+            } else {
+                SeriesLabelPosition::UpperRight
+            })
             .draw()
             .map_err(e)?;
     }
