@@ -340,7 +340,10 @@ impl NativeResult {
     }
     /// spectra.csv as text, or None (no assessment).
     fn spectra_csv(&self) -> Option<String> {
-        self.r.assessment.as_ref().map(trackdyn::output::spectra_csv)
+        self.r
+            .assessment
+            .as_ref()
+            .map(trackdyn::output::spectra_csv)
     }
     /// (column names, values as a flat array) of envelope.csv.
     fn envelope<'py>(&self, py: Python<'py>) -> (Vec<String>, Bound<'py, PyArray1<f64>>) {
@@ -429,6 +432,62 @@ fn run_scenario(
     );
     let r = r?.map_err(|e| run_error(&e))?;
     Ok(NativeResult { sc, r })
+}
+
+/// The track's receptances, as `trackdyn receptance` computes them: a dict with the
+/// frequencies, the load positions, per load and beam the complex receptance (m/N),
+/// the hand estimates and the resonances found.
+#[pyfunction]
+#[pyo3(signature = (scenario, at_m, band_hz, per_decade))]
+fn receptance(
+    py: Python<'_>,
+    scenario: &NativeScenario,
+    at_m: Option<f64>,
+    band_hz: (f64, f64),
+    per_decade: usize,
+) -> PyResult<Py<PyAny>> {
+    use trackdyn::commands::receptance as rc;
+    let src = scenario::Source {
+        text: scenario.text.clone(),
+        origin: scenario.origin.clone(),
+        base: scenario.base.clone(),
+    };
+    let (errors, _) = src.validate(&scenario.sc, &scenario.sets);
+    if !errors.is_empty() {
+        let lines: Vec<String> = errors.iter().map(|d| d.one_line()).collect();
+        return Err(scenario_error(lines.join("\n")));
+    }
+    let (lo, hi) = band_hz;
+    if !(lo.is_finite() && hi.is_finite() && lo > 0.0 && hi > lo) {
+        return Err(scenario_error(format!(
+            "band_hz = ({lo}, {hi}): must be (LOW, HIGH) in Hz with 0 < LOW < HIGH"
+        )));
+    }
+    let opts = rc::Options {
+        at_m,
+        band_hz,
+        per_decade,
+        out: PathBuf::new(),
+    };
+    let sc = scenario.sc.clone();
+    let a = py.detach(|| rc::analyse(&sc, &opts)).map_err(|e| match e {
+        ic::CommandError::Invalid(m) => scenario_error(one_line(&m)),
+        ic::CommandError::Io(m) => RunError_::new_err(m),
+    })?;
+    let d = PyDict::new(py);
+    let f: Vec<f64> = a.frequencies.iter().map(|f| f.0).collect();
+    d.set_item("frequency_hz", PyArray1::from_vec(py, f))?;
+    for (j, p) in a.receptances.iter().enumerate() {
+        let load = PyDict::new(py);
+        load.set_item("x_m", p.x_m)?;
+        for (b, (name, _)) in trackdyn::analysis::receptance::BEAMS.iter().enumerate() {
+            load.set_item(*name, PyArray1::from_slice(py, &p.values[b]))?;
+        }
+        d.set_item(a.loads[j], load)?;
+    }
+    d.set_item("estimates", to_py(py, &a.estimates)?)?;
+    d.set_item("resonances", to_py(py, &a.resonances)?)?;
+    Ok(d.into_any().unbind())
 }
 
 /// A random irregularity sample and its PSD check, as `trackdyn irregularity` draws it.
@@ -582,6 +641,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<NativeResult>()?;
     m.add_function(wrap_pyfunction!(run_scenario, m)?)?;
     m.add_function(wrap_pyfunction!(irregularity_sample, m)?)?;
+    m.add_function(wrap_pyfunction!(receptance, m)?)?;
     m.add_function(wrap_pyfunction!(run_study, m)?)?;
     m.add_function(wrap_pyfunction!(scenarios, m)?)?;
     Ok(())

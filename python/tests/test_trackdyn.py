@@ -109,6 +109,27 @@ def test_spectra_and_weighted_levels_equal_the_binarys(tmp_path: Path) -> None:
     assert {r["quantity"] for r in rows} == {"rail", "slab", "tunnel"}
 
 
+def test_receptance_equals_the_binarys(tmp_path: Path) -> None:
+    binary("receptance", "--band", "20:200", "--per-decade", "50", "--out", str(tmp_path / "cli"))
+    cli = (tmp_path / "cli" / "receptance.csv").read_text().splitlines()
+    js = json.loads((tmp_path / "cli" / "receptance.json").read_text())
+    r = trackdyn.receptance(band_hz=(20, 200), per_decade=50)
+    f = r["frequency_hz"]
+    assert len(f) == len(cli) - 1
+    row = cli[10].split(",")
+    assert float(row[0]) == pytest.approx(f[9], rel=1e-6)
+    # Magnitudes as the CSV writes them (7 significant digits).
+    assert float(row[1]) == pytest.approx(abs(r["fastener"]["rail"][9]), rel=1e-6)
+    assert float(row[11]) == pytest.approx(abs(r["mid_span"]["tunnel"][9]), rel=1e-6)
+    assert r["fastener"]["x_m"] == js["fastener_x_m"]
+    assert r["resonances"] == js["resonances"]
+    assert r["estimates"] == js["estimates"]
+    with pytest.raises(trackdyn.ScenarioError, match="off the track"):
+        trackdyn.receptance(at_m=500.0)
+    with pytest.raises(trackdyn.ScenarioError, match="band_hz"):
+        trackdyn.receptance(band_hz=(100, 10))
+
+
 def test_the_sample_equals_the_binary(tmp_path: Path) -> None:
     binary("irregularity", "--seed", "7", "--length", "50", "--out", str(tmp_path / "irr"))
     s = trackdyn.irregularity.sample(seed=7, length_m=50.0)

@@ -103,11 +103,20 @@ fn nearest(e: &Estimates, f: f64) -> Option<String> {
     .map(|(n, _)| n.to_string())
 }
 
-/// The receptances of the scenario's track at its two load positions.
-pub fn compute(
-    sc: &Scenario,
-    opts: &Options,
-) -> Result<(TrackModel, Vec<FrequencyHz>, Vec<PointReceptance>), CommandError> {
+/// The receptances of a scenario's track at its two load positions, with the hand
+/// estimates and the resonances found: what `run` writes, and the Python package
+/// returns.
+pub struct Analysis {
+    pub frequencies: Vec<FrequencyHz>,
+    /// The names of the two loads ("fastener", "mid_span"; "load1", "load2" on
+    /// smeared fasteners), in the order of `receptances`.
+    pub loads: [&'static str; 2],
+    pub receptances: Vec<PointReceptance>,
+    pub estimates: Estimates,
+    pub resonances: Vec<Resonance>,
+}
+
+pub fn analyse(sc: &Scenario, opts: &Options) -> Result<Analysis, CommandError> {
     let x = check(sc, opts)?;
     let track = TrackModel::build(&sc.track_spec())
         .map_err(|e| CommandError::Invalid(format!("error: {e}")))?;
@@ -119,15 +128,6 @@ pub fn compute(
     );
     let r = receptance::receptances(&track, &[xf, xm], &freqs)
         .map_err(|e| CommandError::Io(format!("error: {e}")))?;
-    Ok((track, freqs, r))
-}
-
-pub fn run(sc: &Scenario, opts: &Options) -> Result<Report, CommandError> {
-    let t0 = Instant::now();
-    let (track, freqs, r) = compute(sc, opts)?;
-    std::fs::create_dir_all(&opts.out).map_err(|e| {
-        CommandError::Io(format!("error: cannot create {}: {e}", opts.out.display()))
-    })?;
     let est = receptance::estimates(&track, r[0].x_m);
     let loads = if track.spec.fastener.model == FastenerModel::Discrete {
         ["fastener", "mid_span"]
@@ -152,6 +152,28 @@ pub fn run(sc: &Scenario, opts: &Options) -> Result<Report, CommandError> {
             }
         }
     }
+    Ok(Analysis {
+        frequencies: freqs,
+        loads,
+        receptances: r,
+        estimates: est,
+        resonances,
+    })
+}
+
+/// Analyse and write receptance.csv, the plot and receptance.json into `opts.out`.
+pub fn run(sc: &Scenario, opts: &Options) -> Result<Report, CommandError> {
+    let t0 = Instant::now();
+    let Analysis {
+        frequencies: freqs,
+        loads,
+        receptances: r,
+        estimates: est,
+        resonances,
+    } = analyse(sc, opts)?;
+    std::fs::create_dir_all(&opts.out).map_err(|e| {
+        CommandError::Io(format!("error: cannot create {}: {e}", opts.out.display()))
+    })?;
     let mut files = Vec::new();
     let io = |e: crate::output::OutputError| CommandError::Io(format!("error: {e}"));
     write_atomic(

@@ -35,6 +35,7 @@ __all__ = [
     "ScenarioError",
     "RunError",
     "run",
+    "receptance",
     "study",
     "scenarios",
     "irregularity",
@@ -285,6 +286,27 @@ def run(
     do not depend on it. A progress bar shows on a terminal unless ``progress=False``."""
     sc = Scenario.default() if scenario is None else _scenario(scenario)
     return Result(_native.run_scenario(sc._native, threads, progress))
+
+
+def receptance(
+    scenario: "Scenario | str | os.PathLike[str]" = None,  # type: ignore[assignment]
+    at_m: float | None = None,
+    band_hz: tuple[float, float] = (1.0, 5000.0),
+    per_decade: int = 200,
+) -> dict[str, Any]:
+    """The track's receptances, as ``trackdyn receptance`` computes them (the same
+    numbers): for a unit harmonic force on the rail above the fastener nearest ``at_m``
+    (default: the first observation point) and at the mid-span after it, on a
+    logarithmic grid of ``per_decade`` frequencies a decade over ``band_hz``.
+
+    Returns a dict: ``frequency_hz`` (array); ``fastener`` and ``mid_span`` (on smeared
+    fasteners ``load1``, ``load2``), each with ``x_m`` and the complex receptances
+    ``rail``, ``slab`` and ``tunnel`` (arrays, m/N, displacement over force, both
+    positive downward); ``estimates`` (hand estimates of the resonances, Hz) and
+    ``resonances`` (the peaks found, each named after the nearest estimate)."""
+    sc = Scenario.default() if scenario is None else _scenario(scenario)
+    lo, hi = band_hz
+    return _native.receptance(sc._native, at_m, (float(lo), float(hi)), int(per_decade))
 
 
 class StudyResult:
