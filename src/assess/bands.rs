@@ -161,11 +161,6 @@ impl BandFilter {
         self.gain * self.sections.iter().map(|s| s.gain(w)).product::<f64>()
     }
 
-    /// The band-limited signal.
-    pub fn apply(&self, x: &[f64]) -> Vec<f64> {
-        self.apply_with_tail(x, 0)
-    }
-
     /// The band-limited signal of `x` followed by `tail` zeros: the filter's output
     /// over the record and while it rings out after it.
     pub fn apply_with_tail(&self, x: &[f64], tail: usize) -> Vec<f64> {

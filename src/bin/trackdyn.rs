@@ -258,14 +258,8 @@ fn main() -> ExitCode {
             force,
         } => {
             use trackdyn::commands::irregularity as ic;
-            if out.join("summary.json").exists() && !force {
-                return fail(
-                    2,
-                    &format!(
-                        "{} holds results already; pass --force to overwrite",
-                        out.display()
-                    ),
-                );
+            if let Err(code) = refuse_existing(&out, "summary.json", force) {
+                return code;
             }
             let o = ic::Options {
                 spectra: spectrum,
@@ -359,6 +353,21 @@ fn main() -> ExitCode {
     }
 }
 
+/// A command's output directory that holds its results (`marker`) already is not
+/// overwritten without --force: exit code 2.
+fn refuse_existing(out: &Path, marker: &str, force: bool) -> Result<(), ExitCode> {
+    if out.join(marker).exists() && !force {
+        return Err(fail(
+            2,
+            &format!(
+                "{} holds results already; pass --force to overwrite",
+                out.display()
+            ),
+        ));
+    }
+    Ok(())
+}
+
 /// Read a scenario (a file or an embedded name) with its overrides; a reading error is
 /// printed and becomes exit code 2.
 fn read_scenario(
@@ -402,14 +411,8 @@ fn cmd_receptance(
     if let Err(e) = rc::check(&sc, &opts) {
         return fail(2, &e.to_string());
     }
-    if out.join("receptance.json").exists() && !force {
-        return fail(
-            2,
-            &format!(
-                "{} holds results already; pass --force to overwrite",
-                out.display()
-            ),
-        );
+    if let Err(code) = refuse_existing(&out, "receptance.json", force) {
+        return code;
     }
     let _ = std::fs::remove_file(out.join("receptance.json"));
     match rc::run(&sc, &opts) {
