@@ -11,6 +11,7 @@ pub mod analysis;
 pub mod assess;
 pub mod commands;
 pub mod contact;
+pub mod continuum;
 pub mod format;
 pub mod irregularity;
 pub mod output;

@@ -12,6 +12,8 @@
 //! - `receptance`: the track's receptances in the frequency domain.
 pub mod band;
 pub mod coupled;
+pub mod foundation;
+pub mod harmonic;
 pub(crate) mod lanes;
 pub mod mass_damping;
 pub mod moving_load;

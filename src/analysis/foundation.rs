@@ -1,0 +1,420 @@
+//! The static 3D slab track–tunnel–soil model under a static train, and the Winkler
+//! stiffness of the 2D model's tunnel foundation that reproduces its maximum tunnel
+//! displacement (paper section 2.2).
+//!
+//! The 3D model: the rail as Euler–Bernoulli beams on discrete fastener springs; the
+//! slab, mat, fill, lining and soil as volume elements ([`crate::continuum`]), half
+//! model on the track's centreline, rollers at both ends along the track (z = 0, L),
+//! on the far side, fixed at the base. The continuum is solved by a cosine/sine series
+//! along the track, which meets the end rollers exactly ([`super::harmonic`]); its
+//! flexibility at the fasteners' rail pads couples it to the rail in physical space:
+//!
+//! F_ij = sum_n g_n / w_n sinc_n^2 cos(k_n z_i) cos(k_n z_j),
+//!
+//! where g_n is the pad-averaged settlement of the section under a unit pad load for
+//! harmonic n, w_n the harmonic's length weight and sinc_n = sin(k_n b/2)/(k_n b/2) the
+//! pad's length b along the track. The rail sees the fasteners and the continuum as one
+//! dense stiffness S = (F + I/k_f)^-1 at the fastener nodes.
+
+use faer::linalg::solvers::{DenseSolveCore, Solve};
+use faer::{Mat, Side};
+
+use super::harmonic::{length_weight, HarmonicError, SectionSystem};
+use crate::continuum::mesh::{generate, MeshError, TunnelMesh, TunnelSection};
+use crate::continuum::{Component, Region};
+use crate::track::beam;
+
+/// The 3D model, SI.
+#[derive(Clone, Debug)]
+pub struct Model3dSpec {
+    pub section: TunnelSection,
+    /// Length along the track; a whole, even number of fastener spacings.
+    pub length_m: f64,
+    pub rail_ei_n_m2: f64,
+    pub fastener_spacing_m: f64,
+    pub fastener_stiffness_n_per_m: f64,
+    /// The rail's distance from the track's centreline.
+    pub rail_offset_m: f64,
+    /// The rail pad (the fastener's bearing on the slab): across and along the track.
+    pub pad_width_m: f64,
+    pub pad_length_m: f64,
+    /// Shortest wavelength of the series along the track: harmonics up to 2 L / this.
+    pub shortest_wavelength_m: f64,
+}
+
+/// The 3D model meshed and assembled, not yet solved.
+pub struct Prepared3d {
+    pub spec: Model3dSpec,
+    pub mesh: TunnelMesh,
+    pub system: SectionSystem,
+    pub n_fasteners: usize,
+    /// Wavenumbers k_n = n pi / L, n = 0 ..= N.
+    pub wavenumbers: Vec<f64>,
+}
+
+/// The 3D model failed.
+#[derive(Debug, thiserror::Error)]
+pub enum Model3dError {
+    #[error(transparent)]
+    Mesh(#[from] MeshError),
+    #[error(transparent)]
+    Harmonic(#[from] HarmonicError),
+    #[error("{key} = {value}: {why}")]
+    Input {
+        key: &'static str,
+        value: f64,
+        why: String,
+    },
+    #[error("the rail–fastener system is not positive definite")]
+    Rail,
+}
+
+impl Prepared3d {
+    pub fn new(spec: &Model3dSpec) -> Result<Self, Model3dError> {
+        let s = spec.fastener_spacing_m;
+        let nf = (spec.length_m / s).round() as usize;
+        if nf < 4 || nf % 2 != 0 || ((nf as f64) * s - spec.length_m).abs() > 1e-6 * s {
+            return Err(Model3dError::Input {
+                key: "model.length_m",
+                value: spec.length_m,
+                why: format!("must be an even number (>= 4) of fastener spacings of {s} m"),
+            });
+        }
+        if !(spec.rail_offset_m - 0.5 * spec.pad_width_m > 0.0
+            && spec.rail_offset_m + 0.5 * spec.pad_width_m < spec.section.slab_half_width_m)
+        {
+            return Err(Model3dError::Input {
+                key: "model.rail_offset_m",
+                value: spec.rail_offset_m,
+                why: format!(
+                    "the rail pad ({} m wide) must lie on the slab (0 to {} m from the centreline)",
+                    spec.pad_width_m, spec.section.slab_half_width_m
+                ),
+            });
+        }
+        for (key, value) in [
+            ("model.pad_width_m", spec.pad_width_m),
+            ("model.pad_length_m", spec.pad_length_m),
+        ] {
+            if !(value > 0.0 && value < s) {
+                return Err(Model3dError::Input {
+                    key,
+                    value,
+                    why: format!("must be > 0 and less than the fastener spacing {s} m"),
+                });
+            }
+        }
+        if !(spec.shortest_wavelength_m > 0.0 && spec.shortest_wavelength_m < spec.length_m) {
+            return Err(Model3dError::Input {
+                key: "mesh.shortest_wavelength_m",
+                value: spec.shortest_wavelength_m,
+                why: "must be > 0 and less than the model length".into(),
+            });
+        }
+        let mesh = generate(&spec.section)?;
+        let system = SectionSystem::assemble(&mesh.mesh)?;
+        let nh = (2.0 * spec.length_m / spec.shortest_wavelength_m).ceil() as usize;
+        let wavenumbers = (0..=nh)
+            .map(|n| n as f64 * std::f64::consts::PI / spec.length_m)
+            .collect();
+        Ok(Prepared3d {
+            spec: spec.clone(),
+            mesh,
+            system,
+            n_fasteners: nf,
+            wavenumbers,
+        })
+    }
+
+    pub fn harmonics(&self) -> usize {
+        self.wavenumbers.len()
+    }
+
+    /// Memory the solve needs: the stored harmonic responses, one factorisation per
+    /// thread, and the dense fastener flexibility and rail system.
+    pub fn memory_bytes(&self, threads: usize) -> usize {
+        let responses = 8 * self.harmonics() * self.system.n;
+        let nr = 2 * (self.n_fasteners + 2);
+        responses
+            + threads * self.system.factor_bytes()
+            + 8 * 3 * self.n_fasteners * self.n_fasteners
+            + 8 * 2 * nr * nr
+    }
+
+    /// The section's load vector of a unit downward force spread evenly over the rail
+    /// pad's width on the slab's top (exact: three Gauss points on each covered part).
+    fn pad_load(&self) -> Vec<f64> {
+        let sys = &self.system;
+        let m = &self.mesh.mesh;
+        let x0 = self.spec.rail_offset_m - 0.5 * self.spec.pad_width_m;
+        let x1 = self.spec.rail_offset_m + 0.5 * self.spec.pad_width_m;
+        let q = 1.0 / self.spec.pad_width_m;
+        let mut f = vec![0.0; sys.n];
+        for &e in &self.mesh.slab_top {
+            let xy = m.element_xy(e);
+            let (xa, xb) = (xy[6][0], xy[8][0]);
+            let (a, b) = (xa.max(x0), xb.min(x1));
+            if b <= a {
+                continue;
+            }
+            // the top edge is straight with its middle node in the middle: x linear in xi
+            let to_xi = |x: f64| -1.0 + 2.0 * (x - xa) / (xb - xa);
+            let (ta, tb) = (to_xi(a), to_xi(b));
+            for &(g, wg) in &crate::continuum::element::GAUSS3 {
+                let t = 0.5 * (ta + tb) + 0.5 * (tb - ta) * g;
+                let (n, _) = crate::continuum::element::lagrange3(t);
+                let jac = 0.5 * (b - a);
+                for i in 0..3 {
+                    let node = m.elements[e].nodes[6 + i];
+                    sys.add_force(&mut f, node, Component::Y, -q * wg * jac * n[i]);
+                }
+            }
+        }
+        f
+    }
+
+    /// Solve every harmonic for the unit pad load and form the fastener flexibility.
+    pub fn solve(self, tick: &(dyn Fn() + Sync)) -> Result<Solved3d, Model3dError> {
+        let e = self.pad_load();
+        let mut resp = self.system.solve_harmonics(&self.wavenumbers, &e, tick)?;
+        let l = self.spec.length_m;
+        let b = self.spec.pad_length_m;
+        let mut g = Vec::with_capacity(resp.len());
+        let mut sinc = Vec::with_capacity(resp.len());
+        for (n, r) in resp.iter_mut().enumerate() {
+            let w = length_weight(n, l);
+            for v in r.iter_mut() {
+                *v /= w;
+            }
+            // settlement (downward) averaged over the pad: the load vector is downward
+            g.push(e.iter().zip(r.iter()).map(|(a, b)| a * b).sum::<f64>());
+            let k = self.wavenumbers[n];
+            let h = 0.5 * k * b;
+            sinc.push(if h == 0.0 { 1.0 } else { h.sin() / h });
+        }
+        let s = self.spec.fastener_spacing_m;
+        let z: Vec<f64> = (0..self.n_fasteners)
+            .map(|j| (j as f64 + 0.5) * s)
+            .collect();
+        let nf = z.len();
+        let nh = self.wavenumbers.len();
+        // cos(k_n z_j) table, n-major
+        let mut cz = vec![0.0; nh * nf];
+        for n in 0..nh {
+            for j in 0..nf {
+                cz[n * nf + j] = (self.wavenumbers[n] * z[j]).cos();
+            }
+        }
+        let mut flex = Mat::<f64>::zeros(nf, nf);
+        for n in 0..nh {
+            let c = g[n] * sinc[n] * sinc[n];
+            let row = &cz[n * nf..(n + 1) * nf];
+            for j in 0..nf {
+                let cj = c * row[j];
+                for i in j..nf {
+                    flex[(i, j)] += cj * row[i];
+                }
+            }
+        }
+        for j in 0..nf {
+            for i in 0..j {
+                flex[(i, j)] = flex[(j, i)];
+            }
+        }
+        Ok(Solved3d {
+            prepared: self,
+            responses: resp,
+            pad_settlement: g,
+            sinc,
+            fastener_z: z,
+            cos_table: cz,
+            flexibility: flex,
+        })
+    }
+}
+
+/// The 3D model with the continuum's harmonic responses.
+pub struct Solved3d {
+    pub prepared: Prepared3d,
+    /// Free-DOF response of each harmonic to the unit pad load, divided by its length weight.
+    pub responses: Vec<Vec<f64>>,
+    /// Pad-averaged settlement under a unit pad load, per harmonic (length weight included).
+    pub pad_settlement: Vec<f64>,
+    pub sinc: Vec<f64>,
+    pub fastener_z: Vec<f64>,
+    cos_table: Vec<f64>,
+    /// Slab flexibility at the fasteners' pads (m/N).
+    pub flexibility: Mat<f64>,
+}
+
+/// The 3D model under a set of static loads on the rail.
+pub struct Static3d {
+    /// Rail nodes (z) and their settlement, downward.
+    pub rail_z: Vec<f64>,
+    pub rail_w: Vec<f64>,
+    /// Force of each fastener on the slab, downward.
+    pub fastener_force_n: Vec<f64>,
+    /// Harmonic amplitude of the load on the section, per harmonic (already weighted).
+    pub amplitude: Vec<f64>,
+}
+
+impl Solved3d {
+    /// Rail on its fasteners on the continuum under point loads (z, P), P downward.
+    pub fn static_loads(&self, loads: &[(f64, f64)]) -> Result<Static3d, Model3dError> {
+        let p = &self.prepared;
+        let nf = self.fastener_z.len();
+        // fasteners and continuum: S = (F + I/kf)^-1 on the fastener w's
+        let mut a = self.flexibility.clone();
+        for j in 0..nf {
+            a[(j, j)] += 1.0 / p.spec.fastener_stiffness_n_per_m;
+        }
+        let s = a
+            .llt(Side::Lower)
+            .map_err(|_| Model3dError::Rail)?
+            .inverse();
+        let (rail_z, rail_w, q) = rail_on_supports(
+            p.spec.rail_ei_n_m2,
+            p.spec.length_m,
+            &self.fastener_z,
+            &s,
+            loads,
+        )?;
+        let nh = p.wavenumbers.len();
+        let amplitude = (0..nh)
+            .map(|n| {
+                let row = &self.cos_table[n * nf..(n + 1) * nf];
+                self.sinc[n] * row.iter().zip(&q).map(|(c, q)| c * q).sum::<f64>()
+            })
+            .collect();
+        Ok(Static3d {
+            rail_z,
+            rail_w,
+            fastener_force_n: q,
+            amplitude,
+        })
+    }
+
+    /// Displacement component `c` of section node `node` at `z` (x across, y up, z along).
+    pub fn displacement(&self, st: &Static3d, node: usize, c: Component, z: f64) -> f64 {
+        let sys = &self.prepared.system;
+        let mut u = 0.0;
+        for (n, &k) in self.prepared.wavenumbers.iter().enumerate() {
+            let along = if c == Component::Z {
+                (k * z).sin()
+            } else {
+                (k * z).cos()
+            };
+            u += st.amplitude[n] * sys.value(&self.responses[n], node, c) * along;
+        }
+        u
+    }
+
+    /// Vertical settlement (downward positive) of a node along `zs`.
+    pub fn settlement_along(&self, st: &Static3d, node: usize, zs: &[f64]) -> Vec<f64> {
+        let sys = &self.prepared.system;
+        let v: Vec<f64> = (0..self.responses.len())
+            .map(|n| -st.amplitude[n] * sys.value(&self.responses[n], node, Component::Y))
+            .collect();
+        zs.iter()
+            .map(|&z| {
+                self.prepared
+                    .wavenumbers
+                    .iter()
+                    .zip(&v)
+                    .map(|(k, a)| a * (k * z).cos())
+                    .sum()
+            })
+            .collect()
+    }
+
+    /// Maximum vertical settlement of the lining: over its nodes and over `zs`.
+    /// Returns (settlement, node, z).
+    pub fn lining_max(&self, st: &Static3d, zs: &[f64]) -> (f64, usize, f64) {
+        let mut best = (f64::NEG_INFINITY, 0, 0.0);
+        for &node in &self.prepared.mesh.lining_nodes {
+            let s = self.settlement_along(st, node, zs);
+            for (i, &v) in s.iter().enumerate() {
+                if v > best.0 {
+                    best = (v, node, zs[i]);
+                }
+            }
+        }
+        best
+    }
+
+    /// Nodes of a region.
+    pub fn region_nodes(&self, r: Region) -> Vec<usize> {
+        self.prepared.mesh.mesh.region_nodes(r)
+    }
+}
+
+/// An Euler–Bernoulli rail over [0, L] on supports at `support_z` whose stiffness
+/// matrix (on the supports' settlements, N/m) is `support`, under point loads (z, P)
+/// downward. Rail nodes at z = 0, at every support and at z = L; the rail's slope is
+/// zero at both ends (the end planes are planes of symmetry of the rollers). Returns
+/// the nodes, their settlements and the support forces (downward on the support).
+pub fn rail_on_supports(
+    ei: f64,
+    length_m: f64,
+    support_z: &[f64],
+    support: &Mat<f64>,
+    loads: &[(f64, f64)],
+) -> Result<(Vec<f64>, Vec<f64>, Vec<f64>), Model3dError> {
+    let nf = support_z.len();
+    let mut rail_z = vec![0.0];
+    rail_z.extend_from_slice(support_z);
+    rail_z.push(length_m);
+    let nn = rail_z.len();
+    // DOFs: w_i at 2 i, theta_i at 2 i + 1; the end slopes are removed
+    let mut map = vec![None; 2 * nn];
+    let mut nd = 0;
+    for i in 0..2 * nn {
+        if i != 1 && i != 2 * nn - 1 {
+            map[i] = Some(nd);
+            nd += 1;
+        }
+    }
+    let mut k = Mat::<f64>::zeros(nd, nd);
+    let mut f = Mat::<f64>::zeros(nd, 1);
+    for e in 0..nn - 1 {
+        let h = rail_z[e + 1] - rail_z[e];
+        let ke = beam::stiffness(ei, h);
+        let g = [2 * e, 2 * e + 1, 2 * e + 2, 2 * e + 3];
+        for a in 0..4 {
+            for b in 0..4 {
+                if let (Some(i), Some(j)) = (map[g[a]], map[g[b]]) {
+                    k[(i, j)] += ke[a][b];
+                }
+            }
+        }
+    }
+    for &(z, force) in loads {
+        let e = match rail_z.binary_search_by(|v| v.total_cmp(&z)) {
+            Ok(i) => i.min(nn - 2),
+            Err(i) => i.saturating_sub(1).min(nn - 2),
+        };
+        let h = rail_z[e + 1] - rail_z[e];
+        let n = beam::shape(((z - rail_z[e]) / h).clamp(0.0, 1.0), h);
+        let g = [2 * e, 2 * e + 1, 2 * e + 2, 2 * e + 3];
+        for a in 0..4 {
+            if let Some(i) = map[g[a]] {
+                f[(i, 0)] += force * n[a];
+            }
+        }
+    }
+    let wdof = |j: usize| map[2 * (j + 1)].unwrap();
+    for j in 0..nf {
+        for i in 0..nf {
+            k[(wdof(i), wdof(j))] += support[(i, j)];
+        }
+    }
+    let llt = k.llt(Side::Lower).map_err(|_| Model3dError::Rail)?;
+    llt.solve_in_place(f.as_mut());
+    let rail_w: Vec<f64> = (0..nn)
+        .map(|i| map[2 * i].map_or(0.0, |d| f[(d, 0)]))
+        .collect();
+    let q: Vec<f64> = (0..nf)
+        .map(|i| (0..nf).map(|j| support[(i, j)] * rail_w[j + 1]).sum())
+        .collect();
+    Ok((rail_z, rail_w, q))
+}
