@@ -53,10 +53,10 @@ fn patch_test_constant_stress_on_a_distorted_patch() {
     let (a, b) = (2.0, 1.5);
     let mut grid = rectangle_grid([0.0, a], [0.0, b], 2, 2);
     // move every interior node (not on the patch's boundary) by a fixed pattern
-    for i in 1..4 {
-        for j in 1..4 {
-            grid[i][j][0] += 0.11 * ((i * 7 + j * 3) % 5) as f64 / 5.0 - 0.05;
-            grid[i][j][1] += 0.09 * ((i * 3 + j * 5) % 7) as f64 / 7.0 - 0.04;
+    for (i, col) in grid.iter_mut().enumerate().take(4).skip(1) {
+        for (j, p) in col.iter_mut().enumerate().take(4).skip(1) {
+            p[0] += 0.11 * ((i * 7 + j * 3) % 5) as f64 / 5.0 - 0.05;
+            p[1] += 0.09 * ((i * 3 + j * 5) % 7) as f64 / 7.0 - 0.04;
         }
     }
     for (sxx, syy) in [(1.0e5, 0.0), (0.0, -2.0e5), (3.0e4, 5.0e4)] {
@@ -386,7 +386,8 @@ fn rail_on_discrete_springs_against_hetenyi() {
     }
     let p = 1.0e5;
     let z0 = z[n / 2];
-    let (rz, w, q) = rail_on_supports(ei, l, &z, &sup, &[(z0, p)]).unwrap();
+    let sol = rail_on_supports(ei, l, &z, &sup, &[(z0, p)]).unwrap();
+    let (rz, w, q) = (sol.z, sol.w, sol.support_force_n);
     let k = kf / s;
     let beta = (k / (4.0 * ei)).powf(0.25);
     let het = |x: f64| {

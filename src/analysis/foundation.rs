@@ -73,7 +73,7 @@ impl Prepared3d {
     pub fn new(spec: &Model3dSpec) -> Result<Self, Model3dError> {
         let s = spec.fastener_spacing_m;
         let nf = (spec.length_m / s).round() as usize;
-        if nf < 4 || nf % 2 != 0 || ((nf as f64) * s - spec.length_m).abs() > 1e-6 * s {
+        if nf < 4 || !nf.is_multiple_of(2) || ((nf as f64) * s - spec.length_m).abs() > 1e-6 * s {
             return Err(Model3dError::Input {
                 key: "model.length_m",
                 value: spec.length_m,
@@ -247,6 +247,17 @@ pub struct Solved3d {
     pub flexibility: Mat<f64>,
 }
 
+/// What of the 3D lining is compared with the 2D model's tunnel beam.
+#[derive(Clone, Debug)]
+pub enum TunnelMeasure {
+    /// One node's settlement (the lining node of the maximum).
+    Node(usize),
+    /// The mean vertical displacement of the lining's cross-section: its rigid-body
+    /// settlement, without the ovalisation (node weights from
+    /// [`Solved3d::section_mean_weights`]).
+    SectionMean(Vec<(usize, f64)>),
+}
+
 /// The 3D model under a set of static loads on the rail.
 pub struct Static3d {
     /// Rail nodes (z) and their settlement, downward.
@@ -272,7 +283,11 @@ impl Solved3d {
             .llt(Side::Lower)
             .map_err(|_| Model3dError::Rail)?
             .inverse();
-        let (rail_z, rail_w, q) = rail_on_supports(
+        let RailSolution {
+            z: rail_z,
+            w: rail_w,
+            support_force_n: q,
+        } = rail_on_supports(
             p.spec.rail_ei_n_m2,
             p.spec.length_m,
             &self.fastener_z,
@@ -342,6 +357,53 @@ impl Solved3d {
         best
     }
 
+    /// Weights of the lining's nodes in the mean vertical displacement of the lining's
+    /// cross-section (the integral of each shape function over the lining, over its area).
+    pub fn section_mean_weights(&self) -> Vec<(usize, f64)> {
+        let m = &self.prepared.mesh.mesh;
+        let mut w = std::collections::BTreeMap::new();
+        let mut area = 0.0;
+        for (e, el) in m.elements.iter().enumerate() {
+            if el.region != Region::Lining {
+                continue;
+            }
+            let xy = m.element_xy(e);
+            for &(xi, wx) in &crate::continuum::element::GAUSS3 {
+                for &(eta, wy) in &crate::continuum::element::GAUSS3 {
+                    let sa = crate::continuum::element::shape_at(&xy, xi, eta)
+                        .expect("checked when assembled");
+                    let da = wx * wy * sa.det.abs();
+                    area += da;
+                    for a in 0..9 {
+                        *w.entry(el.nodes[a]).or_insert(0.0) += sa.n[a] * da;
+                    }
+                }
+            }
+        }
+        w.into_iter().map(|(n, v)| (n, v / area)).collect()
+    }
+
+    /// The tunnel's settlement by `measure` along `zs`.
+    pub fn tunnel_settlement_along(
+        &self,
+        st: &Static3d,
+        measure: &TunnelMeasure,
+        zs: &[f64],
+    ) -> Vec<f64> {
+        match measure {
+            TunnelMeasure::Node(n) => self.settlement_along(st, *n, zs),
+            TunnelMeasure::SectionMean(w) => {
+                let mut out = vec![0.0; zs.len()];
+                for &(n, wn) in w {
+                    for (o, v) in out.iter_mut().zip(self.settlement_along(st, n, zs)) {
+                        *o += wn * v;
+                    }
+                }
+                out
+            }
+        }
+    }
+
     /// Nodes of a region.
     pub fn region_nodes(&self, r: Region) -> Vec<usize> {
         self.prepared.mesh.mesh.region_nodes(r)
@@ -359,7 +421,7 @@ pub fn rail_on_supports(
     support_z: &[f64],
     support: &Mat<f64>,
     loads: &[(f64, f64)],
-) -> Result<(Vec<f64>, Vec<f64>, Vec<f64>), Model3dError> {
+) -> Result<RailSolution, Model3dError> {
     let nf = support_z.len();
     let mut rail_z = vec![0.0];
     rail_z.extend_from_slice(support_z);
@@ -416,5 +478,166 @@ pub fn rail_on_supports(
     let q: Vec<f64> = (0..nf)
         .map(|i| (0..nf).map(|j| support[(i, j)] * rail_w[j + 1]).sum())
         .collect();
-    Ok((rail_z, rail_w, q))
+    Ok(RailSolution {
+        z: rail_z,
+        w: rail_w,
+        support_force_n: q,
+    })
+}
+
+/// The rail's nodes (z), their settlements (downward) and the support forces (downward
+/// on the supports).
+pub struct RailSolution {
+    pub z: Vec<f64>,
+    pub w: Vec<f64>,
+    pub support_force_n: Vec<f64>,
+}
+
+/// The 2D model's maximum tunnel settlement under each load set: (settlement, x, set).
+pub fn tunnel_max_2d(
+    spec: &crate::track::TrackSpec,
+    sets: &[Vec<(f64, f64)>],
+) -> Result<(f64, f64, usize), CalibrationError> {
+    let track = crate::track::TrackModel::build(spec)
+        .map_err(|e| CalibrationError::Track(e.to_string()))?;
+    let us = super::moving_load::static_track_sets(&track, sets)
+        .map_err(|e| CalibrationError::Track(e.to_string()))?;
+    let mut best = (f64::NEG_INFINITY, 0.0, 0);
+    for (s, u) in us.iter().enumerate() {
+        for i in 0..track.n_nodes {
+            let w = u[track.dof(i, crate::track::TUNNEL)];
+            if w > best.0 {
+                best = (w, track.node_x[i], s);
+            }
+        }
+    }
+    Ok(best)
+}
+
+/// The Winkler stiffness found.
+#[derive(Clone, Debug)]
+pub struct Calibration {
+    pub stiffness_n_per_m2: f64,
+    /// The 2D model's maximum tunnel settlement with it, where and under which load set.
+    pub settlement_2d_m: f64,
+    pub x_2d_m: f64,
+    pub load_set_2d: usize,
+    /// |w_2D / w_3D - 1| at the stiffness found.
+    pub relative_error: f64,
+    /// Evaluations of the 2D model by the root finder (the bracket's two included).
+    pub evaluations: usize,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum CalibrationError {
+    #[error("the 2D track model: {0}")]
+    Track(String),
+    #[error("no foundation stiffness from {lo:e} to {hi:e} N/m^2 gives the 3D settlement {target:e} m (the 2D model gives {w_lo:e} to {w_hi:e} m there)")]
+    NoBracket {
+        lo: f64,
+        hi: f64,
+        target: f64,
+        w_lo: f64,
+        w_hi: f64,
+    },
+    #[error("the root finder did not converge: {0}")]
+    Root(String),
+}
+
+/// Relative tolerance of the calibration, as the paper sets it (section 2.2).
+pub const CALIBRATION_TOLERANCE: f64 = 1e-6;
+
+/// Find the foundation stiffness per unit length of the 2D model (`spec`, whose
+/// foundation stiffness is replaced) at which its maximum tunnel settlement under
+/// `sets` equals `target_m`, by Brent's method on ln k over [1e3, 1e12] N/m^2.
+/// The settlement falls monotonically as k grows, so the root is unique.
+pub fn calibrate_winkler(
+    spec: &crate::track::TrackSpec,
+    sets: &[Vec<(f64, f64)>],
+    target_m: f64,
+    mut tick: impl FnMut(f64, f64),
+) -> Result<Calibration, CalibrationError> {
+    let eval = |k: f64| -> Result<(f64, f64, usize), CalibrationError> {
+        let mut s = spec.clone();
+        s.foundation.stiffness_n_per_m2 = k;
+        tunnel_max_2d(&s, sets)
+    };
+    let (lo, hi) = (1e3_f64, 1e12_f64);
+    let w_lo = eval(lo)?.0;
+    let w_hi = eval(hi)?.0;
+    if !(w_lo > target_m && w_hi < target_m) {
+        return Err(CalibrationError::NoBracket {
+            lo,
+            hi,
+            target: target_m,
+            w_lo,
+            w_hi,
+        });
+    }
+    // Brent's method (argmin's BrentRoot, Brent 1973) on ln k: the bracket spans nine
+    // decades; the tolerance 1e-10 on ln k is 1e-10 relative on k, far inside 1e-6 on
+    // the settlement (the settlement is about proportional to k^-1/4 .. k^-1).
+    struct Mismatch<'a, T: FnMut(f64, f64)> {
+        eval: &'a dyn Fn(f64) -> Result<(f64, f64, usize), CalibrationError>,
+        target: f64,
+        evaluations: std::cell::Cell<usize>,
+        tick: std::cell::RefCell<T>,
+    }
+    impl<T: FnMut(f64, f64)> argmin::core::CostFunction for Mismatch<'_, T> {
+        type Param = f64;
+        type Output = f64;
+        fn cost(&self, lnk: &f64) -> Result<f64, argmin::core::Error> {
+            self.evaluations.set(self.evaluations.get() + 1);
+            match (self.eval)(lnk.exp()) {
+                Ok((w, _, _)) => {
+                    let r = w / self.target - 1.0;
+                    (self.tick.borrow_mut())(lnk.exp(), r);
+                    Ok(r)
+                }
+                Err(e) => Err(argmin::core::Error::msg(e.to_string())),
+            }
+        }
+    }
+    let problem = Mismatch {
+        eval: &eval,
+        target: target_m,
+        evaluations: std::cell::Cell::new(2),
+        tick: std::cell::RefCell::new(&mut tick),
+    };
+    let solver = argmin::solver::brent::BrentRoot::new(lo.ln(), hi.ln(), 1e-10);
+    let done = argmin::core::Executor::new(problem, solver)
+        .configure(|st| st.max_iters(200))
+        .run();
+    let (lnk, evaluations) = match done {
+        Ok(res) => {
+            use argmin::core::State;
+            let lnk = *res
+                .state()
+                .get_param()
+                .expect("BrentRoot sets its estimate");
+            let n = res
+                .problem()
+                .problem
+                .as_ref()
+                .map_or(0, |p| p.evaluations.get());
+            (lnk, n)
+        }
+        Err(e) => return Err(CalibrationError::Root(e.to_string())),
+    };
+    let k = lnk.exp();
+    let (w, x, set) = eval(k)?;
+    let relative_error = (w / target_m - 1.0).abs();
+    if relative_error > CALIBRATION_TOLERANCE {
+        return Err(CalibrationError::Root(format!(
+            "at k = {k:e} N/m^2 the settlements differ by {relative_error:e}"
+        )));
+    }
+    Ok(Calibration {
+        stiffness_n_per_m2: k,
+        settlement_2d_m: w,
+        x_2d_m: x,
+        load_set_2d: set,
+        relative_error,
+        evaluations: evaluations + 1,
+    })
 }

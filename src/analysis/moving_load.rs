@@ -18,6 +18,24 @@ pub fn static_track(track: &TrackModel, loads: &[(f64, f64)]) -> Result<Vec<f64>
     Ok(r)
 }
 
+/// Static displacements of the track under several sets of point loads `(x, P)`, one
+/// factorisation for all.
+pub fn static_track_sets(
+    track: &TrackModel,
+    sets: &[Vec<(f64, f64)>],
+) -> Result<Vec<Vec<f64>>, FactorError> {
+    let f = BandCholesky::new(&track.matrices, 1.0, 0.0, 0.0, "track stiffness")?;
+    Ok(sets
+        .iter()
+        .map(|loads| {
+            let mut r = vec![0.0; track.ndof()];
+            add_loads(track, loads, &mut r);
+            f.solve_in_place(&mut r);
+            r
+        })
+        .collect())
+}
+
 fn add_loads(track: &TrackModel, loads: &[(f64, f64)], r: &mut [f64]) {
     for &(x, p) in loads {
         let (e, xi) = track.locate(x);

@@ -137,6 +137,31 @@ enum Cmd {
         #[arg(long)]
         force: bool,
     },
+    /// Calibrate the tunnel's Winkler foundation from the static 3D slab track–tunnel–soil
+    /// model (paper section 2.2): the stiffness at which the 2D model's maximum tunnel
+    /// settlement under the scenario's static train equals the 3D model's, to 1e-6.
+    CalibrateFoundation {
+        /// The 3D model's file (TOML; default: the paper's tunnel, `--init` writes it).
+        config: Option<PathBuf>,
+        /// Write the default 3D model file, with a comment on every key, and stop.
+        #[arg(long, value_name = "FILE")]
+        init: Option<PathBuf>,
+        /// Scenario whose track, train and mat are used (default: paper-case3).
+        #[arg(long)]
+        scenario: Option<String>,
+        /// Override a key of the 3D model file, e.g. --set soil.poisson_ratio=0.3.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
+        /// Output directory.
+        #[arg(long, default_value = "calibration")]
+        out: PathBuf,
+        /// Also write the scenario with the calibrated stiffness to this file.
+        #[arg(long, value_name = "FILE")]
+        write_scenario: Option<PathBuf>,
+        /// Overwrite results already in the output directory (or the --init file).
+        #[arg(long)]
+        force: bool,
+    },
     /// Draw a random irregularity sample; write it, its PSD against the target and plots.
     Irregularity {
         /// Spectra to sum, each optionally with its wavelength band in m:
@@ -318,6 +343,23 @@ fn main() -> ExitCode {
                 Err(ic::CommandError::Io(m)) => fail(1, &m),
             }
         }
+        Cmd::CalibrateFoundation {
+            config,
+            init,
+            scenario,
+            sets,
+            out,
+            write_scenario,
+            force,
+        } => cmd_calibrate(
+            config.as_deref(),
+            init.as_deref(),
+            scenario.as_deref(),
+            &sets,
+            out,
+            write_scenario,
+            force,
+        ),
         Cmd::Receptance {
             scenario,
             at,
@@ -377,6 +419,121 @@ fn read_scenario(
     let src = scenario::Source::read(spec).map_err(|e| fail(2, &e.to_string()))?;
     let sc = src.parse(sets).map_err(|e| fail(2, &e.to_string()))?;
     Ok((src, sc))
+}
+
+fn cmd_calibrate(
+    config: Option<&Path>,
+    init: Option<&Path>,
+    scenario: Option<&str>,
+    sets: &[String],
+    out: PathBuf,
+    write_scenario: Option<PathBuf>,
+    force: bool,
+) -> ExitCode {
+    use trackdyn::commands::calibrate as cal;
+    use trackdyn::commands::irregularity::CommandError;
+    use trackdyn::scenario::foundation3d;
+    if let Some(path) = init {
+        if path.exists() && !force {
+            return fail(
+                2,
+                &format!("{} exists; pass --force to overwrite", path.display()),
+            );
+        }
+        return match std::fs::write(path, foundation3d::TEMPLATE) {
+            Ok(()) => {
+                println!("wrote {}", path.display());
+                ExitCode::SUCCESS
+            }
+            Err(e) => fail(1, &format!("cannot write {}: {e}", path.display())),
+        };
+    }
+    let (src, sc) = match read_scenario(scenario, &[]) {
+        Ok(x) => x,
+        Err(code) => return code,
+    };
+    let (errors, _) = src.validate(&sc, &[]);
+    if !errors.is_empty() {
+        return fail(2, &render_all(&errors));
+    }
+    let (text, origin) = match config {
+        None => (
+            foundation3d::TEMPLATE.to_string(),
+            "paper tunnel (default)".to_string(),
+        ),
+        Some(p) => match std::fs::read_to_string(p) {
+            Ok(t) => (t, p.display().to_string()),
+            Err(e) => return fail(2, &format!("cannot read {}: {e}", p.display())),
+        },
+    };
+    let file = match foundation3d::parse(&text, &origin, sets) {
+        Ok(f) => f,
+        Err(d) => return fail(2, &render_all(&d)),
+    };
+    if let Err(code) = refuse_existing(&out, "calibration.json", force) {
+        return code;
+    }
+    let _ = std::fs::remove_file(out.join("calibration.json"));
+    let opts = cal::Options {
+        out: out.clone(),
+        write_scenario: write_scenario.clone(),
+        progress: std::io::stderr().is_terminal(),
+    };
+    match cal::run(&sc, &sc.name, &file, &origin, &opts) {
+        Ok(r) => {
+            let m = &r.mesh;
+            println!(
+                "3D model ({}): {} section nodes, {} elements, {} unknowns a harmonic x {} harmonics = {} unknowns ({} factor entries a harmonic, {}), {:.2} s",
+                r.config,
+                m.section_nodes,
+                m.section_elements,
+                m.dof_per_harmonic,
+                m.harmonics,
+                m.dof_3d,
+                m.factor_entries_per_harmonic,
+                if m.supernodal { "supernodal" } else { "simplicial" },
+                r.wall_time_s.mesh_s + r.wall_time_s.harmonics_s
+            );
+            println!(
+                "static train: {} wheels at {} kN; maximum tunnel settlement 3D {} mm ({}, {} m from the train's centre)",
+                r.wheels,
+                format::result(r.wheel_load_kn),
+                format::significant(r.settlement_3d_mm, 6),
+                match (r.settlement_3d_at.x_m, r.settlement_3d_at.y_m) {
+                    (Some(x), Some(y)) => format!(
+                        "lining at x = {} m, y = {} m",
+                        format::to_places(x, 2),
+                        format::to_places(y, 2)
+                    ),
+                    _ => "mean of the lining's section".to_string(),
+                },
+                format::to_places(r.settlement_3d_at.z_from_train_centre_m, 2)
+            );
+            println!(
+                "2D model at the calibrated stiffness: {} mm (relative difference {:.1e}, {} evaluations of Brent's method); rail settlement 3D {} mm, 2D {} mm",
+                format::significant(r.settlement_2d_mm, 6),
+                r.relative_error,
+                r.root_finder.evaluations,
+                format::result(r.rail_settlement_3d_mm),
+                format::result(r.rail_settlement_2d_mm)
+            );
+            println!(
+                "foundation stiffness: {:.4e} N/m^2 for the half model, {} MPa for the whole section (soil {} MPa, Poisson {})",
+                r.stiffness_n_per_m2,
+                format::result(r.stiffness_whole_section_mpa),
+                format::input(r.soil_youngs_modulus_mpa),
+                format::input(r.soil_poisson_ratio)
+            );
+            println!("{}", r.scenario_line);
+            if let Some(p) = &write_scenario {
+                println!("wrote {}", p.display());
+            }
+            println!("results in {}", out.display());
+            ExitCode::SUCCESS
+        }
+        Err(CommandError::Invalid(e)) => fail(2, &e),
+        Err(CommandError::Io(e)) => fail(1, &e),
+    }
 }
 
 fn cmd_receptance(

@@ -122,10 +122,15 @@ fn graded(n: usize, q: f64) -> Vec<f64> {
     t
 }
 
+/// A finite value above zero (NaN is not).
+fn positive(v: f64) -> bool {
+    v.is_finite() && v > 0.0
+}
+
 pub fn check(s: &TunnelSection) -> Result<(), MeshError> {
     let ro = s.lining_outer_radius_m;
     let t = s.lining_thickness_m;
-    if !(ro > 0.0) {
+    if !positive(ro) {
         return Err(geo("lining.outer_radius_m", ro, "must be > 0"));
     }
     if !(t > 0.0 && t < ro) {
@@ -157,18 +162,18 @@ pub fn check(s: &TunnelSection) -> Result<(), MeshError> {
         ("slab thickness", s.slab_thickness_m),
         ("soil.cover_m", s.cover_m),
     ] {
-        if !(v > 0.0) {
+        if !positive(v) {
             return Err(geo(k, v, "must be > 0"));
         }
     }
-    if !(s.block_half_width_m > ro) {
+    if !positive(s.block_half_width_m - ro) {
         return Err(geo(
             "soil.block_half_width_m",
             s.block_half_width_m,
             format!("must be more than the lining's outer radius {ro} m"),
         ));
     }
-    if !(s.depth_below_invert_m > 0.0) {
+    if !positive(s.depth_below_invert_m) {
         return Err(geo(
             "soil.depth_below_invert_m",
             s.depth_below_invert_m,
@@ -498,7 +503,7 @@ mod tests {
             let block = s.block_half_width_m * (m.ground_y_m - m.base_y_m) - 0.5 * pi * ro * ro;
             let phi = ((ri - s.fill_thickness_m) / ri).acos();
             let segment = 0.5 * ri * ri * (phi - phi.sin() * phi.cos());
-            let rel = |r: Region, exact: f64| (area[&r] as f64).abs() / exact - 1.0;
+            let rel = |r: Region, exact: f64| area[&r].abs() / exact - 1.0;
             // quadratic elements on circular arcs: the area error is of order (h/R)^4
             assert!(
                 rel(Region::Lining, ring).abs() < 1e-5,

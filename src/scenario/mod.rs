@@ -7,6 +7,7 @@
 
 pub mod diagnostic;
 pub mod embedded;
+pub mod foundation3d;
 pub mod validate;
 
 use serde::{Deserialize, Serialize};
