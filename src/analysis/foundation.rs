@@ -641,3 +641,20 @@ pub fn calibrate_winkler(
         evaluations: evaluations + 1,
     })
 }
+
+/// Radiation damping of the tunnel's foundation per unit length (N s/m^2), for the
+/// whole section: the high-frequency dashpot of a strip foundation of the tunnel's
+/// width D on an elastic half-space, c = rho V_La D, with Lysmer's analogue wave
+/// velocity V_La = 3.4 V_s / (pi (1 - nu)) (Gazetas 1991, "Formulas and charts for
+/// impedances of surface and embedded foundations", J. Geotech. Eng. 117(9), the strip
+/// of table 1; Lysmer & Kuhlemeyer 1969 for the dashpot rho V per area). A buried
+/// tunnel radiates from its sides too, so this is the low end of its radiation damping.
+pub fn radiation_damping_n_s_per_m2(
+    soil: &crate::continuum::Material,
+    density_kg_m3: f64,
+    width_m: f64,
+) -> f64 {
+    let vs = (soil.shear_modulus_pa() / density_kg_m3).sqrt();
+    let vla = 3.4 * vs / (std::f64::consts::PI * (1.0 - soil.poisson_ratio));
+    density_kg_m3 * vla * width_m
+}

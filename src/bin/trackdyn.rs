@@ -158,6 +158,10 @@ enum Cmd {
         /// Also write the scenario with the calibrated stiffness to this file.
         #[arg(long, value_name = "FILE")]
         write_scenario: Option<PathBuf>,
+        /// In the written scenario, replace the foundation damping by the soil's
+        /// radiation damping estimate (docs/foundation-3d.md).
+        #[arg(long, requires = "write_scenario")]
+        with_soil_damping: bool,
         /// Overwrite results already in the output directory (or the --init file).
         #[arg(long)]
         force: bool,
@@ -350,6 +354,7 @@ fn main() -> ExitCode {
             sets,
             out,
             write_scenario,
+            with_soil_damping,
             force,
         } => cmd_calibrate(
             config.as_deref(),
@@ -357,7 +362,7 @@ fn main() -> ExitCode {
             scenario.as_deref(),
             &sets,
             out,
-            write_scenario,
+            (write_scenario, with_soil_damping),
             force,
         ),
         Cmd::Receptance {
@@ -427,7 +432,7 @@ fn cmd_calibrate(
     scenario: Option<&str>,
     sets: &[String],
     out: PathBuf,
-    write_scenario: Option<PathBuf>,
+    (write_scenario, with_soil_damping): (Option<PathBuf>, bool),
     force: bool,
 ) -> ExitCode {
     use trackdyn::commands::calibrate as cal;
@@ -478,6 +483,7 @@ fn cmd_calibrate(
         out: out.clone(),
         write_scenario: write_scenario.clone(),
         progress: std::io::stderr().is_terminal(),
+        with_soil_damping,
     };
     match cal::run(&sc, &sc.name, &file, &origin, &opts) {
         Ok(r) => {
@@ -525,6 +531,13 @@ fn cmd_calibrate(
                 format::input(r.soil_poisson_ratio)
             );
             println!("{}", r.scenario_line);
+            println!(
+                "radiation damping from the soil (Lysmer's analogue, V_s = {} m/s): {} N s/m^2 for the half model, against the scenario's {}:",
+                format::result(r.soil_shear_wave_speed_m_s),
+                format::result(r.soil_damping_n_s_per_m2),
+                format::input(sc.track.foundation.damping_n_s_per_m2)
+            );
+            println!("{}", r.soil_damping_line);
             if let Some(p) = &write_scenario {
                 println!("wrote {}", p.display());
             }

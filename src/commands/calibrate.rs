@@ -30,6 +30,8 @@ pub struct Options {
     pub write_scenario: Option<PathBuf>,
     /// Show progress bars (on a terminal).
     pub progress: bool,
+    /// Also put the soil's radiation damping estimate in the written scenario.
+    pub with_soil_damping: bool,
 }
 
 #[derive(Debug, Serialize)]
@@ -96,6 +98,11 @@ pub struct Report {
     pub rail_settlement_2d_mm: f64,
     pub wheel_load_kn: f64,
     pub wheels: usize,
+    /// Radiation damping of the foundation estimated from the soil (half model, N s/m^2;
+    /// `analysis::foundation::radiation_damping_n_s_per_m2`), and its scenario line.
+    pub soil_damping_n_s_per_m2: f64,
+    pub soil_damping_line: String,
+    pub soil_shear_wave_speed_m_s: f64,
     pub soil_youngs_modulus_mpa: f64,
     pub soil_poisson_ratio: f64,
     pub mat_stiffness_n_per_mm3: f64,
@@ -337,6 +344,14 @@ pub fn analyse(
         TunnelMeasure::SectionMean(_) => [f64::NAN, f64::NAN],
     };
     let k = cal.stiffness_n_per_m2;
+    let soil = spec.section.soil;
+    // the half model radiates from half the tunnel's width
+    let c_soil = 0.5
+        * crate::analysis::foundation::radiation_damping_n_s_per_m2(
+            &soil,
+            file.soil.density_kg_m3,
+            2.0 * spec.section.lining_outer_radius_m,
+        );
     let report = Report {
         scenario: scenario_origin.to_string(),
         config: config_origin.to_string(),
@@ -358,6 +373,9 @@ pub fn analyse(
         rail_settlement_2d_mm: rail_2d * 1e3,
         wheel_load_kn: p / 1e3,
         wheels: offs.len(),
+        soil_damping_n_s_per_m2: c_soil,
+        soil_damping_line: format!("track.foundation.damping_n_s_per_m2 = {c_soil:.4e}"),
+        soil_shear_wave_speed_m_s: (soil.shear_modulus_pa() / file.soil.density_kg_m3).sqrt(),
         soil_youngs_modulus_mpa: file.soil.youngs_modulus_mpa,
         soil_poisson_ratio: file.soil.poisson_ratio,
         mat_stiffness_n_per_mm3: file.mat_stiffness_n_per_m3(sc) / 1e9,
@@ -581,10 +599,15 @@ pub fn run(
     if let Some(path) = &opts.write_scenario {
         let mut sc2 = sc.clone();
         sc2.track.foundation.stiffness_n_per_m2 = r.stiffness_n_per_m2;
+        let mut lines = r.scenario_line.clone();
+        if opts.with_soil_damping {
+            sc2.track.foundation.damping_n_s_per_m2 = r.soil_damping_n_s_per_m2;
+            lines += &format!("\n# {}", r.soil_damping_line);
+        }
         let body = toml::to_string(&sc2).map_err(io)?;
         let text = format!(
-            "# Written by trackdyn calibrate-foundation: {scenario_origin} with\n# {} (the 3D model {config_origin}, soil {} MPa, Poisson {}).\n{body}",
-            r.scenario_line, r.soil_youngs_modulus_mpa, r.soil_poisson_ratio
+            "# Written by trackdyn calibrate-foundation: {scenario_origin} with\n# {lines}\n# (the 3D model {config_origin}, soil {} MPa, Poisson {}).\n{body}",
+            r.soil_youngs_modulus_mpa, r.soil_poisson_ratio
         );
         let parent = path
             .parent()

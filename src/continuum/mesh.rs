@@ -223,29 +223,42 @@ pub fn generate(s: &TunnelSection) -> Result<TunnelMesh, MeshError> {
     // Corners of the block seen from the centre, as angles from the downward vertical.
     let phi_c1 = w.atan2(-base);
     let phi_c2 = pi - w.atan2(ground);
-    if phi_f >= phi_c1 {
-        return Err(geo(
-            "soil.block_half_width_m",
-            w,
-            "the block is too narrow for its depth: the ray to its bottom corner passes below the fill's edge",
-        ));
-    }
     let n_ang = s.mesh.angular * r;
     let per = |span: f64| ((span / pi * n_ang as f64).round() as usize).max(r);
     let b_fill = s.mesh.fill_layers * r;
     let a_slab = s.mesh.slab_across * r;
     let a_fill = per(phi_f).saturating_sub(b_fill).max(a_slab + r);
+    // Break points of the angular grid: the fill's edge and the two corner rays, in
+    // whatever order the geometry puts them. The fill's arc [0, phi_f] gets its
+    // a_fill + b_fill elements shared among the pieces a corner ray may cut it into.
+    let mut breaks = vec![0.0, phi_f, phi_c1, phi_c2, pi];
+    breaks.sort_by(f64::total_cmp);
+    breaks.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
+    let n_fill = a_fill + b_fill;
     let mut phi = vec![];
-    angles(0.0, phi_f, a_fill + b_fill, &mut phi);
-    let k_f = phi.len() - 1; // index of phi_f
-    let n1 = per(phi_c1 - phi_f);
-    angles(phi_f, phi_c1, n1, &mut phi);
-    let k_c1 = phi.len() - 1;
-    let n2 = per(phi_c2 - phi_c1);
-    angles(phi_c1, phi_c2, n2, &mut phi);
-    let k_c2 = phi.len() - 1;
-    let n3 = per(pi - phi_c2);
-    angles(phi_c2, pi, n3, &mut phi);
+    let mut given = 0;
+    for w2 in breaks.windows(2) {
+        let (a, b) = (w2[0], w2[1]);
+        let n = if b <= phi_f + 1e-9 {
+            let last = (b - phi_f).abs() < 1e-9;
+            let n = if last {
+                n_fill - given
+            } else {
+                (((b - a) / phi_f * n_fill as f64).round() as usize).clamp(1, n_fill - given - 1)
+            };
+            given += n;
+            n
+        } else {
+            per(b - a)
+        };
+        angles(a, b, n, &mut phi);
+    }
+    let index_of = |x: f64| {
+        phi.iter()
+            .position(|&p| (p - x).abs() < 1e-9)
+            .expect("a break point")
+    };
+    let (k_f, k_c1, k_c2) = (index_of(phi_f), index_of(phi_c1), index_of(phi_c2));
     let nk = phi.len();
     // (sin, cos) with the ends exact, so the centreline is x = 0 to the bit
     let sc: Vec<(f64, f64)> = phi
@@ -479,9 +492,12 @@ mod tests {
 
     #[test]
     fn the_regions_fill_their_areas_and_no_element_folds() {
-        for refinement in [1, 2] {
+        // the reference at two refinements, and a deep block whose corner ray cuts the
+        // fill's arc (the corner's angle below the fill's edge)
+        for (refinement, depth) in [(1, 30.0), (2, 30.0), (1, 70.0)] {
             let mut s = reference();
             s.mesh.refinement = refinement;
+            s.depth_below_invert_m = depth;
             let m = generate(&s).unwrap();
             let mut area = std::collections::HashMap::new();
             for e in 0..m.mesh.elements.len() {
