@@ -20,27 +20,11 @@ use faer::linalg::solvers::{DenseSolveCore, Solve};
 use faer::{Mat, Side};
 
 use super::harmonic::{length_weight, HarmonicError, SectionSystem};
-use crate::continuum::mesh::{generate, MeshError, TunnelMesh, TunnelSection};
+use crate::continuum::mesh::{generate, MeshError, TunnelMesh};
 use crate::continuum::{Component, Region};
 use crate::track::beam;
 
-/// The 3D model, SI.
-#[derive(Clone, Debug)]
-pub struct Model3dSpec {
-    pub section: TunnelSection,
-    /// Length along the track; a whole, even number of fastener spacings.
-    pub length_m: f64,
-    pub rail_ei_n_m2: f64,
-    pub fastener_spacing_m: f64,
-    pub fastener_stiffness_n_per_m: f64,
-    /// The rail's distance from the track's centreline.
-    pub rail_offset_m: f64,
-    /// The rail pad (the fastener's bearing on the slab): across and along the track.
-    pub pad_width_m: f64,
-    pub pad_length_m: f64,
-    /// Shortest wavelength of the series along the track: harmonics up to 2 L / this.
-    pub shortest_wavelength_m: f64,
-}
+pub use crate::continuum::Model3dSpec;
 
 /// The 3D model meshed and assembled, not yet solved.
 pub struct Prepared3d {

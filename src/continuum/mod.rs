@@ -13,6 +13,24 @@ pub mod mesh;
 
 use std::collections::HashMap;
 
+/// The 3D model: the cross-section and the rail on its fasteners, SI.
+#[derive(Clone, Debug)]
+pub struct Model3dSpec {
+    pub section: mesh::TunnelSection,
+    /// Length along the track; a whole, even number of fastener spacings.
+    pub length_m: f64,
+    pub rail_ei_n_m2: f64,
+    pub fastener_spacing_m: f64,
+    pub fastener_stiffness_n_per_m: f64,
+    /// The rail's distance from the track's centreline.
+    pub rail_offset_m: f64,
+    /// The rail pad (the fastener's bearing on the slab): across and along the track.
+    pub pad_width_m: f64,
+    pub pad_length_m: f64,
+    /// Shortest wavelength of the series along the track: harmonics up to 2 L / this.
+    pub shortest_wavelength_m: f64,
+}
+
 /// An isotropic linear-elastic material.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Material {

@@ -8,9 +8,8 @@ use serde::{Deserialize, Serialize};
 use super::diagnostic::{locate_findings, read_document, Diagnostic};
 use super::validate::{Finding, Severity};
 use super::Scenario;
-use crate::analysis::foundation::Model3dSpec;
 use crate::continuum::mesh::{MeshControls, TunnelSection};
-use crate::continuum::Material;
+use crate::continuum::{Material, Model3dSpec};
 
 /// The default file, with a comment on every key.
 pub const TEMPLATE: &str = include_str!("../../scenarios/foundation/tunnel-3d.toml");
