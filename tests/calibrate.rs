@@ -104,6 +104,12 @@ fn the_stiffness_written_gives_the_3d_settlement_in_the_2d_model() {
         "{}",
         &vtu[..400.min(vtu.len())]
     );
+    // and reads back as an unstructured grid (vtkio's XML reader)
+    let back = vtkio::Vtk::import(out.join("foundation-3d.vtu")).expect("a readable .vtu");
+    match back.data {
+        vtkio::model::DataSet::UnstructuredGrid { pieces, .. } => assert_eq!(pieces.len(), 1),
+        other => panic!("not an unstructured grid: {other:?}"),
+    }
     // a second run into the same directory is refused without --force
     let o = trackdyn()
         .arg("calibrate-foundation")

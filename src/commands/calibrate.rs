@@ -174,7 +174,14 @@ pub fn analyse(
 ) -> Result<Analysis, CommandError> {
     let t0 = Instant::now();
     let spec: Model3dSpec = file.model_spec(sc);
+    let mb = indicatif::ProgressBar::new_spinner();
+    if !progress {
+        mb.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+    }
+    mb.set_message("3D model: meshing, assembling, ordering");
+    mb.tick();
     let prepared = Prepared3d::new(&spec).map_err(|e| invalid(format!("{config_origin}: {e}")))?;
+    mb.finish_and_clear();
     let mesh_s = t0.elapsed().as_secs_f64();
     let threads = rayon::current_num_threads();
     let need = prepared.memory_bytes(threads);
