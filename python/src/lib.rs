@@ -490,6 +490,60 @@ fn receptance(
     Ok(d.into_any().unbind())
 }
 
+/// The tunnel's Winkler foundation from the 3D model, as `trackdyn calibrate-foundation`
+/// finds it (the same numbers): the report of calibration.json and the settlement
+/// profiles along the track (z from the train's centre, mm), without files.
+#[pyfunction]
+#[pyo3(signature = (scenario, config_text, config_origin, sets))]
+fn calibrate_foundation(
+    py: Python<'_>,
+    scenario: &NativeScenario,
+    config_text: Option<String>,
+    config_origin: String,
+    sets: Vec<String>,
+) -> PyResult<Py<PyAny>> {
+    use trackdyn::commands::calibrate as cal;
+    use trackdyn::scenario::foundation3d;
+    let src = scenario::Source {
+        text: scenario.text.clone(),
+        origin: scenario.origin.clone(),
+        base: scenario.base.clone(),
+    };
+    let (errors, _) = src.validate(&scenario.sc, &scenario.sets);
+    if !errors.is_empty() {
+        let lines: Vec<String> = errors.iter().map(|d| d.one_line()).collect();
+        return Err(scenario_error(lines.join("\n")));
+    }
+    let text = config_text.unwrap_or_else(|| foundation3d::TEMPLATE.to_string());
+    let file = foundation3d::parse(&text, &config_origin, &sets).map_err(|d| {
+        let lines: Vec<String> = d.iter().map(|d| d.one_line()).collect();
+        scenario_error(lines.join("\n"))
+    })?;
+    let sc = scenario.sc.clone();
+    let origin = sc.name.clone();
+    let a = py
+        .detach(|| cal::analyse(&sc, &origin, &file, &config_origin, false))
+        .map_err(|e| match e {
+            ic::CommandError::Invalid(m) => scenario_error(one_line(&m)),
+            ic::CommandError::Io(m) => RunError_::new_err(m),
+        })?;
+    let d = to_py(py, &a.report)?;
+    let (p3, p2) = cal::settlement_profiles(&a);
+    let prof = |p: &[(f64, f64)]| -> PyResult<Py<PyAny>> {
+        let t = PyDict::new(py);
+        let z: Vec<f64> = p.iter().map(|q| q.0).collect();
+        let w: Vec<f64> = p.iter().map(|q| q.1).collect();
+        t.set_item("z_m", PyArray1::from_vec(py, z))?;
+        t.set_item("settlement_mm", PyArray1::from_vec(py, w))?;
+        Ok(t.into_any().unbind())
+    };
+    let out = PyDict::new(py);
+    out.set_item("report", d)?;
+    out.set_item("profile_3d", prof(&p3)?)?;
+    out.set_item("profile_2d", prof(&p2)?)?;
+    Ok(out.into_any().unbind())
+}
+
 /// A random irregularity sample and its PSD check, as `trackdyn irregularity` draws it.
 #[pyfunction]
 #[pyo3(signature = (spectra, length_m, dx_m, seed, method, sato_a, taper_m))]
@@ -642,6 +696,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(run_scenario, m)?)?;
     m.add_function(wrap_pyfunction!(irregularity_sample, m)?)?;
     m.add_function(wrap_pyfunction!(receptance, m)?)?;
+    m.add_function(wrap_pyfunction!(calibrate_foundation, m)?)?;
     m.add_function(wrap_pyfunction!(run_study, m)?)?;
     m.add_function(wrap_pyfunction!(scenarios, m)?)?;
     Ok(())

@@ -290,3 +290,28 @@ def test_a_reduced_study_equals_the_binarys(tmp_path: Path) -> None:
     assert res2.out == str(tmp_path / "py")
     with pytest.raises(trackdyn.ScenarioError, match="study"):
         trackdyn.study(tmp_path / "missing.toml", progress=False)
+
+
+def test_calibrate_foundation_equals_the_binarys(tmp_path: Path) -> None:
+    coarse = {
+        "mesh.angular_elements": 12,
+        "mesh.soil_radial_elements": 5,
+        "mesh.shortest_wavelength_m": 5.0,
+        "model.length_m": 200.0,
+        "model.positions": 2,
+        "output.vtk": False,
+    }
+    args = [a for k, v in coarse.items() for a in ("--set", f"{k}={str(v).lower()}")]
+    binary("calibrate-foundation", *args, "--out", str(tmp_path / "cal"))
+    js = json.loads((tmp_path / "cal" / "calibration.json").read_text())
+    r = trackdyn.calibrate_foundation(overrides=coarse)
+    rep = r["report"]
+    assert rep["stiffness_n_per_m2"] == js["stiffness_n_per_m2"]
+    assert rep["settlement_3d_mm"] == js["settlement_3d_mm"]
+    assert rep["scenario_line"] == js["scenario_line"]
+    assert rep["relative_error"] < 1e-6
+    p3 = r["profile_3d"]
+    assert max(p3["settlement_mm"]) == pytest.approx(rep["settlement_3d_mm"], rel=1e-3)
+    assert len(p3["z_m"]) == len(p3["settlement_mm"])
+    with pytest.raises(trackdyn.ScenarioError, match="soil.poisson_ratio"):
+        trackdyn.calibrate_foundation(overrides={"soil.poisson_ratio": 0.5})

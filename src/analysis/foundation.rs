@@ -589,8 +589,10 @@ pub fn calibrate_winkler(
         tick: std::cell::RefCell::new(&mut tick),
     };
     let solver = argmin::solver::brent::BrentRoot::new(lo.ln(), hi.ln(), 1e-10);
+    // no Ctrl-C handler of argmin's: the caller's (the binary's, Python's) keeps it
     let done = argmin::core::Executor::new(problem, solver)
         .configure(|st| st.max_iters(200))
+        .ctrlc(false)
         .run();
     let (lnk, evaluations) = match done {
         Ok(res) => {

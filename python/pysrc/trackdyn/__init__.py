@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import csv
 import io
+import json
 import os
 import tempfile
 from typing import Any, Iterator, Sequence
@@ -307,6 +308,44 @@ def receptance(
     sc = Scenario.default() if scenario is None else _scenario(scenario)
     lo, hi = band_hz
     return _native.receptance(sc._native, at_m, (float(lo), float(hi)), int(per_decade))
+
+
+def _toml_value(v: Any) -> str:
+    """A Python value as a TOML value, for a ``key=value`` override."""
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, (int, float)):
+        return repr(v)
+    if isinstance(v, str):
+        return json.dumps(v)
+    raise TypeError(f"override value {v!r}: a bool, number or string")
+
+
+def calibrate_foundation(
+    scenario: "Scenario | str | os.PathLike[str]" = None,  # type: ignore[assignment]
+    config: "str | os.PathLike[str] | None" = None,
+    overrides: "dict[str, Any] | None" = None,
+) -> dict[str, Any]:
+    """The tunnel's Winkler foundation stiffness from the static 3D slab track–tunnel–soil
+    model, as ``trackdyn calibrate-foundation`` finds it (the same numbers, no files).
+
+    ``config`` is a 3D model file (TOML; default: the paper's tunnel, see
+    docs/foundation-3d.md); ``overrides`` sets its keys, e.g.
+    ``{"soil.poisson_ratio": 0.3}``. Returns a dict: ``report`` (what calibration.json
+    holds: ``stiffness_n_per_m2`` for the half model, ``stiffness_whole_section_mpa``,
+    ``scenario_line``, both settlements, the mesh, the wall times, the soil's damping
+    estimate) and ``profile_3d``, ``profile_2d`` (``z_m`` from the train's centre and
+    ``settlement_mm``, arrays)."""
+    sc = Scenario.default() if scenario is None else _scenario(scenario)
+    text = None
+    origin = "paper tunnel (default)"
+    if config is not None:
+        path = os.fspath(config)
+        with open(path, encoding="utf-8") as f:
+            text = f.read()
+        origin = path
+    sets = [f"{k}={_toml_value(v)}" for k, v in (overrides or {}).items()]
+    return _native.calibrate_foundation(sc._native, text, origin, sets)
 
 
 class StudyResult:

@@ -53,6 +53,9 @@ def run_scenario(scenario: NativeScenario, threads: str | int, progress: bool) -
 def receptance(
     scenario: NativeScenario, at_m: float | None, band_hz: tuple[float, float], per_decade: int
 ) -> dict[str, Any]: ...
+def calibrate_foundation(
+    scenario: NativeScenario, config_text: str | None, config_origin: str, sets: list[str]
+) -> dict[str, Any]: ...
 def irregularity_sample(
     spectra: list[str], length_m: float, dx_m: float, seed: int, method: str, sato_a: float, taper_m: float
 ) -> dict[str, Any]: ...
