@@ -237,10 +237,16 @@ def test_ctrl_c_raises_keyboard_interrupt_within_a_fraction_of_a_second() -> Non
         sent.append(time.time())
         os.kill(os.getpid(), signal.SIGINT)
 
+    # Python's own Ctrl-C handler, even where the test was started with SIGINT ignored
+    # (a shell's background job inherits SIG_IGN, and Python then keeps it)
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
     timer = threading.Timer(0.5, interrupt)
     timer.start()
-    with pytest.raises(KeyboardInterrupt):
-        trackdyn.run(sc, threads=1, progress=False)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            trackdyn.run(sc, threads=1, progress=False)
+    finally:
+        signal.signal(signal.SIGINT, previous)
     latency = time.time() - sent[0]
     timer.join()
     assert latency < 0.5, latency
