@@ -257,3 +257,30 @@ fn the_tunnel_model_has_its_documented_boundary_conditions() {
         assert!(((w1 - w0) / h).abs() < 1e-3 * scale, "slope at z = {z}");
     }
 }
+
+/// The harmonics are shared over the cores: one thread and two give the same numbers.
+#[test]
+fn one_thread_and_two_give_the_same_stiffness_bit_for_bit() {
+    let mut results = vec![];
+    for threads in ["1", "2"] {
+        let out = tmpdir(&format!("threads{threads}"));
+        let o = trackdyn()
+            .env("RAYON_NUM_THREADS", threads)
+            .arg("calibrate-foundation")
+            .args(COARSE)
+            .args(["--set", "output.vtk=false", "--out"])
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let j: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("calibration.json")).unwrap())
+                .unwrap();
+        results.push((
+            j["stiffness_n_per_m2"].as_f64().unwrap().to_bits(),
+            std::fs::read(out.join("tunnel-settlement.csv")).unwrap(),
+        ));
+        let _ = std::fs::remove_dir_all(&out);
+    }
+    assert!(results[0] == results[1]);
+}

@@ -51,10 +51,27 @@ pub enum Model3dError {
     },
     #[error("the rail–fastener system is not positive definite")]
     Rail,
+    #[error(
+        "the 3D model needs more than {:.2} GiB ({harmonics} harmonics of a {nodes}-node section), more than the {:.2} GiB allowed (output.max_memory_gib, or 80 % of the memory available); lower mesh.refinement, raise mesh.shortest_wavelength_m or shorten model.length_m",
+        *need as f64 / 1073741824.0,
+        *max as f64 / 1073741824.0
+    )]
+    Memory {
+        need: usize,
+        max: usize,
+        nodes: usize,
+        harmonics: usize,
+    },
 }
 
 impl Prepared3d {
     pub fn new(spec: &Model3dSpec) -> Result<Self, Model3dError> {
+        Self::new_within(spec, None)
+    }
+
+    /// As [`Prepared3d::new`], refusing before the assembly a mesh whose harmonic
+    /// responses alone (8 bytes x 3 unknowns a node x harmonics) would exceed `max_bytes`.
+    pub fn new_within(spec: &Model3dSpec, max_bytes: Option<usize>) -> Result<Self, Model3dError> {
         let s = spec.fastener_spacing_m;
         let nf = (spec.length_m / s).round() as usize;
         if nf < 4 || !nf.is_multiple_of(2) || ((nf as f64) * s - spec.length_m).abs() > 1e-6 * s {
@@ -96,8 +113,19 @@ impl Prepared3d {
             });
         }
         let mesh = generate(&spec.section)?;
-        let system = SectionSystem::assemble(&mesh.mesh)?;
         let nh = (2.0 * spec.length_m / spec.shortest_wavelength_m).ceil() as usize;
+        let at_least = 8 * 3 * mesh.mesh.nodes.len() * (nh + 1);
+        if let Some(max) = max_bytes {
+            if at_least > max {
+                return Err(Model3dError::Memory {
+                    need: at_least,
+                    max,
+                    nodes: mesh.mesh.nodes.len(),
+                    harmonics: nh + 1,
+                });
+            }
+        }
+        let system = SectionSystem::assemble(&mesh.mesh)?;
         let wavenumbers = (0..=nh)
             .map(|n| n as f64 * std::f64::consts::PI / spec.length_m)
             .collect();

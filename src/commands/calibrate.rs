@@ -180,15 +180,16 @@ pub fn analyse(
     }
     mb.set_message("3D model: meshing, assembling, ordering");
     mb.tick();
-    let prepared = Prepared3d::new(&spec).map_err(|e| invalid(format!("{config_origin}: {e}")))?;
-    mb.finish_and_clear();
-    let mesh_s = t0.elapsed().as_secs_f64();
-    let threads = rayon::current_num_threads();
-    let need = prepared.memory_bytes(threads);
     let limit = match file.output.max_memory_gib {
         Some(g) => Some((g * 1024.0 * 1024.0 * 1024.0) as usize),
         None => available_bytes().map(|b| b / 10 * 8),
     };
+    let prepared = Prepared3d::new_within(&spec, limit)
+        .map_err(|e| invalid(format!("{config_origin}: {e}")))?;
+    mb.finish_and_clear();
+    let mesh_s = t0.elapsed().as_secs_f64();
+    let threads = rayon::current_num_threads();
+    let need = prepared.memory_bytes(threads);
     if let Some(lim) = limit {
         if need > lim {
             let gib = |b: usize| b as f64 / 1024f64.powi(3);
