@@ -127,43 +127,29 @@ fn bad_input_exits_2_naming_the_file_line_and_key() {
     let out = tmpdir("bad");
     std::fs::create_dir_all(&out).unwrap();
     let cfg = out.join("model.toml");
-    std::fs::write(&cfg, "[soil]\ncover_m = 10.0\npoison_ratio = 0.3\n").unwrap();
-    let o = trackdyn()
-        .arg("calibrate-foundation")
-        .arg(&cfg)
-        .arg("--out")
-        .arg(&out)
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "{err}");
+    let with_file = |text: &str| {
+        std::fs::write(&cfg, text).unwrap();
+        let o = trackdyn()
+            .arg("calibrate-foundation")
+            .arg(&cfg)
+            .arg("--out")
+            .arg(&out)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr).to_string();
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        err
+    };
+    let err = with_file("[soil]\ncover_m = 10.0\npoison_ratio = 0.3\n");
     assert!(
         err.contains("model.toml:3")
             && err.contains("poison_ratio")
             && err.contains("poisson_ratio"),
         "{err}"
     );
-    std::fs::write(&cfg, "[fill]\nthickness_m = 7.0\n").unwrap();
-    let o = trackdyn()
-        .arg("calibrate-foundation")
-        .arg(&cfg)
-        .arg("--out")
-        .arg(&out)
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "{err}");
+    let err = with_file("[fill]\nthickness_m = 7.0\n");
     assert!(err.contains("fill.thickness_m = 7"), "{err}");
-    std::fs::write(&cfg, "[soil]\npoisson_ratio = 0.5\n").unwrap();
-    let o = trackdyn()
-        .arg("calibrate-foundation")
-        .arg(&cfg)
-        .arg("--out")
-        .arg(&out)
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "{err}");
+    let err = with_file("[soil]\npoisson_ratio = 0.5\n");
     assert!(
         err.contains("model.toml:2") && err.contains("soil.poisson_ratio = 0.5"),
         "{err}"

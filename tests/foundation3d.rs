@@ -187,6 +187,18 @@ fn lame_thick_cylinder_under_internal_pressure() {
     assert!(worst < 2e-4, "worst relative error of u_r: {worst:e}");
 }
 
+/// The node on the axis (x = 0) nearest the depth d.
+fn axis_node(mesh: &SectionMesh, d: f64) -> usize {
+    (0..mesh.nodes.len())
+        .filter(|&i| mesh.nodes[i][0] == 0.0)
+        .min_by(|&a, &b| {
+            (mesh.nodes[a][1] + d)
+                .abs()
+                .total_cmp(&(mesh.nodes[b][1] + d).abs())
+        })
+        .unwrap()
+}
+
 /// A graded block [0, w] x [-d, 0] (half model): elements fine at the origin, growing
 /// geometrically to the far side and the base.
 fn graded_block(w: f64, d: f64, n: usize, h0: f64, m: Material) -> SectionMesh {
@@ -237,15 +249,7 @@ fn flamant_line_load_on_a_deep_block() {
     sys.add_force(&mut f, node_at(&mesh, 0.0, 0.0), Component::Y, -0.5 * p);
     let u = &sys.solve_harmonics(&[0.0], &f, &no_tick).unwrap()[0];
     let w = |d: f64| {
-        // nearest node on the axis at depth d
-        let i = (0..mesh.nodes.len())
-            .filter(|&i| mesh.nodes[i][0] == 0.0)
-            .min_by(|&a, &b| {
-                (mesh.nodes[a][1] + d)
-                    .abs()
-                    .total_cmp(&(mesh.nodes[b][1] + d).abs())
-            })
-            .unwrap();
+        let i = axis_node(&mesh, d);
         (-mesh.nodes[i][1], -sys.value(u, i, Component::Y))
     };
     let (e, nu) = (SOIL.youngs_modulus_pa, SOIL.poisson_ratio);
@@ -282,14 +286,7 @@ fn boussinesq_point_load_through_the_series_along_the_track() {
     sys.add_force(&mut f, node_at(&mesh, 0.0, 0.0), Component::Y, -0.5 * p);
     let r = sys.solve_harmonics(&ks, &f, &no_tick).unwrap();
     let settle = |d: f64| {
-        let i = (0..mesh.nodes.len())
-            .filter(|&i| mesh.nodes[i][0] == 0.0)
-            .min_by(|&a, &b| {
-                (mesh.nodes[a][1] + d)
-                    .abs()
-                    .total_cmp(&(mesh.nodes[b][1] + d).abs())
-            })
-            .unwrap();
+        let i = axis_node(&mesh, d);
         let w: f64 = (0..ks.len())
             .map(|n| {
                 let c = (ks[n] * z0).cos();

@@ -434,6 +434,22 @@ fn run_scenario(
     Ok(NativeResult { sc, r })
 }
 
+/// The scenario's validation, as the command line does it: its errors point at their
+/// values in the file; any error raises ScenarioError.
+fn validated(scenario: &NativeScenario) -> PyResult<()> {
+    let src = scenario::Source {
+        text: scenario.text.clone(),
+        origin: scenario.origin.clone(),
+        base: scenario.base.clone(),
+    };
+    let (errors, _) = src.validate(&scenario.sc, &scenario.sets);
+    if !errors.is_empty() {
+        let lines: Vec<String> = errors.iter().map(|d| d.one_line()).collect();
+        return Err(scenario_error(lines.join("\n")));
+    }
+    Ok(())
+}
+
 /// The track's receptances, as `trackdyn receptance` computes them: a dict with the
 /// frequencies, the load positions, per load and beam the complex receptance (m/N),
 /// the hand estimates and the resonances found.
@@ -447,16 +463,7 @@ fn receptance(
     per_decade: usize,
 ) -> PyResult<Py<PyAny>> {
     use trackdyn::commands::receptance as rc;
-    let src = scenario::Source {
-        text: scenario.text.clone(),
-        origin: scenario.origin.clone(),
-        base: scenario.base.clone(),
-    };
-    let (errors, _) = src.validate(&scenario.sc, &scenario.sets);
-    if !errors.is_empty() {
-        let lines: Vec<String> = errors.iter().map(|d| d.one_line()).collect();
-        return Err(scenario_error(lines.join("\n")));
-    }
+    validated(scenario)?;
     let (lo, hi) = band_hz;
     if !(lo.is_finite() && hi.is_finite() && lo > 0.0 && hi > lo) {
         return Err(scenario_error(format!(
@@ -504,16 +511,7 @@ fn calibrate_foundation(
 ) -> PyResult<Py<PyAny>> {
     use trackdyn::commands::calibrate as cal;
     use trackdyn::scenario::foundation3d;
-    let src = scenario::Source {
-        text: scenario.text.clone(),
-        origin: scenario.origin.clone(),
-        base: scenario.base.clone(),
-    };
-    let (errors, _) = src.validate(&scenario.sc, &scenario.sets);
-    if !errors.is_empty() {
-        let lines: Vec<String> = errors.iter().map(|d| d.one_line()).collect();
-        return Err(scenario_error(lines.join("\n")));
-    }
+    validated(scenario)?;
     let text = config_text.unwrap_or_else(|| foundation3d::TEMPLATE.to_string());
     let file = foundation3d::parse(&text, &config_origin, &sets).map_err(|d| {
         let lines: Vec<String> = d.iter().map(|d| d.one_line()).collect();

@@ -415,11 +415,6 @@ impl Solved3d {
             }
         }
     }
-
-    /// Nodes of a region.
-    pub fn region_nodes(&self, r: Region) -> Vec<usize> {
-        self.prepared.mesh.mesh.region_nodes(r)
-    }
 }
 
 /// An Euler–Bernoulli rail over [0, L] on supports at `support_z` whose stiffness

@@ -157,8 +157,7 @@ fn bar(show: bool, len: u64, what: &str) -> indicatif::ProgressBar {
 }
 
 /// Wheel offsets from the train's centre (the mean of the wheel positions).
-fn wheel_offsets(sc: &Scenario) -> Vec<f64> {
-    let consist = crate::run::consist(sc);
+fn wheel_offsets(consist: &crate::vehicle::Consist) -> Vec<f64> {
     let offs: Vec<f64> = consist.wheel_offsets().iter().map(|w| w.2).collect();
     let c = offs.iter().sum::<f64>() / offs.len() as f64;
     offs.iter().map(|o| o - c).collect()
@@ -234,8 +233,8 @@ pub fn analyse(
     // gives every wheel the same share), centred on the models, at `positions` offsets
     // over half a fastener bay (the train is symmetric: that covers every position).
     let t2 = Instant::now();
-    let offs = wheel_offsets(sc);
     let consist = crate::run::consist(sc);
+    let offs = wheel_offsets(&consist);
     let p = mean_wheel_load(&consist);
     let s = spec.fastener_spacing_m;
     let np = file.model.positions;
@@ -424,8 +423,9 @@ pub type Profile = Vec<(f64, f64)>;
 pub fn settlement_profiles(a: &Analysis) -> (Profile, Profile) {
     let sv = &a.solved;
     let l = sv.prepared.spec.length_m;
-    let zs: Vec<f64> = (0..=(l / 0.625).round() as usize)
-        .map(|i| i as f64 * 0.625)
+    let h = 0.5 * sv.prepared.spec.fastener_spacing_m;
+    let zs: Vec<f64> = (0..=(l / h).round() as usize)
+        .map(|i| i as f64 * h)
         .collect();
     let w3 = sv.tunnel_settlement_along(&a.static3d, &a.measure, &zs);
     let p3 = zs
@@ -523,7 +523,14 @@ pub fn write_vtu(a: &Analysis, path: &Path, spacing_m: f64) -> Result<(), Comman
                     }),
                 ],
                 cell: vec![Attribute::DataArray(DataArrayBase {
-                    name: "region (0 slab, 1 mat, 2 fill, 3 lining, 4 soil)".into(),
+                    name: format!(
+                        "region ({})",
+                        Region::ALL
+                            .iter()
+                            .map(|r| format!("{} {}", r.id(), r.name()))
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
                     elem: ElementType::Scalars {
                         num_comp: 1,
                         lookup_table: None,
@@ -537,7 +544,6 @@ pub fn write_vtu(a: &Analysis, path: &Path, spacing_m: f64) -> Result<(), Comman
     vtk.export(&tmp)
         .map_err(|e| io(format!("{}: {e}", path.display())))?;
     std::fs::rename(&tmp, path).map_err(|e| io(format!("{}: {e}", path.display())))?;
-    let _ = Region::ALL;
     Ok(())
 }
 

@@ -218,36 +218,15 @@ pub fn parse(
         }
     };
     let pos = |v: f64| v > 0.0 && v.is_finite();
-    check(
-        pos(f.soil.youngs_modulus_mpa),
-        "soil.youngs_modulus_mpa",
-        f.soil.youngs_modulus_mpa.to_string(),
-        "must be > 0",
-    );
-    check(
-        pos(f.soil.density_kg_m3),
-        "soil.density_kg_m3",
-        f.soil.density_kg_m3.to_string(),
-        "must be > 0",
-    );
-    check(
-        pos(f.fill.youngs_modulus_gpa),
-        "fill.youngs_modulus_gpa",
-        f.fill.youngs_modulus_gpa.to_string(),
-        "must be > 0",
-    );
-    check(
-        pos(f.mat.thickness_m),
-        "mat.thickness_m",
-        f.mat.thickness_m.to_string(),
-        "must be > 0",
-    );
-    check(
-        pos(f.output.vtk_spacing_m),
-        "output.vtk_spacing_m",
-        f.output.vtk_spacing_m.to_string(),
-        "must be > 0",
-    );
+    for (key, v) in [
+        ("soil.youngs_modulus_mpa", f.soil.youngs_modulus_mpa),
+        ("soil.density_kg_m3", f.soil.density_kg_m3),
+        ("fill.youngs_modulus_gpa", f.fill.youngs_modulus_gpa),
+        ("mat.thickness_m", f.mat.thickness_m),
+        ("output.vtk_spacing_m", f.output.vtk_spacing_m),
+    ] {
+        check(pos(v), key, v.to_string(), "must be > 0");
+    }
     check(
         f.model.positions >= 1,
         "model.positions",
