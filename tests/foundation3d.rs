@@ -199,6 +199,17 @@ fn axis_node(mesh: &SectionMesh, d: f64) -> usize {
         .unwrap()
 }
 
+/// The settlement difference between depths d1 and d2 against its closed form, to 1 %.
+fn within_one_percent(d1: f64, w1: f64, d2: f64, w2: f64, exact: f64) {
+    let rel = (w1 - w2) / exact - 1.0;
+    eprintln!("relative error {rel:e} (d {d1}..{d2})");
+    assert!(
+        rel.abs() < 0.01,
+        "d {d1}..{d2}: {} vs {exact}: {rel:e}",
+        w1 - w2
+    );
+}
+
 /// A graded block [0, w] x [-d, 0] (half model): elements fine at the origin, growing
 /// geometrically to the far side and the base.
 fn graded_block(w: f64, d: f64, n: usize, h0: f64, m: Material) -> SectionMesh {
@@ -256,13 +267,7 @@ fn flamant_line_load_on_a_deep_block() {
     let (d1, w1) = w(1.0);
     let (d2, w2) = w(4.0);
     let exact = 2.0 * p * (1.0 - nu * nu) / (std::f64::consts::PI * e) * (d2 / d1).ln();
-    let rel = (w1 - w2) / exact - 1.0;
-    eprintln!("relative error {rel:e} (d {d1}..{d2})");
-    assert!(
-        rel.abs() < 0.01,
-        "d {d1}..{d2}: {} vs {exact}: {rel:e}",
-        w1 - w2
-    );
+    within_one_percent(d1, w1, d2, w2, exact);
 }
 
 /// Boussinesq: a point load P on an elastic half-space, through the series along the
@@ -300,13 +305,7 @@ fn boussinesq_point_load_through_the_series_along_the_track() {
     let (d2, w2) = settle(4.0);
     let exact = p * (1.0 + nu) * (3.0 - 2.0 * nu) / (2.0 * std::f64::consts::PI * e)
         * (1.0 / d1 - 1.0 / d2);
-    let rel = (w1 - w2) / exact - 1.0;
-    eprintln!("relative error {rel:e} (d {d1}..{d2})");
-    assert!(
-        rel.abs() < 0.01,
-        "d {d1}..{d2}: {} vs {exact}: {rel:e}",
-        w1 - w2
-    );
+    within_one_percent(d1, w1, d2, w2, exact);
 }
 
 /// The harmonic terms (k K1 + k^2 K2) against the plane-strain element turned on its

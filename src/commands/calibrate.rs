@@ -265,8 +265,10 @@ pub fn analyse(
             .filter(|z| (z - zf).abs() <= reach + 30.0)
             .collect()
     };
-    let mean_weights = match file.model.tunnel_measure {
-        TunnelMeasureKey::SectionMean => Some(solved.section_mean_weights()),
+    let section_mean = match file.model.tunnel_measure {
+        TunnelMeasureKey::SectionMean => {
+            Some(TunnelMeasure::SectionMean(solved.section_mean_weights()))
+        }
         TunnelMeasureKey::LiningMaximum => None,
     };
     let tb = bar(progress, np as u64, "3D model: train positions");
@@ -276,14 +278,10 @@ pub fn analyse(
         let st = solved
             .static_loads(&loads)
             .map_err(|e| CommandError::Io(format!("error: {e}")))?;
-        let (w, node, z) = match &mean_weights {
+        let (w, node, z) = match &section_mean {
             None => solved.lining_max(&st, &zs),
-            Some(mw) => {
-                let v = solved.tunnel_settlement_along(
-                    &st,
-                    &TunnelMeasure::SectionMean(mw.clone()),
-                    &zs,
-                );
+            Some(m) => {
+                let v = solved.tunnel_settlement_along(&st, m, &zs);
                 let (i, w) = v
                     .iter()
                     .enumerate()
@@ -301,10 +299,7 @@ pub fn analyse(
     }
     tb.finish_and_clear();
     let (w3, max_node, z3, ibest, st) = best.expect("at least one position");
-    let measure = match mean_weights {
-        Some(mw) => TunnelMeasure::SectionMean(mw),
-        None => TunnelMeasure::Node(max_node),
-    };
+    let measure = section_mean.unwrap_or(TunnelMeasure::Node(max_node));
     let train_s = t2.elapsed().as_secs_f64();
 
     // The 2D model: the same train at the same offsets past the fastener nearest its middle.
