@@ -169,3 +169,30 @@ proptest! {
         }
     }
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 512, .. ProptestConfig::default() })]
+
+    /// The same overrides on every embedded scenario (those that leave tables to their
+    /// defaults and those that write them out), with keys inside arrays of tables.
+    #[test]
+    fn any_overrides_on_any_embedded_scenario_give_a_scenario_or_diagnostics(
+        which in 0usize..64,
+        sets in proptest::collection::vec(
+            "((irregularity|track\\.mat|output|run|contact)(\\.[a-z_]{1,12}(\\[[0-9]\\])?){0,2}=[^\n]{0,10})|([a-z_.\\[\\]0-9]{0,20}=[^\n]{0,10})",
+            0..4,
+        ),
+    ) {
+        let (name, text) = scenario::embedded::ALL[which % scenario::embedded::ALL.len()];
+        match scenario::parse(text, name, &sets) {
+            Ok(sc) => {
+                let _ = scenario::validate(&sc);
+            }
+            Err(e) => {
+                let (full, short) = (e.to_string(), e.one_line());
+                prop_assert!(full.starts_with("error"), "{full}");
+                prop_assert!(!short.is_empty());
+            }
+        }
+    }
+}

@@ -252,47 +252,116 @@ fn remove_at(table: &mut toml::Table, path: &[Seg]) -> bool {
     }
 }
 
-/// Empty the table holding the `kind` at `path` if `value` is another kind than it has.
-fn clear_if_kind_changes(table: &mut toml::Table, path: &[Seg], value: &toml::Value) {
-    let mut cur = &mut *table;
-    for seg in &path[..path.len() - 1] {
-        let Seg::Key(k) = seg else { return };
-        match cur.get_mut(k) {
-            Some(toml::Value::Table(t)) => cur = t,
-            _ => return,
-        }
+/// Set the value at `path` in `t`, as if the file wrote out every default: a table (or
+/// an array of tables) on the path that the file leaves out is first copied from
+/// `defaults` (the document's defaults, written out), so `--set irregularity.seed=5`
+/// works on a file without `[irregularity]`. An index (`spectra[1].a`) walks into an
+/// array element that exists. Setting a `kind` to another kind than the table has
+/// starts the table afresh: its other keys belonged to the old kind.
+fn set_path(
+    t: &mut toml::Table,
+    defaults: &toml::Table,
+    path: &[Seg],
+    value: toml::Value,
+) -> Result<(), String> {
+    let mut root = toml::Value::Table(std::mem::take(t));
+    let result = set_in(&mut root, defaults, path, value);
+    if let toml::Value::Table(back) = root {
+        *t = back;
     }
-    if cur.get("kind").is_some_and(|old| old != value) {
-        cur.clear();
-    }
+    result
 }
 
-fn set_path(t: &mut toml::Table, path: &[Seg], value: toml::Value) -> Result<(), String> {
+fn set_in(
+    root: &mut toml::Value,
+    defaults: &toml::Table,
+    path: &[Seg],
+    value: toml::Value,
+) -> Result<(), String> {
     let Some((last, parents)) = path.split_last() else {
         return Err("the key is empty".into());
     };
-    let mut cur = t;
-    let mut walked = Vec::new();
+    // The value at the cursor (the document's root at the start), and the defaults
+    // beside it.
+    let mut cur: &mut toml::Value = root;
+    let mut def: Option<&toml::Value> = None;
+    let mut def_table = Some(defaults);
+    let mut walked: Vec<Seg> = Vec::new();
     for seg in parents {
         walked.push(seg.clone());
-        let Seg::Key(k) = seg else {
-            return Err("array elements cannot be set one by one; set the whole array".into());
-        };
-        let entry = cur
-            .entry(k.clone())
-            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
-        cur = match entry {
-            toml::Value::Table(t) => t,
-            _ => return Err(format!("`{}` is a value, not a table", dotted(&walked))),
+        match seg {
+            Seg::Key(k) => {
+                let toml::Value::Table(table) = cur else {
+                    return Err(format!(
+                        "`{}` is a value, not a table",
+                        dotted(&walked[..walked.len() - 1])
+                    ));
+                };
+                let d = def_table.and_then(|dt| dt.get(k));
+                let entry = table.entry(k.clone()).or_insert_with(|| match d {
+                    Some(v @ (toml::Value::Table(_) | toml::Value::Array(_))) => v.clone(),
+                    _ => toml::Value::Table(toml::Table::new()),
+                });
+                if !matches!(entry, toml::Value::Table(_) | toml::Value::Array(_)) {
+                    return Err(format!("`{}` is a value, not a table", dotted(&walked)));
+                }
+                def = d;
+                cur = entry;
+            }
+            Seg::Index(i) => {
+                let toml::Value::Array(a) = cur else {
+                    return Err(format!(
+                        "`{}` is not an array",
+                        dotted(&walked[..walked.len() - 1])
+                    ));
+                };
+                let n = a.len();
+                let Some(e) = a.get_mut(*i) else {
+                    return Err(index_error(&walked[..walked.len() - 1], *i, n));
+                };
+                def = match def {
+                    Some(toml::Value::Array(d)) => d.get(*i),
+                    _ => None,
+                };
+                cur = e;
+            }
+        }
+        def_table = match def {
+            Some(toml::Value::Table(dt)) => Some(dt),
+            _ => None,
         };
     }
-    match last {
-        Seg::Key(k) if !k.is_empty() => {
-            cur.insert(k.clone(), value);
+    match (last, cur) {
+        (Seg::Key(k), toml::Value::Table(table)) if !k.is_empty() => {
+            if k == "kind" && table.get("kind").is_some_and(|old| *old != value) {
+                table.clear();
+            }
+            table.insert(k.clone(), value);
             Ok(())
         }
-        _ => Err("the key is empty".into()),
+        (Seg::Index(i), toml::Value::Array(a)) => {
+            let n = a.len();
+            match a.get_mut(*i) {
+                Some(e) => {
+                    *e = value;
+                    Ok(())
+                }
+                None => Err(index_error(parents, *i, n)),
+            }
+        }
+        (Seg::Key(k), _) if k.is_empty() => Err("the key is empty".into()),
+        (Seg::Key(_), _) => Err(format!("`{}` is not a table", dotted(parents))),
+        (Seg::Index(_), _) => Err(format!("`{}` is not an array", dotted(parents))),
     }
+}
+
+/// An index past the end of an array, named with the array's length.
+fn index_error(array: &[Seg], i: usize, n: usize) -> String {
+    format!(
+        "`{}` has {n} element{}, so there is no [{i}] (indices count from 0)",
+        dotted(array),
+        if n == 1 { "" } else { "s" }
+    )
 }
 
 /// The names in backquotes of serde's "unknown field `x`, expected one of `a`, `b`".
@@ -369,6 +438,27 @@ pub fn read_document<T: DeserializeOwned>(
     origin: &str,
     sets: &[String],
 ) -> Result<T, Vec<Diagnostic>> {
+    read_document_over(text, origin, sets, &toml::Table::new())
+}
+
+/// `read_document` for a document whose every table has defaults: `defaults` is
+/// `T::default()` written out, and an override into a table the file leaves out acts
+/// as if the file wrote that table's defaults.
+pub fn read_document_with_defaults<T: DeserializeOwned + serde::Serialize + Default>(
+    text: &str,
+    origin: &str,
+    sets: &[String],
+) -> Result<T, Vec<Diagnostic>> {
+    let defaults = toml::Table::try_from(T::default()).unwrap_or_default();
+    read_document_over(text, origin, sets, &defaults)
+}
+
+fn read_document_over<T: DeserializeOwned>(
+    text: &str,
+    origin: &str,
+    sets: &[String],
+    defaults: &toml::Table,
+) -> Result<T, Vec<Diagnostic>> {
     let source: Arc<str> = Arc::from(text);
     let (doc, syntax) = DeTable::parse_recoverable(text);
     if !syntax.is_empty() {
@@ -422,10 +512,7 @@ pub fn read_document<T: DeserializeOwned>(
                 .unwrap_or_else(|| toml::Value::String(v.into())),
             Err(_) => toml::Value::String(v.trim().to_string()),
         };
-        if matches!(path.last(), Some(Seg::Key(k)) if k == "kind") {
-            clear_if_kind_changes(&mut table, &path, &value);
-        }
-        match set_path(&mut table, &path, value) {
+        match set_path(&mut table, defaults, &path, value) {
             Ok(()) => overrides.push(Override {
                 text: s.clone(),
                 path,

@@ -5,7 +5,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::diagnostic::{locate_findings, read_document, Diagnostic};
+use super::diagnostic::{locate_findings, read_document_with_defaults, Diagnostic};
 use super::validate::{Finding, Severity};
 use super::Scenario;
 use crate::continuum::mesh::{MeshControls, TunnelSection};
@@ -205,7 +205,7 @@ pub fn parse(
     origin: &str,
     sets: &[String],
 ) -> Result<Foundation3dFile, Vec<Diagnostic>> {
-    let f: Foundation3dFile = read_document(text, origin, sets)?;
+    let f: Foundation3dFile = read_document_with_defaults(text, origin, sets)?;
     let mut bad = vec![];
     let mut check = |ok: bool, key: &str, value: String, allowed: &str| {
         if !ok {

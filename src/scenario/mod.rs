@@ -1028,7 +1028,7 @@ impl ScenarioError {
 /// Parse scenario text (named `origin` in messages), apply `key=value` overrides, and
 /// deserialize it; every problem is reported with its place (`diagnostic`).
 pub fn parse(text: &str, origin: &str, sets: &[String]) -> Result<Scenario, ScenarioError> {
-    diagnostic::read_document(text, origin, sets).map_err(ScenarioError::Input)
+    diagnostic::read_document_with_defaults(text, origin, sets).map_err(ScenarioError::Input)
 }
 
 /// A scenario's text as read: from a file or an embedded scenario.
