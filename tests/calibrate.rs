@@ -242,7 +242,7 @@ fn bad_input_exits_2_naming_the_file_line_and_key() {
         ),
         (
             "[mesh]\nangular_elements = 5000\n",
-            "mesh.angular_elements = 5000: must be at most 1000",
+            "mesh.angular_elements = 5000: must be 1 to 1000",
         ),
         (
             "[mesh]\nshortest_wavelength_m = 1e-6\n",

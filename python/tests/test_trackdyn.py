@@ -162,6 +162,19 @@ def test_scenario_api() -> None:
     assert sc.check() == []
 
 
+def test_set_reaches_default_tables_and_array_elements() -> None:
+    # paper-case1 leaves [irregularity] to its defaults: the override acts on them.
+    sc = trackdyn.Scenario.embedded("paper-case1").set("irregularity.seed", 5)
+    assert sc["irregularity.seed"] == 5
+    sc = sc.set("irregularity.spectra[1].a", 4.15e-8)
+    assert sc["irregularity.spectra[1].a"] == 4.15e-8
+    assert sc["irregularity.spectra[0].kind"] == "german-low"
+    sc = sc.set("track.mat.zones[0].stiffness_n_per_mm3", 0.02)
+    assert sc["track.mat.zones[0].stiffness_n_per_mm3"] == 0.02
+    with pytest.raises(trackdyn.ScenarioError, match=r"has 2 elements, so there is no \[5\]"):
+        sc.set("irregularity.spectra[5].a", 1e-7)
+
+
 def test_scenario_errors_carry_the_command_lines_message(tmp_path: Path) -> None:
     f = tmp_path / "x.toml"
     f.write_text("[run]\nsped_km_h = 250.0\n")

@@ -51,6 +51,25 @@ impl From<ThreadsArg> for run::Threads {
     }
 }
 
+/// `schema KIND`: the input file kinds.
+#[derive(Clone, Copy, Debug, clap::ValueEnum)]
+enum SchemaKind {
+    /// A scenario (`trackdyn run`).
+    Scenario,
+    /// A study (`trackdyn study`).
+    Study,
+    /// The 3D foundation model (`trackdyn calibrate-foundation`).
+    Foundation,
+}
+
+/// `schema --format`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+enum SchemaFormat {
+    Json,
+    Template,
+    Markdown,
+}
+
 #[derive(Subcommand)]
 enum Cmd {
     /// Run a scenario (a TOML file or an embedded name; default: paper-case3).
@@ -87,6 +106,23 @@ enum Cmd {
     },
     /// List the embedded reference scenarios.
     Scenarios,
+    /// Write the JSON Schema (draft 2020-12) of an input file kind, for editors (taplo,
+    /// Even Better TOML: README.md), or the template or parameter reference made from it.
+    Schema {
+        /// The kind of file.
+        #[arg(value_enum, default_value_t = SchemaKind::Scenario)]
+        kind: SchemaKind,
+        /// json: the JSON Schema; template: the default file, every key described (as
+        /// `init` writes it); markdown: the parameter table of docs/parameters.md.
+        #[arg(long, value_enum, default_value_t = SchemaFormat::Json)]
+        format: SchemaFormat,
+        /// Write to this file instead of standard output.
+        #[arg(long, value_name = "FILE")]
+        out: Option<PathBuf>,
+        /// Overwrite an existing file.
+        #[arg(long)]
+        force: bool,
+    },
     /// Run a study: several cases (and seeds) side by side, condensed into Table 5.
     /// `study plan`, `study task` and `study collect` spread it over a Slurm job array
     /// (docs/cluster.md).
@@ -321,6 +357,12 @@ fn main() -> ExitCode {
             }
             ExitCode::SUCCESS
         }
+        Cmd::Schema {
+            kind,
+            format,
+            out,
+            force,
+        } => cmd_schema(kind, format, out.as_deref(), force),
         Cmd::Init { path, force } => {
             if path.exists() && !force {
                 return fail(
@@ -328,7 +370,7 @@ fn main() -> ExitCode {
                     &format!("{} exists; pass --force to overwrite", path.display()),
                 );
             }
-            let text = embedded::get(embedded::DEFAULT).expect("default scenario is embedded");
+            let text = trackdyn::scenario::Scenario::template();
             match std::fs::write(&path, text) {
                 Ok(()) => {
                     println!("wrote {}", path.display());
@@ -501,6 +543,60 @@ fn read_scenario(
     Ok((src, sc))
 }
 
+fn cmd_schema(kind: SchemaKind, format: SchemaFormat, out: Option<&Path>, force: bool) -> ExitCode {
+    use trackdyn::scenario::{foundation3d, schema, Scenario};
+    use trackdyn::study::spec::StudySpec;
+    let root = match kind {
+        SchemaKind::Scenario => Scenario::schema(),
+        SchemaKind::Study => StudySpec::schema(),
+        SchemaKind::Foundation => foundation3d::schema(),
+    };
+    let text = match (format, kind) {
+        (SchemaFormat::Json, _) => {
+            serde_json::to_string_pretty(root).expect("a schema is JSON") + "\n"
+        }
+        (SchemaFormat::Template, SchemaKind::Scenario) => Scenario::template(),
+        (SchemaFormat::Template, SchemaKind::Foundation) => foundation3d::template(),
+        (SchemaFormat::Markdown, SchemaKind::Scenario) => {
+            schema::reference_table(root, &Scenario::default())
+        }
+        (SchemaFormat::Markdown, SchemaKind::Foundation) => {
+            schema::reference_table(root, &foundation3d::Foundation3dFile::default())
+        }
+        (_, SchemaKind::Study) => {
+            return fail(
+                2,
+                "--format: a study has no defaults to write; `--format json` gives its schema (studies/paper.toml is an example)",
+            )
+        }
+    };
+    let Some(path) = out else {
+        print!("{text}");
+        return ExitCode::SUCCESS;
+    };
+    if path.exists() && !force {
+        return fail(
+            2,
+            &format!("{} exists; pass --force to overwrite", path.display()),
+        );
+    }
+    let dir = path
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    match trackdyn::output::write_atomic(dir, &name, text.as_bytes()) {
+        Ok(()) => {
+            println!("wrote {}", path.display());
+            ExitCode::SUCCESS
+        }
+        Err(e) => fail(1, &format!("cannot write {}: {e}", path.display())),
+    }
+}
+
 fn cmd_calibrate(
     config: Option<&Path>,
     init: Option<&Path>,
@@ -520,7 +616,7 @@ fn cmd_calibrate(
                 &format!("{} exists; pass --force to overwrite", path.display()),
             );
         }
-        return match std::fs::write(path, foundation3d::TEMPLATE) {
+        return match std::fs::write(path, foundation3d::template()) {
             Ok(()) => {
                 println!("wrote {}", path.display());
                 ExitCode::SUCCESS

@@ -9,7 +9,9 @@ pub struct Hertz {
 }
 
 /// Tread shapes with Zhai's formulas for G.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize, schemars::JsonSchema,
+)]
 #[serde(rename_all = "kebab-case")]
 pub enum Tread {
     /// G = 4.57e-8 R^-0.149

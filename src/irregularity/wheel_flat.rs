@@ -25,10 +25,14 @@
 
 use std::f64::consts::PI;
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize, schemars::JsonSchema,
+)]
 #[serde(rename_all = "kebab-case")]
 pub enum FlatShape {
+    /// A fresh flat: a chord of the wheel.
     Sharp,
+    /// A worn flat: a cosine deviation of the radius.
     Rounded,
 }
 

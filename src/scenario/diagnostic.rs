@@ -460,69 +460,9 @@ fn read_document_over<T: DeserializeOwned>(
     defaults: &toml::Table,
 ) -> Result<T, Vec<Diagnostic>> {
     let source: Arc<str> = Arc::from(text);
-    let (doc, syntax) = DeTable::parse_recoverable(text);
-    if !syntax.is_empty() {
-        return Err(syntax
-            .iter()
-            .map(|e| {
-                let mut d =
-                    Diagnostic::error(origin, None, format!("TOML syntax: {}", e.message().trim()));
-                d.location = e.span().map(|s| Location::new(&source, s));
-                d
-            })
-            .collect());
-    }
-    let mut table: toml::Table = match text.parse() {
-        Ok(t) => t,
-        Err(e) => {
-            let e: toml::de::Error = e;
-            let mut d = Diagnostic::error(origin, None, e.message().trim().to_string());
-            d.location = e.span().map(|s| Location::new(&source, s));
-            return Err(vec![d]);
-        }
-    };
+    let (doc, mut table) = parse_table(text, origin, &source)?;
+    let overrides = apply_overrides(&mut table, defaults, sets)?;
     let mut found = Vec::new();
-    let mut overrides = Vec::new();
-    // A `kind` is set first, and setting another kind starts its table afresh: the
-    // table's other keys belonged to the old kind (`--set irregularity.kind="none"` on
-    // a file with a random irregularity).
-    let is_kind = |s: &String| {
-        s.split_once('=')
-            .is_some_and(|(k, _)| k.trim() == "kind" || k.trim().ends_with(".kind"))
-    };
-    let ordered = sets
-        .iter()
-        .filter(|s| is_kind(s))
-        .chain(sets.iter().filter(|s| !is_kind(s)));
-    for s in ordered {
-        let origin = format!("--set {s}");
-        let Some((k, v)) = s.split_once('=') else {
-            found.push(Diagnostic::error(
-                &origin,
-                None,
-                "expected dotted.key=value".into(),
-            ));
-            continue;
-        };
-        let path = parse_dotted(k.trim());
-        // A value that is not TOML is taken as a string, so `--set name=fast` works.
-        let value = match format!("x = {v}").parse::<toml::Table>() {
-            Ok(mut t) => t
-                .remove("x")
-                .unwrap_or_else(|| toml::Value::String(v.into())),
-            Err(_) => toml::Value::String(v.trim().to_string()),
-        };
-        match set_path(&mut table, defaults, &path, value) {
-            Ok(()) => overrides.push(Override {
-                text: s.clone(),
-                path,
-            }),
-            Err(m) => found.push(Diagnostic::error(&origin, None, m)),
-        }
-    }
-    if !found.is_empty() {
-        return Err(found);
-    }
     let mut removed: Vec<Vec<Seg>> = Vec::new();
     for _ in 0..100 {
         let err = match serde_path_to_error::deserialize::<_, T>(toml::Value::Table(table.clone()))
@@ -540,49 +480,10 @@ fn read_document_over<T: DeserializeOwned>(
             }
         }
         let msg = err.inner().message().trim().to_string();
-        let names = quoted(&msg);
-        let (message, help, at_key, go_on) = if msg.starts_with("unknown field") {
-            let got = names.first().copied().unwrap_or("");
-            if path.last() != Some(&Seg::Key(got.to_string())) {
-                path.push(Seg::Key(got.to_string()));
-            }
-            let help = nearest(got, &names[1..]).map(|n| format!("did you mean `{n}`?"));
-            let within = if path.len() > 1 {
-                format!(" in `{}`", dotted(&path[..path.len() - 1]))
-            } else {
-                String::new()
-            };
-            let help = help.or_else(|| {
-                (names.len() > 1).then(|| {
-                    format!(
-                        "the keys here are {}",
-                        names[1..]
-                            .iter()
-                            .map(|n| format!("`{n}`"))
-                            .collect::<Vec<_>>()
-                            .join(", ")
-                    )
-                })
-            });
-            (format!("unknown key `{got}`{within}"), help, true, true)
-        } else if msg.starts_with("unknown variant") {
-            let got = names.first().copied().unwrap_or("");
-            let allowed = names[1..]
-                .iter()
-                .map(|n| format!("\"{n}\""))
-                .collect::<Vec<_>>()
-                .join(", ");
-            let help = nearest(got, &names[1..]).map(|n| format!("did you mean \"{n}\"?"));
-            (
-                format!("unknown value \"{got}\": allowed are {allowed}"),
-                help,
-                false,
-                true,
-            )
-        } else if msg.starts_with("missing field") {
-            let got = names.first().copied().unwrap_or("");
+        let missing = msg.starts_with("missing field");
+        if missing {
             let mut full = path.clone();
-            full.push(Seg::Key(got.to_string()));
+            full.push(Seg::Key(quoted(&msg).first().copied().unwrap_or("").to_string()));
             if removed.contains(&full) {
                 // A consequence of a required key already reported and left out: leave
                 // out the table that needs it too, and go on.
@@ -592,10 +493,8 @@ fn read_document_over<T: DeserializeOwned>(
                 removed.push(path);
                 continue;
             }
-            (format!("missing key `{got}`"), None, false, true)
-        } else {
-            (humanise(&msg), None, false, true)
-        };
+        }
+        let (message, help, at_key) = explain(&msg, &mut path);
         let key = (!path.is_empty()).then(|| dotted(&path));
         let mut d = match overrides.iter().rev().find(|o| o.covers(&path)) {
             // The override's own key goes without saying.
@@ -622,10 +521,9 @@ fn read_document_over<T: DeserializeOwned>(
         {
             break;
         }
-        let missing = msg.starts_with("missing field");
         found.push(d);
         // Leave the offending key out (or the table that lacks a required key) and go on.
-        if !go_on || path.is_empty() || !remove_at(&mut table, &path) {
+        if path.is_empty() || !remove_at(&mut table, &path) {
             break;
         }
         if !missing {
@@ -635,6 +533,126 @@ fn read_document_over<T: DeserializeOwned>(
     // In the order of the document; problems of overrides and defaults after them.
     found.sort_by_key(|d| d.location.as_ref().map_or(usize::MAX, |l| l.span.start));
     Err(found)
+}
+
+/// The document, spanned (for the places of problems) and as a table; or its syntax
+/// errors, each with its place.
+fn parse_table<'a>(
+    text: &'a str,
+    origin: &str,
+    source: &Arc<str>,
+) -> Result<(Spanned<DeTable<'a>>, toml::Table), Vec<Diagnostic>> {
+    let (doc, syntax) = DeTable::parse_recoverable(text);
+    if !syntax.is_empty() {
+        return Err(syntax
+            .iter()
+            .map(|e| {
+                let mut d =
+                    Diagnostic::error(origin, None, format!("TOML syntax: {}", e.message().trim()));
+                d.location = e.span().map(|s| Location::new(source, s));
+                d
+            })
+            .collect());
+    }
+    match text.parse() {
+        Ok(t) => Ok((doc, t)),
+        Err(e) => {
+            let e: toml::de::Error = e;
+            let mut d = Diagnostic::error(origin, None, e.message().trim().to_string());
+            d.location = e.span().map(|s| Location::new(source, s));
+            Err(vec![d])
+        }
+    }
+}
+
+/// Apply the `--set key=value` overrides to `table`, each `kind` first: setting
+/// another kind starts its table afresh, as the table's other keys belonged to the old
+/// kind (`--set irregularity.kind="none"` on a file with a random irregularity).
+fn apply_overrides(
+    table: &mut toml::Table,
+    defaults: &toml::Table,
+    sets: &[String],
+) -> Result<Vec<Override>, Vec<Diagnostic>> {
+    let mut found = Vec::new();
+    let mut overrides = Vec::new();
+    let is_kind = |s: &String| {
+        s.split_once('=')
+            .is_some_and(|(k, _)| k.trim() == "kind" || k.trim().ends_with(".kind"))
+    };
+    let ordered = sets
+        .iter()
+        .filter(|s| is_kind(s))
+        .chain(sets.iter().filter(|s| !is_kind(s)));
+    for s in ordered {
+        let origin = format!("--set {s}");
+        let Some((k, v)) = s.split_once('=') else {
+            found.push(Diagnostic::error(
+                &origin,
+                None,
+                "expected dotted.key=value".into(),
+            ));
+            continue;
+        };
+        let path = parse_dotted(k.trim());
+        // A value that is not TOML is taken as a string, so `--set name=fast` works.
+        let value = match format!("x = {v}").parse::<toml::Table>() {
+            Ok(mut t) => t
+                .remove("x")
+                .unwrap_or_else(|| toml::Value::String(v.into())),
+            Err(_) => toml::Value::String(v.trim().to_string()),
+        };
+        match set_path(table, defaults, &path, value) {
+            Ok(()) => overrides.push(Override {
+                text: s.clone(),
+                path,
+            }),
+            Err(m) => found.push(Diagnostic::error(&origin, None, m)),
+        }
+    }
+    if found.is_empty() {
+        Ok(overrides)
+    } else {
+        Err(found)
+    }
+}
+
+/// serde's message `msg` about the key at `path` in a scenario author's words: the
+/// message, a suggestion, and whether it points at the key (not its value). An
+/// unknown key's name is added to `path`.
+fn explain(msg: &str, path: &mut Vec<Seg>) -> (String, Option<String>, bool) {
+    let names = quoted(msg);
+    let got = names.first().copied().unwrap_or("");
+    if msg.starts_with("unknown field") {
+        if path.last() != Some(&Seg::Key(got.to_string())) {
+            path.push(Seg::Key(got.to_string()));
+        }
+        let within = if path.len() > 1 {
+            format!(" in `{}`", dotted(&path[..path.len() - 1]))
+        } else {
+            String::new()
+        };
+        let help = nearest(got, &names[1..])
+            .map(|n| format!("did you mean `{n}`?"))
+            .or_else(|| {
+                (names.len() > 1).then(|| {
+                    let keys: Vec<String> = names[1..].iter().map(|n| format!("`{n}`")).collect();
+                    format!("the keys here are {}", keys.join(", "))
+                })
+            });
+        (format!("unknown key `{got}`{within}"), help, true)
+    } else if msg.starts_with("unknown variant") {
+        let allowed: Vec<String> = names[1..].iter().map(|n| format!("\"{n}\"")).collect();
+        let help = nearest(got, &names[1..]).map(|n| format!("did you mean \"{n}\"?"));
+        (
+            format!("unknown value \"{got}\": allowed are {}", allowed.join(", ")),
+            help,
+            false,
+        )
+    } else if msg.starts_with("missing field") {
+        (format!("missing key `{got}`"), None, false)
+    } else {
+        (humanise(msg), None, false)
+    }
 }
 
 /// The validation's findings (`key = value: what is allowed`), each pointing at its

@@ -3,7 +3,10 @@
 //! default; `trackdyn calibrate-foundation --init FILE` writes [`TEMPLATE`], which
 //! comments each one.
 
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
+
+use super::schema::positive;
 
 use super::diagnostic::{locate_findings, read_document_with_defaults, Diagnostic};
 use super::validate::{Finding, Severity};
@@ -14,8 +17,14 @@ use crate::continuum::{Material, Model3dSpec};
 /// The default file, with a comment on every key.
 pub const TEMPLATE: &str = include_str!("../../scenarios/foundation/tunnel-3d.toml");
 
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
+/// The 3D slab track - tunnel - soil model of `trackdyn calibrate-foundation` (paper
+/// section 2.2). Half model on the track's centreline plane: x across the track, y up
+/// from the tunnel's centre, z along the track. The rail, the fasteners, the slab's
+/// width, thickness and modulus and the mat's stiffness come from the scenario (default
+/// paper-case3); docs/foundation-3d.md explains each value and shows the calibrated
+/// stiffness's sensitivity to the uncertain ones.
 pub struct Foundation3dFile {
     pub lining: LiningKeys,
     pub fill: FillKeys,
@@ -27,13 +36,24 @@ pub struct Foundation3dFile {
     pub output: OutputKeys,
 }
 
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
+/// The circular tunnel lining, linear-elastic volume elements.
 pub struct LiningKeys {
+    /// Outer radius: from the paper's full ring A = 13 m^2, I = 250 m^4 the mean radius
+    /// is sqrt(2 I / A) = 6.20 m, plus half the thickness (docs/parameters.md).
+    #[schemars(transform = positive)]
     pub outer_radius_m: f64,
+    /// Thickness, A / (2 pi R_mean) = 0.334 m; less than the outer radius.
+    #[schemars(transform = positive)]
     pub thickness_m: f64,
+    /// Young's modulus; omitted: the scenario's `track.tunnel.youngs_modulus_gpa` (C50
+    /// concrete).
     #[serde(skip_serializing_if = "Option::is_none")]
+    #[schemars(transform = positive, example = 34.5)]
     pub youngs_modulus_gpa: Option<f64>,
+    /// Poisson's ratio (concrete).
+    #[schemars(range(min = 0), extend("exclusiveMaximum" = 0.5))]
     pub poisson_ratio: f64,
 }
 impl Default for LiningKeys {
@@ -47,11 +67,19 @@ impl Default for LiningKeys {
     }
 }
 
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
+/// The concrete fill between the lining's invert and the mat (the slab's flat bed).
 pub struct FillKeys {
+    /// On the centreline, from the lining's inner invert to the mat (assumed, not in the
+    /// paper; 0.5 and 2 m in the sensitivity table); less than the inner radius.
+    #[schemars(transform = positive)]
     pub thickness_m: f64,
+    /// Young's modulus (C30 concrete, assumed).
+    #[schemars(transform = positive)]
     pub youngs_modulus_gpa: f64,
+    /// Poisson's ratio (concrete).
+    #[schemars(range(min = 0), extend("exclusiveMaximum" = 0.5))]
     pub poisson_ratio: f64,
 }
 impl Default for FillKeys {
@@ -64,12 +92,22 @@ impl Default for FillKeys {
     }
 }
 
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
+/// The vibration-reduction mat under the slab, volume elements.
 pub struct MatKeys {
+    /// Thickness (assumed); its modulus is the stiffness per area times it (0.06 m
+    /// changes k by 0.02 %).
+    #[schemars(transform = positive)]
     pub thickness_m: f64,
+    /// Poisson's ratio; 0: the modulus is the constrained modulus, so the stiffness per
+    /// area is E / thickness, the 2D model's mat stiffness.
+    #[schemars(range(min = 0), extend("exclusiveMaximum" = 0.5))]
     pub poisson_ratio: f64,
+    /// Stiffness per area; omitted: the scenario's mat stiffness at the middle of the
+    /// track (paper Table 3).
     #[serde(skip_serializing_if = "Option::is_none")]
+    #[schemars(transform = positive, example = 0.04)]
     pub stiffness_n_per_mm3: Option<f64>,
 }
 impl Default for MatKeys {
@@ -82,9 +120,12 @@ impl Default for MatKeys {
     }
 }
 
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
+/// The slab; its width, thickness and modulus are the scenario's `track.slab`.
 pub struct SlabKeys {
+    /// Poisson's ratio (concrete).
+    #[schemars(range(min = 0), extend("exclusiveMaximum" = 0.5))]
     pub poisson_ratio: f64,
 }
 impl Default for SlabKeys {
@@ -93,14 +134,32 @@ impl Default for SlabKeys {
     }
 }
 
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
+/// The block of soil around the lining.
 pub struct SoilKeys {
+    /// Young's modulus: the paper's dynamic modulus of the tunnel foundation (Table 2).
+    #[schemars(transform = positive)]
     pub youngs_modulus_mpa: f64,
+    /// Poisson's ratio (assumed for sand and soft soil; 0.25-0.45 in the sensitivity
+    /// table).
+    #[schemars(range(min = 0), extend("exclusiveMaximum" = 0.5))]
     pub poisson_ratio: f64,
+    /// Density (assumed); for the radiation damping estimate only (the static model has
+    /// no mass).
+    #[schemars(transform = positive)]
     pub density_kg_m3: f64,
+    /// Soil above the lining's crown (assumed: the paper's tunnel runs under the
+    /// Shiziyang river; 5 and 20 m in the sensitivity table).
+    #[schemars(transform = positive)]
     pub cover_m: f64,
+    /// From the centreline to the far side, rollers there (assumed: about 6 lining
+    /// radii); more than the lining's outer radius.
+    #[schemars(transform = positive)]
     pub block_half_width_m: f64,
+    /// From the lining's outer invert to the fixed base (assumed: about 5 radii; the
+    /// input that matters most, docs/foundation-3d.md).
+    #[schemars(transform = positive)]
     pub depth_below_invert_m: f64,
 }
 impl Default for SoilKeys {
@@ -116,19 +175,37 @@ impl Default for SoilKeys {
     }
 }
 
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
+/// The model along the track and the loads.
 pub struct ModelKeys {
+    /// Along the track, rollers at both ends; an even number of fastener spacings
+    /// (numerical: 200 and 450 m give the same stiffness within 0.1 %).
+    #[schemars(transform = positive)]
     pub length_m: f64,
+    /// Rail centre from the track's centreline (half of about 1.5 m between the rails'
+    /// centres: 1435 mm gauge plus a rail head).
+    #[schemars(transform = positive)]
     pub rail_offset_m: f64,
+    /// The fastener's bearing on the slab across the track (a 60 kg/m rail's foot
+    /// width).
+    #[schemars(transform = positive)]
     pub pad_width_m: f64,
+    /// The bearing along the track (a rail pad's length, assumed; 0.30 m changes k by
+    /// 0.01 %).
+    #[schemars(transform = positive)]
     pub pad_length_m: f64,
+    /// Train positions tried over half a fastener bay (the maximum is taken).
+    #[schemars(range(min = 1, max = 1000))]
     pub positions: usize,
+    /// What the 2D tunnel beam must match: "lining-maximum" (any lining node's maximum
+    /// settlement, the paper's "maximum vertical displacement of tunnel") or
+    /// "section-mean" (the ring's mean settlement).
     pub tunnel_measure: TunnelMeasureKey,
 }
 
 /// What of the 3D lining the 2D tunnel beam must reproduce.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "kebab-case")]
 pub enum TunnelMeasureKey {
     /// The maximum vertical displacement of any lining node (the paper's measure).
@@ -150,18 +227,41 @@ impl Default for ModelKeys {
     }
 }
 
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
+/// Element counts at refinement 1; `refinement` multiplies every count (the defaults
+/// are within 0.5 % of the Richardson extrapolation, docs/foundation-3d.md).
 pub struct MeshKeys {
+    /// Multiplies every count and halves the shortest wavelength at 2.
+    #[schemars(range(min = 1, max = 16), extend("x-why" = "refinement 4 takes about 7 minutes and 1.1 GB, docs/foundation-3d.md"))]
     pub refinement: usize,
+    /// Nine-node elements around the half ring.
+    #[schemars(range(min = 1, max = 1000))]
     pub angular_elements: usize,
+    /// Elements through the lining's thickness.
+    #[schemars(range(min = 1, max = 1000))]
     pub lining_elements: usize,
+    /// Elements from the lining to the block's edges.
+    #[schemars(range(min = 1, max = 1000))]
     pub soil_radial_elements: usize,
+    /// Ratio of one soil element's radial size to the one before.
+    #[schemars(transform = positive)]
     pub soil_growth: f64,
+    /// Element layers through the fill.
+    #[schemars(range(min = 1, max = 1000))]
     pub fill_layers: usize,
+    /// Elements across the half slab.
+    #[schemars(range(min = 1, max = 1000))]
     pub slab_across: usize,
+    /// Element layers through the slab.
+    #[schemars(range(min = 1, max = 1000))]
     pub slab_layers: usize,
+    /// Element layers through the mat.
+    #[schemars(range(min = 1, max = 1000))]
     pub mat_layers: usize,
+    /// Harmonics along the track down to this wavelength (2 L / it of them, at most
+    /// 100 000); divided by the refinement.
+    #[schemars(transform = positive)]
     pub shortest_wavelength_m: f64,
 }
 impl Default for MeshKeys {
@@ -181,12 +281,20 @@ impl Default for MeshKeys {
     }
 }
 
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
+/// What is written besides calibration.json.
 pub struct OutputKeys {
+    /// Write the mesh and the displacement field as foundation-3d.vtu (ParaView).
     pub vtk: bool,
+    /// Spacing of the displacement planes along the track in the VTK file (at most
+    /// 10 000 planes).
+    #[schemars(transform = positive)]
     pub vtk_spacing_m: f64,
+    /// Memory the solver may take; omitted: 80 % of the memory available when the run
+    /// starts.
     #[serde(skip_serializing_if = "Option::is_none")]
+    #[schemars(transform = positive, example = 8.0)]
     pub max_memory_gib: Option<f64>,
 }
 impl Default for OutputKeys {
@@ -206,87 +314,8 @@ pub fn parse(
     sets: &[String],
 ) -> Result<Foundation3dFile, Vec<Diagnostic>> {
     let f: Foundation3dFile = read_document_with_defaults(text, origin, sets)?;
-    let mut bad = vec![];
-    let mut check = |ok: bool, key: &str, value: String, allowed: &str| {
-        if !ok {
-            bad.push(Finding {
-                severity: Severity::Error,
-                key: key.to_string(),
-                value,
-                message: allowed.to_string(),
-            });
-        }
-    };
-    let pos = |v: f64| v > 0.0 && v.is_finite();
-    for (key, v) in [
-        ("soil.youngs_modulus_mpa", f.soil.youngs_modulus_mpa),
-        ("soil.density_kg_m3", f.soil.density_kg_m3),
-        ("fill.youngs_modulus_gpa", f.fill.youngs_modulus_gpa),
-        ("mat.thickness_m", f.mat.thickness_m),
-        ("output.vtk_spacing_m", f.output.vtk_spacing_m),
-    ] {
-        check(pos(v), key, v.to_string(), "must be > 0");
-    }
-    check(
-        (1..=1000).contains(&f.model.positions),
-        "model.positions",
-        f.model.positions.to_string(),
-        "must be 1 to 1000",
-    );
-    check(
-        (1..=16).contains(&f.mesh.refinement),
-        "mesh.refinement",
-        f.mesh.refinement.to_string(),
-        "must be 1 to 16 (refinement 4 takes about 7 minutes and 1.1 GB, docs/foundation-3d.md)",
-    );
-    let planes = f.model.length_m / f.output.vtk_spacing_m;
-    check(
-        !(f.output.vtk && pos(f.output.vtk_spacing_m) && planes > 10_000.0),
-        "output.vtk_spacing_m",
-        f.output.vtk_spacing_m.to_string(),
-        &format!(
-            "must be at least model.length_m / 10000 = {} m (the VTK file writes a plane every spacing)",
-            f.model.length_m / 10_000.0
-        ),
-    );
-    if let Some(e) = f.lining.youngs_modulus_gpa {
-        check(
-            pos(e),
-            "lining.youngs_modulus_gpa",
-            e.to_string(),
-            "must be > 0",
-        );
-    }
-    if let Some(k) = f.mat.stiffness_n_per_mm3 {
-        check(
-            pos(k),
-            "mat.stiffness_n_per_mm3",
-            k.to_string(),
-            "must be > 0",
-        );
-    }
-    if let Some(m) = f.output.max_memory_gib {
-        check(
-            pos(m),
-            "output.max_memory_gib",
-            m.to_string(),
-            "must be > 0",
-        );
-    }
-    for (key, nu) in [
-        ("lining.poisson_ratio", f.lining.poisson_ratio),
-        ("fill.poisson_ratio", f.fill.poisson_ratio),
-        ("mat.poisson_ratio", f.mat.poisson_ratio),
-        ("slab.poisson_ratio", f.slab.poisson_ratio),
-        ("soil.poisson_ratio", f.soil.poisson_ratio),
-    ] {
-        check(
-            (0.0..0.5).contains(&nu),
-            key,
-            nu.to_string(),
-            "must be from 0 up to (not including) 0.5",
-        );
-    }
+    let mut bad = f.check_ranges();
+    bad.extend(vtk_planes_fit(&f));
     if bad.is_empty() {
         Ok(f)
     } else {
@@ -294,7 +323,40 @@ pub fn parse(
     }
 }
 
+/// The file's JSON Schema (`trackdyn schema foundation`).
+pub fn schema() -> &'static serde_json::Value {
+    static S: std::sync::OnceLock<serde_json::Value> = std::sync::OnceLock::new();
+    super::schema::once::<Foundation3dFile>(&S, "https://trackdyn.dev/schema/foundation.json")
+}
+
+/// The default file, every key described (`calibrate-foundation --init`).
+pub fn template() -> String {
+    let header = "trackdyn 3D foundation model. Every key below is at its default; delete any you \
+        keep. Generated from the declarations of src/scenario/foundation3d.rs (`trackdyn schema \
+        foundation --format template`); sources: docs/parameters.md.";
+    super::schema::template(schema(), &Foundation3dFile::default(), header)
+}
+
+/// The VTK file writes a plane every `output.vtk_spacing_m`: at most 10 000.
+fn vtk_planes_fit(f: &Foundation3dFile) -> Option<Finding> {
+    let planes = f.model.length_m / f.output.vtk_spacing_m;
+    (f.output.vtk && f.output.vtk_spacing_m > 0.0 && planes > 10_000.0).then(|| Finding {
+        severity: Severity::Error,
+        key: "output.vtk_spacing_m".into(),
+        value: f.output.vtk_spacing_m.to_string(),
+        message: format!(
+            "must be at least model.length_m / 10000 = {} m (the VTK file writes a plane every spacing)",
+            f.model.length_m / 10_000.0
+        ),
+    })
+}
+
 impl Foundation3dFile {
+    /// Every value outside the range its key declares.
+    pub fn check_ranges(&self) -> Vec<Finding> {
+        super::schema::check_ranges(schema(), self)
+    }
+
     /// The mat stiffness per area used (N/m^3): the file's, or the scenario's at the
     /// middle of the track.
     pub fn mat_stiffness_n_per_m3(&self, sc: &Scenario) -> f64 {

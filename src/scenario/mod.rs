@@ -8,17 +8,28 @@
 pub mod diagnostic;
 pub mod embedded;
 pub mod foundation3d;
+pub mod rules;
+pub mod schema;
 pub mod validate;
 
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
+
+use schema::positive;
 
 pub use diagnostic::Diagnostic;
 pub use validate::{validate, Finding, Severity};
 
-#[derive(Clone, Debug, Serialize, Deserialize)]
+/// A trackdyn scenario: a train of 10-DOF vehicles on the 2D slab track - tunnel model,
+/// its excitation, the run and what is recorded. Every key has a default (paper case 3,
+/// Xu et al. 2014); a file states only what differs. Half-track model: one rail and half
+/// of the shared parts.
+#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct Scenario {
+    /// Label written to summary.json.
     pub name: String,
+    /// One line on what the scenario is.
     pub description: String,
     pub vehicle: VehicleSection,
     pub consist: ConsistSection,
@@ -29,21 +40,29 @@ pub struct Scenario {
     pub evaluation: EvaluationSection,
     pub output: OutputSection,
     pub assessment: AssessmentSection,
-    /// Discrete rail defects added to the irregularity (`irregularity::defects`).
+    /// Discrete defects: dipped welds and joints added to the rail's irregularity, and
+    /// flats on the wheels (`[[defects]]`, docs/irregularity.md).
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub defects: Vec<DefectSection>,
 }
 
 /// One discrete rail defect, at `position_m` or, with `spacing_m`, at every
 /// `spacing_m` from there to the end of the evaluation window.
-#[derive(Clone, Debug, Serialize, Deserialize)]
+#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema)]
 #[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
 pub enum DefectSection {
     /// A cosine dip of `depth_mm` over `length_m`, centred on the weld.
     DippedWeld {
+        /// Where the defect is, on the track (inside the evaluation window).
         position_m: f64,
+        /// Depth of the dip.
+        #[schemars(transform = positive)]
         depth_mm: f64,
+        /// Length of the dip.
+        #[schemars(transform = positive)]
         length_m: f64,
+        /// Repeat the defect every `spacing_m` up to the end of the evaluation window;
+        /// omitted: one defect.
         #[serde(default, skip_serializing_if = "Option::is_none")]
         spacing_m: Option<f64>,
     },
@@ -51,12 +70,22 @@ pub enum DefectSection {
     /// path through the total dip angle `dip_angle_mrad` (2 alpha), and the gap between
     /// the rail ends, which the wheel bridges.
     Joint {
+        /// Where the joint is, on the track (inside the evaluation window).
         position_m: f64,
+        /// Total dip angle 2 alpha of the wheel's path (Jenkins et al. 1974).
+        #[schemars(range(min = 0, max = 100), extend("x-why" = "the vertical contact holds for slopes up to 0.1 rad"))]
         dip_angle_mrad: f64,
+        /// Length of the dip on each rail end (British Rail's idealised dipped joint is
+        /// a V over about a metre in all).
         #[serde(default = "d_joint_dip_length")]
+        #[schemars(transform = positive)]
         dip_length_m: f64,
+        /// Gap between the rail ends, which the wheel bridges.
         #[serde(default)]
+        #[schemars(range(min = 0))]
         gap_mm: f64,
+        /// Repeat the joint every `spacing_m` up to the end of the evaluation window;
+        /// omitted: one joint.
         #[serde(default, skip_serializing_if = "Option::is_none")]
         spacing_m: Option<f64>,
     },
@@ -66,12 +95,23 @@ pub enum DefectSection {
     /// and after. A sharp flat's depth follows from its length and the wheel radius
     /// (`depth_mm`, if given, must agree with it); a rounded one needs `depth_mm`.
     WheelFlat {
+        /// The vehicle, counted from 1 at the front.
+        #[schemars(range(min = 1))]
         vehicle: usize,
+        /// The wheel of the vehicle, counted from 1 at the front.
+        #[schemars(range(min = 1, max = 4))]
         wheel: usize,
+        /// Where that wheel is when the flat's middle is under it.
         position_m: f64,
+        /// Length of the flat along the tread.
+        #[schemars(transform = positive)]
         length_mm: f64,
+        /// Depth of the flat: a rounded flat needs it; a sharp one's follows from its
+        /// length (if given, it must agree).
         #[serde(default, skip_serializing_if = "Option::is_none")]
+        #[schemars(transform = positive)]
         depth_mm: Option<f64>,
+        /// "sharp" (a fresh chord) or "rounded" (a worn flat, a cosine radius deviation).
         shape: crate::irregularity::wheel_flat::FlatShape,
     },
 }
@@ -193,6 +233,36 @@ impl Scenario {
     }
 }
 
+impl Scenario {
+    /// The scenario file's JSON Schema (`trackdyn schema scenario`).
+    pub fn schema() -> &'static serde_json::Value {
+        static S: std::sync::OnceLock<serde_json::Value> = std::sync::OnceLock::new();
+        schema::once::<Scenario>(&S, "https://trackdyn.dev/schema/scenario.json")
+    }
+
+    /// Every value outside the range its key declares, or not finite.
+    pub fn check_ranges(&self) -> Vec<Finding> {
+        schema::check_ranges(Self::schema(), self)
+    }
+
+    /// The default scenario with every key written out and described: `trackdyn init`
+    /// writes it, and scenarios/paper-case3.toml is it.
+    pub fn template() -> String {
+        let sc = Scenario {
+            name: embedded::DEFAULT.into(),
+            description: "Case 3: 0.04 N/mm^3 mat, 300 km/h, German low + Sato irregularity".into(),
+            ..Default::default()
+        };
+        let header =
+            "trackdyn scenario: paper case 3 (Xu et al. 2014, Table 3): vibration-reduction \
+            slab track with a 0.04 N/mm^3 rubber mat, 300 km/h, one vehicle, random irregularity. \
+            Every value below is the default; a scenario file only needs the keys it changes. \
+            Generated from the declarations of src/scenario/mod.rs (`trackdyn schema scenario \
+            --format template`); sources of every value: docs/parameters.md.";
+        schema::template(Self::schema(), &sc, header)
+    }
+}
+
 impl Default for Scenario {
     fn default() -> Self {
         Scenario {
@@ -212,20 +282,42 @@ impl Default for Scenario {
     }
 }
 
-/// The 10-DOF vehicle, half-vehicle values (one rail).
-#[derive(Clone, Debug, Serialize, Deserialize)]
+/// The 10-DOF car, half-vehicle values (one rail; paper Table 1 halved).
+#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct VehicleSection {
+    /// Car body mass (paper Table 1: 42 400 kg, halved).
+    #[schemars(transform = positive)]
     pub car_body_mass_kg: f64,
+    /// Car body pitch inertia (Table 1: 1 370 000 kg m^2, halved).
+    #[schemars(transform = positive)]
     pub car_body_pitch_inertia_kg_m2: f64,
+    /// Mass of one bogie frame (Table 1: 3 400 kg, halved).
+    #[schemars(transform = positive)]
     pub bogie_mass_kg: f64,
+    /// Pitch inertia of one bogie frame (Table 1: 3 600 kg m^2, halved).
+    #[schemars(transform = positive)]
     pub bogie_pitch_inertia_kg_m2: f64,
+    /// Mass of one wheelset, half (Table 1: 2 200 kg, halved).
+    #[schemars(transform = positive)]
     pub wheelset_mass_kg: f64,
+    /// Primary spring, per axle box (Table 1).
+    #[schemars(transform = positive)]
     pub primary_stiffness_n_per_m: f64,
+    /// Primary damper, per axle box (Table 1).
+    #[schemars(range(min = 0))]
     pub primary_damping_n_s_per_m: f64,
+    /// Secondary (air) spring, per bogie (Table 1).
+    #[schemars(transform = positive)]
     pub secondary_stiffness_n_per_m: f64,
+    /// Secondary damper, per bogie (Table 1).
+    #[schemars(range(min = 0))]
     pub secondary_damping_n_s_per_m: f64,
+    /// Axle distance within a bogie (Table 1).
+    #[schemars(transform = positive)]
     pub wheelbase_m: f64,
+    /// Distance between the two bogie centres (Table 1); more than the wheelbase.
+    #[schemars(transform = positive)]
     pub bogie_centre_distance_m: f64,
 }
 
@@ -247,10 +339,17 @@ impl Default for VehicleSection {
     }
 }
 
-#[derive(Clone, Debug, Serialize, Deserialize)]
+/// The train: how many cars, how far apart.
+#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct ConsistSection {
+    /// Number of cars. Pinned: the paper does not state it; one car, because an 8-car
+    /// train alone settles the tunnel by more than case 7's published maximum rail
+    /// displacement (docs/validation.md, section 3).
+    #[schemars(range(min = 1, max = 16))]
     pub vehicles: usize,
+    /// Spacing of consecutive cars (pinned, CRH-type); at least one car's wheel spread.
+    #[schemars(transform = positive)]
     pub car_length_m: f64,
 }
 
@@ -263,10 +362,18 @@ impl Default for ConsistSection {
     }
 }
 
-#[derive(Clone, Debug, Serialize, Deserialize)]
+/// The 2D finite-element slab track - tunnel model: rail, slab and tunnel beams on
+/// shared nodes, discrete fasteners, the mat and the tunnel's Winkler foundation.
+#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct TrackSection {
+    /// Model length; model choice, with `run.*` and `evaluation.*` keeping the wheels
+    /// at least 30 m from the ends.
+    #[schemars(transform = positive)]
     pub length_m: f64,
+    /// Beam element size; it divides the track into whole elements and the fastener
+    /// spacing into a whole number (at least 2) of them (4 a bay: docs/convergence.md).
+    #[schemars(transform = positive)]
     pub element_size_m: f64,
     pub rail: RailSection,
     pub fastener: FastenerSection,
@@ -291,12 +398,21 @@ impl Default for TrackSection {
     }
 }
 
-#[derive(Clone, Debug, Serialize, Deserialize)]
+/// The rail, an Euler-Bernoulli beam (CHN60, paper Table 2).
+#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct RailSection {
+    /// Cross-section area (Table 2, CHN60).
+    #[schemars(transform = positive)]
     pub area_cm2: f64,
+    /// Second moment of area (Table 2, CHN60).
+    #[schemars(transform = positive)]
     pub second_moment_cm4: f64,
+    /// Young's modulus (Table 2).
+    #[schemars(transform = positive)]
     pub youngs_modulus_gpa: f64,
+    /// Density (Table 2).
+    #[schemars(transform = positive)]
     pub density_kg_m3: f64,
 }
 
@@ -311,20 +427,32 @@ impl Default for RailSection {
     }
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "kebab-case")]
 pub enum FastenerModelKey {
+    /// A spring and dashpot at each fastener (the paper's).
     Discrete,
+    /// Spread along the rail.
     Smeared,
 }
 
-#[derive(Clone, Debug, Serialize, Deserialize)]
+/// The discrete rail fasteners (paper Table 2).
+#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct FastenerSection {
+    /// Fastener spacing (Table 2); a whole number (at least 2) of rail elements.
+    #[schemars(transform = positive)]
     pub spacing_m: f64,
+    /// Position of the first fastener, on a mesh node and less than the spacing.
+    #[schemars(range(min = 0))]
     pub first_position_m: f64,
+    /// Vertical stiffness of one fastener (Table 2).
+    #[schemars(transform = positive)]
     pub stiffness_kn_per_mm: f64,
+    /// Damping of one fastener (Table 2).
+    #[schemars(range(min = 0))]
     pub damping_kn_s_per_m: f64,
+    /// "discrete" (a spring at each fastener) or "smeared" (spread along the rail).
     pub model: FastenerModelKey,
 }
 
@@ -340,12 +468,21 @@ impl Default for FastenerSection {
     }
 }
 
-#[derive(Clone, Debug, Serialize, Deserialize)]
+/// The track slab, half of the 2.4 m slab (paper Table 2).
+#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct SlabSection {
+    /// Modelled slab width, half of Table 2's 2.4 m (moments per metre divide by it).
+    #[schemars(transform = positive)]
     pub width_m: f64,
+    /// Slab thickness (Table 2).
+    #[schemars(transform = positive)]
     pub thickness_m: f64,
+    /// Young's modulus (Table 2).
+    #[schemars(transform = positive)]
     pub youngs_modulus_gpa: f64,
+    /// Density (Table 2).
+    #[schemars(transform = positive)]
     pub density_kg_m3: f64,
 }
 
@@ -360,11 +497,17 @@ impl Default for SlabSection {
     }
 }
 
-#[derive(Clone, Debug, Serialize, Deserialize)]
+/// The rubber mat (or CA mortar) between slab and tunnel, by zone.
+#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct MatSection {
-    /// Default damping per unit area for zones that do not set their own.
+    /// Damping per unit area for zones that set none. Pinned: the order of published
+    /// CA-mortar damping, about 10 % of critical on a 0.04 N/mm^3 mat.
+    #[schemars(range(min = 0))]
     pub damping_n_s_per_m3: f64,
+    /// The zones, in order along the track: they cover it without gaps or overlaps,
+    /// boundaries on mesh nodes.
+    #[schemars(length(min = 1))]
     pub zones: Vec<MatZoneSection>,
 }
 
@@ -382,27 +525,43 @@ impl Default for MatSection {
     }
 }
 
-#[derive(Clone, Debug, Serialize, Deserialize)]
+/// One mat zone.
+#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct MatZoneSection {
+    /// Zone start.
     pub start_m: f64,
-    /// Omitted: to the end of the track.
+    /// Zone end; omitted: to the end of the track.
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(example = 200.0)]
     pub end_m: Option<f64>,
+    /// Stiffness per unit area (paper Tables 3 and 4; 0.04 in case 3).
+    #[schemars(transform = positive)]
     pub stiffness_n_per_mm3: f64,
+    /// The zone's own damping per unit area; omitted: `track.mat.damping_n_s_per_m3`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(range(min = 0), example = 3.5e4)]
     pub damping_n_s_per_m3: Option<f64>,
 }
 
-#[derive(Clone, Debug, Serialize, Deserialize)]
+/// The tunnel structure, half section (paper Table 2 halved).
+#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct TunnelSection {
-    /// "semi-infinite" (static end stiffness of an endless tunnel on its foundation)
-    /// or "free".
+    /// "semi-infinite" (the static end stiffness of an endless tunnel on its
+    /// foundation; model choice, docs/model.md) or "free".
     pub ends: TunnelEndsKey,
+    /// Cross-section area (Table 2: 13 m^2, halved).
+    #[schemars(transform = positive)]
     pub area_m2: f64,
+    /// Second moment of area (Table 2: 250 m^4, halved).
+    #[schemars(transform = positive)]
     pub second_moment_m4: f64,
+    /// Young's modulus (pinned: C50 concrete).
+    #[schemars(transform = positive)]
     pub youngs_modulus_gpa: f64,
+    /// Density (Table 2).
+    #[schemars(transform = positive)]
     pub density_kg_m3: f64,
 }
 
@@ -418,21 +577,35 @@ impl Default for TunnelSection {
     }
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "kebab-case")]
 pub enum TunnelEndsKey {
+    /// The static end stiffness of an endless tunnel on its foundation.
     SemiInfinite,
+    /// Free ends.
     Free,
 }
 
-#[derive(Clone, Debug, Serialize, Deserialize)]
+/// The Winkler foundation of the tunnel, per unit length.
+#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct FoundationSection {
+    /// Stiffness per unit length (Table 2: 12 MPa, halved); `trackdyn
+    /// calibrate-foundation` derives it from the lining and the soil.
+    #[schemars(transform = positive)]
     pub stiffness_n_per_m2: f64,
+    /// Damping per unit length (pinned; the 60 MPa soil's radiation damping estimate is
+    /// 2.18e6, docs/foundation-3d.md).
+    #[schemars(range(min = 0))]
     pub damping_n_s_per_m2: f64,
-    /// Length of the absorbing buffer at each end (0: none).
+    /// Absorbing buffer at each end, where the foundation damping is graded up (0:
+    /// none); less than half the track, outside where the wheels run (numerical,
+    /// docs/convergence.md).
+    #[schemars(range(min = 0))]
     pub absorbing_length_m: f64,
-    /// Foundation damping reached at the track ends inside the buffers.
+    /// Foundation damping reached at the track ends inside the buffers (numerical:
+    /// chosen against 800 m and 1600 m models, docs/convergence.md).
+    #[schemars(range(min = 0))]
     pub absorbing_damping_n_s_per_m2: f64,
 }
 
@@ -447,32 +620,41 @@ impl Default for FoundationSection {
     }
 }
 
-#[derive(Clone, Debug, Serialize, Deserialize)]
+/// Hertz wheel-rail contact, P = (delta / G)^1.5.
+#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct ContactSection {
-    /// G in m/N^(2/3); when omitted it follows from the wheel radius and tread.
+    /// The Hertz constant G, given directly; omitted: from the wheel radius and tread.
     #[serde(skip_serializing_if = "Option::is_none")]
+    #[schemars(transform = positive, example = 5.18e-8)]
     pub constant_m_per_n2_3: Option<f64>,
+    /// Wheel radius (pinned).
+    #[schemars(transform = positive)]
     pub wheel_radius_m: f64,
+    /// "conical" (Zhai's G = 4.57e-8 R^-0.149 = 5.18e-8 m/N^(2/3), pinned) or "worn"
+    /// (G = 3.86e-8 R^-0.115).
     pub tread: crate::contact::Tread,
     /// The contact filter on the irregularity each wheel meets
-    /// (`irregularity::contact_filter`): "none" (the paper's), "averaging" or
-    /// "remington".
+    /// (`irregularity::contact_filter`): "none" (the paper's), "averaging" (H =
+    /// sin(ka)/ka) or "remington" (H = 2 J1(ka)/ka).
     pub filter: ContactFilterKind,
-    /// The contact patch's length along the rail; when omitted, the Hertz ellipse's
-    /// at the static wheel load (`contact::contact_patch`).
+    /// The contact patch's length along the rail (a wheel's is 10-15 mm); omitted: the
+    /// Hertz ellipse's at the static wheel load (`contact::contact_patch`).
     #[serde(skip_serializing_if = "Option::is_none")]
+    #[schemars(transform = positive, range(max = 1000), example = 12.4)]
     pub patch_length_mm: Option<f64>,
     /// The wheel tread's transverse (profile) radius; omitted: flat across, as a
     /// conical tread.
     #[serde(skip_serializing_if = "Option::is_none")]
+    #[schemars(transform = positive, example = 0.5)]
     pub wheel_transverse_radius_m: Option<f64>,
     /// The rail head's crown radius (0.3 m: CHN60 and UIC 60).
+    #[schemars(transform = positive)]
     pub rail_transverse_radius_m: f64,
 }
 
 /// The contact filter's model (`irregularity::contact_filter`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default, JsonSchema)]
 #[serde(rename_all = "kebab-case")]
 pub enum ContactFilterKind {
     /// The wheel follows the profile at the contact point (the paper's model).
@@ -499,44 +681,77 @@ impl Default for ContactSection {
 }
 
 /// One spectrum of a random irregularity, with its wavelength band.
-#[derive(Clone, Debug, Serialize)]
-#[serde(tag = "kind", rename_all = "kebab-case")]
+#[derive(Clone, Debug, Serialize, JsonSchema)]
+#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
 pub enum SpectrumSection {
-    /// German vertical profile, low interference (Av = 4.032e-7 m rad).
+    /// German vertical profile, low interference (paper section 2.4, Eq. 2: Av =
+    /// 4.032e-7 m rad, Omega_c = 0.8246, Omega_r = 0.0206 rad/m). The band, 1-80 m, is
+    /// not stated by the paper: the range the German spectra are usually applied over
+    /// (1-30 m hardly changes the results: docs/validation.md, section 3).
     GermanLow {
+        /// Shortest wavelength of this band.
+        #[schemars(default = "d_german_min", transform = positive)]
         min_wavelength_m: f64,
+        /// Longest wavelength of this band.
+        #[schemars(default = "d_german_max")]
         max_wavelength_m: f64,
     },
     /// German vertical profile, high interference (Av = 1.080e-6 m rad).
     GermanHigh {
+        /// Shortest wavelength of this band.
+        #[schemars(default = "d_german_min", transform = positive)]
         min_wavelength_m: f64,
+        /// Longest wavelength of this band.
+        #[schemars(default = "d_german_max")]
         max_wavelength_m: f64,
     },
-    /// Sato short-wave spectrum S = A / Omega^3.
+    /// Sato short-wave spectrum S = A / Omega^3 (paper Eq. 3 and its reference [16]).
     Sato {
+        /// Roughness constant A, m rad (published range 4.15e-8 to 5.0e-7).
+        #[schemars(default = "d_sato_a", transform = positive)]
         a: f64,
+        /// Shortest wavelength of this band.
+        #[schemars(default = "d_sato_min", transform = positive)]
         min_wavelength_m: f64,
+        /// Longest wavelength of this band.
+        #[schemars(default = "d_sato_max")]
         max_wavelength_m: f64,
     },
     /// A table file: header names the columns, `wavenumber_rad_per_m` or `wavelength_m`,
     /// and `psd_m2_per_rad_per_m`; interpolated log-log.
     Table {
+        /// The table's file (CSV), relative to the scenario file.
+        #[schemars(length(min = 1))]
         file: String,
+        /// Shortest wavelength of this band.
+        #[schemars(transform = positive)]
         min_wavelength_m: f64,
+        /// Longest wavelength of this band.
         max_wavelength_m: f64,
     },
     /// Roughness levels in one-third-octave wavelength bands, dB re 1 um (as EN 15610
     /// measurements are written): `wavelengths_m` the band centres, sorted, no gaps.
     /// The band defaults to the table's outer band edges.
+    #[schemars(transform = schema::band_from_table)]
     OctaveTable {
+        /// The band centres, sorted, one-third octaves apart.
         wavelengths_m: Vec<f64>,
+        /// The roughness level of each band, dB re 1 um.
         levels_db: Vec<f64>,
+        /// Shortest wavelength of this band; omitted: the table's lowest band edge.
+        #[schemars(transform = positive)]
         min_wavelength_m: f64,
+        /// Longest wavelength of this band; omitted: the table's highest band edge.
         max_wavelength_m: f64,
     },
     /// The EN ISO 3095:2013 rail-roughness limit (`irregularity::spectra::iso3095`).
     Iso3095 {
+        /// Shortest wavelength of this band (default: the Sato band's, which the
+        /// paper's model resolves at its default spacing and time step).
+        #[schemars(default = "d_iso_min", transform = positive)]
         min_wavelength_m: f64,
+        /// Longest wavelength of this band.
+        #[schemars(default = "d_iso_max")]
         max_wavelength_m: f64,
     },
 }
@@ -579,15 +794,17 @@ fn octave_table_range(wavelengths_m: &[f64]) -> (f64, f64) {
     }
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "kebab-case")]
 pub enum SynthesisMethod {
+    /// A trigonometric series (docs/irregularity.md).
     Series,
+    /// An inverse FFT of random amplitudes.
     Ifft,
 }
 
 /// Which grid a random sample is drawn on (`irregularity::synthesis::Frame`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default, JsonSchema)]
 #[serde(rename_all = "kebab-case")]
 pub enum SampleFrame {
     /// The model's length and spacing set the grid (the paper scenarios').
@@ -598,28 +815,51 @@ pub enum SampleFrame {
     Track,
 }
 
-#[derive(Clone, Debug, Serialize)]
-#[serde(tag = "kind", rename_all = "kebab-case")]
+/// The vertical rail irregularity (positive = dip of the rail).
+#[derive(Clone, Debug, Serialize, JsonSchema)]
+#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+#[schemars(extend("default" = {"kind": "random"}))]
 pub enum IrregularitySection {
     /// Smooth track.
     None,
     /// z0 = amplitude cos(2 pi x / wavelength).
     Harmonic {
+        /// Amplitude of the cosine.
         amplitude_mm: f64,
+        /// Wavelength of the cosine.
+        #[schemars(transform = positive)]
         wavelength_m: f64,
     },
-    /// A CSV file with columns x_m,z_m (uniform spacing; z positive = dip).
-    Profile { file: String },
-    /// A random sample of the sum of the listed spectra.
+    /// A measured profile.
+    Profile {
+        /// A CSV file with columns x_m,z_m (uniform spacing; z positive = dip),
+        /// relative to the scenario file.
+        #[schemars(length(min = 1), extend("x-why" = "name a CSV file with columns x_m,z_m"))]
+        file: String,
+    },
+    /// A random sample of the sum of the listed spectra (the paper's).
     Random {
+        /// The spectra, summed (default: German low interference, 1-80 m, and Sato, A =
+        /// 3.15e-7 m rad, 0.01-1 m: paper section 2.4).
+        #[schemars(default = "d_spectra", length(min = 1))]
         spectra: Vec<SpectrumSection>,
+        /// Random seed (ChaCha8: the same profile on every machine); arbitrary, every
+        /// run records it.
+        #[schemars(default = "d_seed")]
         seed: u64,
+        /// "series" (trigonometric series) or "ifft".
+        #[schemars(default = "d_method")]
         method: SynthesisMethod,
-        /// Sample spacing of the profile; at most the shortest wavelength / 8.
+        /// Profile sampling: at most the shortest wavelength / 8, at least the length /
+        /// 2 097 151 (the sample's transform is at most 2^22 points).
+        #[schemars(default = "d_dx", transform = positive)]
         sample_spacing_m: f64,
-        /// Length of the cosine taper at each end of the profile.
+        /// Cosine taper at each end of the profile; at most half the track.
+        #[schemars(default = "d_taper", range(min = 0))]
         taper_m: f64,
-        /// The grid the sample is drawn on: the model's or the track's.
+        /// "model" (the grid from this model's length; the paper's) or "track" (the
+        /// same profile at the same x on any model up to 4000 m).
+        #[schemars(default = "d_frame")]
         frame: SampleFrame,
     },
 }
@@ -647,6 +887,9 @@ fn d_dx() -> f64 {
 }
 fn d_taper() -> f64 {
     5.0
+}
+fn d_frame() -> SampleFrame {
+    SampleFrame::Model
 }
 
 // The two tables with a `kind` are read through a table of every key of every kind
@@ -873,19 +1116,31 @@ impl Default for IrregularitySection {
     }
 }
 
-#[derive(Clone, Debug, Serialize, Deserialize)]
+/// The run: speed, time step, where the train starts and how far it goes.
+#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct RunSection {
+    /// Train speed (paper section 5); below the track's estimated critical speed.
+    #[schemars(transform = positive)]
     pub speed_km_h: f64,
+    /// Newmark time step: the coarsest at which halving it moves every Table-5 maximum
+    /// by less than 2 % (docs/convergence.md); at most 5e7 steps a run.
+    #[schemars(transform = positive)]
     pub time_step_s: f64,
-    /// Position of the leading vehicle's car-body centre at t = 0.
+    /// Position of the leading car-body centre at t = 0 (model choice).
     pub start_position_m: f64,
-    /// Distance the train travels.
+    /// Distance the train travels (model choice); the wheels stay on the track.
+    #[schemars(transform = positive)]
     pub run_distance_m: f64,
-    /// Convergence of the contact forces: max |dP| / static wheel load.
+    /// Contact-force convergence, max |dP| / static wheel load, every step (reached in
+    /// 2-3 Newton iterations at no measurable cost).
+    #[schemars(transform = positive, range(max = 1e-8))]
     pub contact_tolerance: f64,
+    /// Contact iterations a step may take; a step that needs more is an error.
+    #[schemars(range(min = 1, max = 1000))]
     pub contact_max_iterations: usize,
-    /// Convergence of the static state, same measure.
+    /// Static-state convergence, same measure.
+    #[schemars(transform = positive, range(max = 1e-6))]
     pub static_tolerance: f64,
 }
 
@@ -903,13 +1158,18 @@ impl Default for RunSection {
     }
 }
 
-#[derive(Clone, Debug, Serialize, Deserialize)]
+/// Where and when the maxima are taken: track nodes outside the window are excluded.
+#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct EvaluationSection {
+    /// Start of the evaluation window, on the track (model choice: at least 60 m from
+    /// either end).
     pub window_start_m: f64,
+    /// End of the evaluation window, after its start and on the track.
     pub window_end_m: f64,
     /// Steps before this time enter no maximum: the start-up transient of the sudden
-    /// start from the static state (docs/model.md).
+    /// start from the static state (docs/convergence.md); less than the run's duration.
+    #[schemars(range(min = 0))]
     pub start_time_s: f64,
 }
 
@@ -923,14 +1183,20 @@ impl Default for EvaluationSection {
     }
 }
 
-#[derive(Clone, Debug, Serialize, Deserialize)]
+/// What is written besides summary.json.
+#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct OutputSection {
+    /// Time histories at these positions on the track (timeseries.csv); at most 64.
+    #[schemars(length(max = 64))]
     pub observation_points_m: Vec<f64>,
+    /// Write timeseries.csv.
     pub timeseries: bool,
-    /// Write every n-th step to timeseries.csv.
+    /// Write every n-th step (every 4e-5 s at the default step: 25 kHz, above twice the
+    /// 8.3 kHz of the 0.01 m waves); it sets the assessment's sampling rate too.
+    #[schemars(range(min = 1))]
     pub timeseries_every_steps: usize,
-    /// Write the envelope of the maxima along the track (envelope.csv).
+    /// Write envelope.csv: the maxima along the track.
     pub envelopes: bool,
 }
 
@@ -951,19 +1217,26 @@ pub const DEFAULT_RUNNING_RMS_WINDOW_S: f64 = 1.0;
 /// Vibration assessment of the accelerations at the observation points, sampled as
 /// the time series are (every `output.timeseries_every_steps` steps), from
 /// `evaluation.start_time_s` to the end of the run (docs/assessment.md).
-#[derive(Clone, Debug, Serialize, Deserialize)]
+#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct AssessmentSection {
-    /// One-third-octave band levels (spectra.csv) and weighted levels (summary.json).
+    /// One-third-octave band levels (spectra.csv) and weighted levels VAL, VLz
+    /// (summary.json); about 5 % of a run's time (docs/performance.md).
     pub bands: bool,
-    /// Centre of the lowest band, Hz (nominal or exact).
+    /// Centre of the lowest band (IEC 61260-1 base-10 series; nominal or exact): 1 Hz,
+    /// the lowest of ISO 2631-1 and GB 10070/10071 assessment.
+    #[schemars(range(min = 0.1), extend("x-why" = "a band's filter rings out for 24 / (pi x bandwidth) s after the record, 330 s at 0.1 Hz"))]
     pub lowest_band_hz: f64,
-    /// Centre of the highest band, Hz; None: the highest whose upper edge lies below a
-    /// third of the sampling rate.
+    /// Centre of the highest band; omitted: the highest whose upper edge lies below a
+    /// third of the sampling rate (6300 Hz at 25 kHz), where the bilinear transform's
+    /// warping of its skirt stays small.
     #[serde(skip_serializing_if = "Option::is_none")]
+    #[schemars(example = 6300.0)]
     pub highest_band_hz: Option<f64>,
-    /// Window of the running RMS, s; None: 1 s, or the whole record if it is shorter.
+    /// Window of the running RMS (ISO 2631-1:1997's 1 s integration time, GB 10071's
+    /// 1 s); omitted: 1 s, or the whole record if it is shorter.
     #[serde(skip_serializing_if = "Option::is_none")]
+    #[schemars(transform = positive, example = 1.0)]
     pub running_rms_window_s: Option<f64>,
 }
 

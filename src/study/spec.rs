@@ -2,6 +2,7 @@
 
 use std::path::{Path, PathBuf};
 
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
 use super::StudyError;
@@ -9,19 +10,28 @@ use super::StudyError;
 /// The paper's study, shipped in the binary.
 pub const PAPER: &str = include_str!("../../studies/paper.toml");
 
-#[derive(Clone, Debug, Serialize, Deserialize)]
+/// A trackdyn study (`trackdyn study`): cases run side by side, compared in Table 5 and
+/// by their insertion loss against a reference case, with the paper's design rule.
+#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct StudySpec {
+    /// The study's name (its output directory's default).
     pub name: String,
+    /// One line on what the study is.
     #[serde(default)]
     pub description: String,
-    /// Case the vibration-suppression effect is measured against.
+    /// The case the vibration-suppression effect is measured against (one of `cases`).
     pub reference: String,
     /// Seeds per random case unless `--seeds` is given.
     #[serde(default = "one")]
+    #[schemars(range(min = 1))]
     pub seeds: usize,
+    /// The softest mat that keeps the rail within a limit, interpolated between uniform
+    /// cases (the paper's conclusion 3).
     #[serde(default)]
     pub design_rule: Option<DesignRuleSpec>,
+    /// The cases, each a scenario with overrides.
+    #[schemars(length(min = 1))]
     pub cases: Vec<CaseSpec>,
 }
 
@@ -29,9 +39,12 @@ fn one() -> usize {
     1
 }
 
-#[derive(Clone, Debug, Serialize, Deserialize)]
+/// One case of a study.
+#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct CaseSpec {
+    /// The case's name, unique in the study, without path separators.
+    #[schemars(length(min = 1))]
     pub name: String,
     /// An embedded scenario name or a file path (relative to the study file).
     pub scenario: String,
@@ -40,10 +53,13 @@ pub struct CaseSpec {
     pub set: Vec<String>,
 }
 
-#[derive(Clone, Debug, Serialize, Deserialize)]
+/// The design rule: the mat stiffness at which the rail displacement meets a limit.
+#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct DesignRuleSpec {
+    /// The limit of the rail displacement (2 mm: the code limit the paper cites).
     #[serde(default = "two")]
+    #[schemars(transform = crate::scenario::schema::positive)]
     pub rail_displacement_limit_mm: f64,
     /// Uniform-mat cases to interpolate between (each must have a single mat stiffness).
     pub cases: Vec<String>,
@@ -72,6 +88,12 @@ pub fn load(spec: Option<&str>) -> Result<(StudySpec, PathBuf), StudyError> {
 }
 
 impl StudySpec {
+    /// The study file's JSON Schema (`trackdyn schema study`).
+    pub fn schema() -> &'static serde_json::Value {
+        static S: std::sync::OnceLock<serde_json::Value> = std::sync::OnceLock::new();
+        crate::scenario::schema::once::<StudySpec>(&S, "https://trackdyn.dev/schema/study.json")
+    }
+
     pub fn validate(&self) -> Result<(), StudyError> {
         let mut e = Vec::new();
         if self.cases.is_empty() {
