@@ -117,6 +117,69 @@ fn help_scenarios_and_init() {
     );
 }
 
+/// `trackdyn schema`: the JSON Schema of each kind of file on standard output or in a
+/// file (never over an existing one without --force), the templates `init` writes, and
+/// a clear error for a study's template, which has no defaults.
+#[test]
+fn schema_command_writes_each_kind() {
+    for kind in ["scenario", "study", "foundation"] {
+        let o = trackdyn().args(["schema", kind]).output().unwrap();
+        assert!(
+            o.status.success(),
+            "{kind}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        assert_eq!(
+            v["$schema"], "https://json-schema.org/draft/2020-12/schema",
+            "{kind}"
+        );
+        assert!(
+            v["description"].as_str().is_some_and(|d| !d.is_empty()),
+            "{kind}"
+        );
+    }
+    let d = tmpdir("schema");
+    std::fs::create_dir_all(&d).unwrap();
+    let f = d.join("s.json");
+    let o = trackdyn()
+        .args(["schema", "scenario", "--out"])
+        .arg(&f)
+        .output()
+        .unwrap();
+    assert!(o.status.success() && f.exists());
+    let o = trackdyn()
+        .args(["schema", "scenario", "--out"])
+        .arg(&f)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2), "overwrote {}", f.display());
+    // The template is what init writes.
+    let o = trackdyn()
+        .args(["schema", "scenario", "--format", "template"])
+        .output()
+        .unwrap();
+    let init = d.join("init.toml");
+    assert!(trackdyn()
+        .arg("init")
+        .arg(&init)
+        .status()
+        .unwrap()
+        .success());
+    assert_eq!(
+        String::from_utf8_lossy(&o.stdout),
+        std::fs::read_to_string(&init).unwrap()
+    );
+    let o = trackdyn()
+        .args(["schema", "study", "--format", "template"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).starts_with("error: --format"));
+    let o = trackdyn().args(["schema", "nothing"]).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+}
+
 #[test]
 fn existing_results_are_not_overwritten() {
     let d = tmpdir("exists");

@@ -507,7 +507,7 @@ pub struct MatSection {
     pub damping_n_s_per_m3: f64,
     /// The zones, in order along the track: they cover it without gaps or overlaps,
     /// boundaries on mesh nodes.
-    #[schemars(length(min = 1))]
+    #[schemars(length(min = 1), extend("x-why" = "the zones cover the track from 0 to its end"))]
     pub zones: Vec<MatZoneSection>,
 }
 
@@ -841,7 +841,7 @@ pub enum IrregularitySection {
     Random {
         /// The spectra, summed (default: German low interference, 1-80 m, and Sato, A =
         /// 3.15e-7 m rad, 0.01-1 m: paper section 2.4).
-        #[schemars(default = "d_spectra", length(min = 1))]
+        #[schemars(default = "d_spectra", length(min = 1), extend("x-why" = "or use kind = \"none\""))]
         spectra: Vec<SpectrumSection>,
         /// Random seed (ChaCha8: the same profile on every machine); arbitrary, every
         /// run records it.

@@ -285,10 +285,19 @@ fn walk(root: &Value, s: &Value, value: &toml::Value, key: &str, out: &mut Vec<F
         toml::Value::Array(items) => {
             let n = items.len() as u64;
             if let Some(min) = s.get("minItems").and_then(Value::as_u64).filter(|m| n < *m) {
-                err("[]".into(), format!("list at least {min}"));
+                err(
+                    "[]".into(),
+                    format!(
+                        "list at least {min} entr{}",
+                        if min == 1 { "y" } else { "ies" }
+                    ),
+                );
             }
             if let Some(max) = s.get("maxItems").and_then(Value::as_u64).filter(|m| n > *m) {
-                err(format!("{n} entries"), format!("list at most {max}"));
+                err(
+                    format!("{n} entries"),
+                    format!("list at most {max} entries"),
+                );
             }
             if let Some(item) = s.get("items") {
                 for (i, v) in items.iter().enumerate() {
@@ -652,7 +661,11 @@ fn rows_of(
         };
         if is_object(rp) {
             rows_of(root, p, d, &key, "", rows);
-        } else if let Some(it) = rp.get("items").map(|i| resolve(root, i)).filter(|i| is_object(i)) {
+        } else if let Some(it) = rp
+            .get("items")
+            .map(|i| resolve(root, i))
+            .filter(|i| is_object(i))
+        {
             rows.push(KeyRow {
                 key: format!("{key}{variant}"),
                 default: match d {
@@ -668,7 +681,14 @@ fn rows_of(
             let required = s["required"]
                 .as_array()
                 .is_some_and(|r| r.iter().any(|x| x == name));
-            rows.push(key_row(root, p, d, required, &format!("{key}{variant}"), name));
+            rows.push(key_row(
+                root,
+                p,
+                d,
+                required,
+                &format!("{key}{variant}"),
+                name,
+            ));
         }
     }
 }
@@ -682,7 +702,11 @@ fn choice_rows(
     path: &str,
     rows: &mut Vec<KeyRow>,
 ) {
-    let kind_of = |a: &Value| a["properties"]["kind"]["const"].as_str().map(str::to_string);
+    let kind_of = |a: &Value| {
+        a["properties"]["kind"]["const"]
+            .as_str()
+            .map(str::to_string)
+    };
     let dkind = default.and_then(|d| d.get("kind")).and_then(|k| k.as_str());
     let mut order: Vec<&Value> = s["oneOf"]
         .as_array()

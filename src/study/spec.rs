@@ -31,7 +31,7 @@ pub struct StudySpec {
     #[serde(default)]
     pub design_rule: Option<DesignRuleSpec>,
     /// The cases, each a scenario with overrides.
-    #[schemars(length(min = 1))]
+    #[schemars(length(min = 1), extend("x-why" = "a study runs cases"))]
     pub cases: Vec<CaseSpec>,
 }
 
@@ -44,7 +44,6 @@ fn one() -> usize {
 #[serde(deny_unknown_fields)]
 pub struct CaseSpec {
     /// The case's name, unique in the study, without path separators.
-    #[schemars(length(min = 1))]
     pub name: String,
     /// An embedded scenario name or a file path (relative to the study file).
     pub scenario: String,
@@ -95,10 +94,11 @@ impl StudySpec {
     }
 
     pub fn validate(&self) -> Result<(), StudyError> {
-        let mut e = Vec::new();
-        if self.cases.is_empty() {
-            e.push("error: cases: the study lists no case".to_string());
-        }
+        // Each key's own range, as declared beside it; then the rules between keys.
+        let mut e: Vec<String> = crate::scenario::schema::check_ranges(Self::schema(), self)
+            .iter()
+            .map(|f| f.to_string())
+            .collect();
         for (i, c) in self.cases.iter().enumerate() {
             if c.name.is_empty() || c.name.contains(['/', '\\']) || c.name.starts_with('.') {
                 e.push(format!(
@@ -120,12 +120,6 @@ impl StudySpec {
             ));
         }
         if let Some(d) = &self.design_rule {
-            if !(d.rail_displacement_limit_mm.is_finite() && d.rail_displacement_limit_mm > 0.0) {
-                e.push(format!(
-                    "error: design_rule.rail_displacement_limit_mm = {}: must be positive",
-                    d.rail_displacement_limit_mm
-                ));
-            }
             if d.cases.len() < 2 {
                 e.push("error: design_rule.cases: name at least two uniform cases".into());
             }
