@@ -483,7 +483,9 @@ fn read_document_over<T: DeserializeOwned>(
         let missing = msg.starts_with("missing field");
         if missing {
             let mut full = path.clone();
-            full.push(Seg::Key(quoted(&msg).first().copied().unwrap_or("").to_string()));
+            full.push(Seg::Key(
+                quoted(&msg).first().copied().unwrap_or("").to_string(),
+            ));
             if removed.contains(&full) {
                 // A consequence of a required key already reported and left out: leave
                 // out the table that needs it too, and go on.
@@ -644,7 +646,10 @@ fn explain(msg: &str, path: &mut Vec<Seg>) -> (String, Option<String>, bool) {
         let allowed: Vec<String> = names[1..].iter().map(|n| format!("\"{n}\"")).collect();
         let help = nearest(got, &names[1..]).map(|n| format!("did you mean \"{n}\"?"));
         (
-            format!("unknown value \"{got}\": allowed are {}", allowed.join(", ")),
+            format!(
+                "unknown value \"{got}\": allowed are {}",
+                allowed.join(", ")
+            ),
             help,
             false,
         )

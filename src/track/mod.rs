@@ -16,6 +16,7 @@ pub mod foundation;
 pub mod mat;
 
 pub mod pattern;
+pub mod timoshenko;
 use pattern::{Entry, SymPattern};
 
 pub use foundation::Winkler;
