@@ -157,16 +157,7 @@ proptest! {
         text in "(\\[{1,2}[a-z_.é]{0,14}\\]{0,2}\n|[a-z_€]{1,14} = (\"[^\"\n]{0,6}\"|[0-9.e+-]{1,6}|nan|true|\\[[0-9, ]{0,6}\\]?|\\{[a-z=0-9 ,]{0,8}\\}?|😀)?\n|\\PC{0,6}\n){0,14}",
         sets in proptest::collection::vec("([a-z_.\\[\\]0-9]{0,20}=[^\n]{0,10})|\\PC{0,12}", 0..4),
     ) {
-        match scenario::parse(&text, "any.toml", &sets) {
-            Ok(sc) => {
-                let _ = scenario::validate(&sc);
-            }
-            Err(e) => {
-                let (full, short) = (e.to_string(), e.one_line());
-                prop_assert!(full.starts_with("error"), "{full}");
-                prop_assert!(!short.is_empty());
-            }
-        }
+        parses_or_diagnoses(&text, "any.toml", &sets)?;
     }
 }
 
@@ -184,15 +175,22 @@ proptest! {
         ),
     ) {
         let (name, text) = scenario::embedded::ALL[which % scenario::embedded::ALL.len()];
-        match scenario::parse(text, name, &sets) {
-            Ok(sc) => {
-                let _ = scenario::validate(&sc);
-            }
-            Err(e) => {
-                let (full, short) = (e.to_string(), e.one_line());
-                prop_assert!(full.starts_with("error"), "{full}");
-                prop_assert!(!short.is_empty());
-            }
+        parses_or_diagnoses(text, name, &sets)?;
+    }
+}
+
+/// The text with the overrides gives a scenario (which validates without panic) or
+/// diagnostics that start with an error and fit on lines.
+fn parses_or_diagnoses(text: &str, origin: &str, sets: &[String]) -> Result<(), TestCaseError> {
+    match scenario::parse(text, origin, sets) {
+        Ok(sc) => {
+            let _ = scenario::validate(&sc);
+        }
+        Err(e) => {
+            let (full, short) = (e.to_string(), e.one_line());
+            prop_assert!(full.starts_with("error"), "{full}");
+            prop_assert!(!short.is_empty());
         }
     }
+    Ok(())
 }

@@ -122,7 +122,40 @@ fn d_joint_dip_length() -> f64 {
     0.5
 }
 
+/// A wheel flat's keys as the file gives them (`DefectSection::WheelFlat`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WheelFlatKeys {
+    pub vehicle: usize,
+    pub wheel: usize,
+    pub position_m: f64,
+    pub length_mm: f64,
+    pub depth_mm: Option<f64>,
+    pub shape: crate::irregularity::wheel_flat::FlatShape,
+}
+
 impl DefectSection {
+    /// The keys of a wheel flat; None for a rail defect.
+    pub fn wheel_flat(&self) -> Option<WheelFlatKeys> {
+        match *self {
+            DefectSection::WheelFlat {
+                vehicle,
+                wheel,
+                position_m,
+                length_mm,
+                depth_mm,
+                shape,
+            } => Some(WheelFlatKeys {
+                vehicle,
+                wheel,
+                position_m,
+                length_mm,
+                depth_mm,
+                shape,
+            }),
+            _ => None,
+        }
+    }
+
     pub fn position_m(&self) -> f64 {
         match self {
             DefectSection::DippedWeld { position_m, .. }
@@ -208,26 +241,19 @@ impl Scenario {
         self.defects
             .iter()
             .enumerate()
-            .filter_map(|(i, d)| match *d {
-                DefectSection::WheelFlat {
-                    vehicle,
-                    wheel,
-                    position_m,
-                    length_mm,
-                    depth_mm,
-                    shape,
-                } => Some((
+            .filter_map(|(i, d)| {
+                let f = d.wheel_flat()?;
+                Some((
                     i,
                     WheelFlat::new(
-                        vehicle.saturating_sub(1) * per_vehicle + wheel.saturating_sub(1),
-                        shape,
-                        length_mm * 1e-3,
-                        depth_mm.map(|d| d * 1e-3),
+                        f.vehicle.saturating_sub(1) * per_vehicle + f.wheel.saturating_sub(1),
+                        f.shape,
+                        f.length_mm * 1e-3,
+                        f.depth_mm.map(|d| d * 1e-3),
                         self.contact.wheel_radius_m,
-                        position_m,
+                        f.position_m,
                     ),
-                )),
-                _ => None,
+                ))
             })
             .collect()
     }

@@ -5,7 +5,7 @@
 use super::{finite, positive, V};
 use crate::irregularity::wheel_flat::FlatShape;
 use crate::scenario::validate::{MAX_DEFECT_SLOPE, STEPS_PER_WAVE};
-use crate::scenario::{DefectSection, Scenario};
+use crate::scenario::{DefectSection, Scenario, WheelFlatKeys};
 
 /// Half the defect's length along the rail, m.
 fn half_length(d: &DefectSection) -> f64 {
@@ -100,35 +100,18 @@ pub fn repetitions_do_not_overlap(sc: &Scenario, v: &mut V) {
     }
 }
 
-/// The wheel flats: (key, vehicle, wheel, position, length, depth, shape).
-fn flats(
-    sc: &Scenario,
-) -> impl Iterator<Item = (String, usize, usize, f64, f64, Option<f64>, FlatShape)> + '_ {
-    sc.defects.iter().enumerate().filter_map(|(i, d)| match *d {
-        DefectSection::WheelFlat {
-            vehicle,
-            wheel,
-            position_m,
-            length_mm,
-            depth_mm,
-            shape,
-        } => Some((
-            format!("defects[{i}]"),
-            vehicle,
-            wheel,
-            position_m,
-            length_mm,
-            depth_mm,
-            shape,
-        )),
-        _ => None,
-    })
+/// The wheel flats, each with the key of its `[[defects]]` entry.
+fn flats(sc: &Scenario) -> impl Iterator<Item = (String, WheelFlatKeys)> + '_ {
+    sc.defects
+        .iter()
+        .enumerate()
+        .filter_map(|(i, d)| Some((format!("defects[{i}]"), d.wheel_flat()?)))
 }
 
 /// A flat's vehicle is one of the consist, its wheel one of the vehicle's.
 pub fn flats_are_on_wheels_of_the_consist(sc: &Scenario, v: &mut V) {
     let (n, per) = (sc.consist.vehicles, crate::vehicle::WHEELS_PER_VEHICLE);
-    for (key, vehicle, wheel, ..) in flats(sc) {
+    for (key, WheelFlatKeys { vehicle, wheel, .. }) in flats(sc) {
         if vehicle < 1 || vehicle > n {
             v.err(&format!("{key}.vehicle"), vehicle, format!("must be a vehicle of the consist, 1 to {n} (consist.vehicles), counted from the front"));
         }
@@ -146,7 +129,8 @@ pub fn flats_are_on_wheels_of_the_consist(sc: &Scenario, v: &mut V) {
 /// recorded nowhere. Where the wheel starts follows from the vehicle's geometry alone.
 pub fn flats_are_met_during_the_run(sc: &Scenario, v: &mut V) {
     let (n, per) = (sc.consist.vehicles, crate::vehicle::WHEELS_PER_VEHICLE);
-    for (key, vehicle, wheel, x, ..) in flats(sc) {
+    for (key, f) in flats(sc) {
+        let (vehicle, wheel, x) = (f.vehicle, f.wheel, f.position_m);
         if !((1..=n).contains(&vehicle) && (1..=per).contains(&wheel)) {
             continue;
         }
@@ -164,7 +148,8 @@ pub fn flats_are_met_during_the_run(sc: &Scenario, v: &mut V) {
 /// the circumference, has a depth, and keeps the tread convex.
 pub fn flats_fit_their_wheel(sc: &Scenario, v: &mut V) {
     let r = sc.contact.wheel_radius_m;
-    for (key, _, _, _, length_mm, depth_mm, shape) in flats(sc) {
+    for (key, f) in flats(sc) {
+        let (length_mm, depth_mm, shape) = (f.length_mm, f.depth_mm, f.shape);
         if !(positive(length_mm) && positive(r)) {
             continue;
         }
@@ -212,8 +197,8 @@ pub fn flats_fit_their_wheel(sc: &Scenario, v: &mut V) {
 /// A warning when the wheel crosses a flat in fewer than 8 time steps.
 pub fn flats_are_resolved_in_time(sc: &Scenario, v: &mut V) {
     let (dt, speed) = (sc.run.time_step_s, sc.speed_m_s());
-    for (key, _, _, _, length_mm, ..) in flats(sc) {
-        let l = length_mm * 1e-3;
+    for (key, f) in flats(sc) {
+        let (length_mm, l) = (f.length_mm, f.length_mm * 1e-3);
         if positive(l) && dt > 0.0 && speed > 0.0 && l / (speed * dt) < STEPS_PER_WAVE {
             v.warn(&format!("{key}.length_mm"), length_mm, format!("the wheel crosses the flat in {:.1} time steps (fewer than {STEPS_PER_WAVE}); the impact is under-resolved: reduce run.time_step_s", l / (speed * dt)));
         }
