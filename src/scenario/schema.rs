@@ -235,8 +235,15 @@ fn in_range(s: &Value, x: f64) -> bool {
 /// one error each, keyed by its dotted path.
 pub fn check_ranges<T: serde::Serialize>(root: &Value, value: &T) -> Vec<Finding> {
     let mut out = Vec::new();
-    if let Ok(v) = toml::Value::try_from(value) {
-        walk(root, root, &v, "", &mut out);
+    match toml::Value::try_from(value) {
+        Ok(v) => walk(root, root, &v, "", &mut out),
+        // Never seen: every input type writes out as TOML. Not a silent pass, though.
+        Err(e) => out.push(Finding {
+            severity: Severity::Error,
+            key: String::new(),
+            value: String::new(),
+            message: format!("the file's values could not be checked against their ranges: {e}"),
+        }),
     }
     out
 }
