@@ -127,7 +127,20 @@ fn every_declared_key_is_in_the_template_and_the_reference() {
         // The keys of the default's own tables are written out (or commented) in it.
         let name = r.key.split(' ').next().unwrap().rsplit('.').next().unwrap();
         let in_default_kind = !r.key.contains("(kind") || r.key.contains("\"random\"");
-        if !r.key.starts_with("defects") && in_default_kind && !r.key.contains("[]") {
+        if r.key.starts_with("defects[]") {
+            // Commented examples: every key that has a default or an example.
+            let kind = r.key.split('"').nth(1).unwrap();
+            let block = &template[template.find(&format!("# kind = \"{kind}\"")).unwrap()..];
+            let block = &block[..block.find("#\n").unwrap_or(block.len())];
+            if r.default != "omitted" || name == "spacing_m" {
+                // (a flat's depth_mm, omitted for a sharp flat, has no example)
+                assert!(
+                    block.contains(&format!("# {name} = ")),
+                    "{} is not in the template",
+                    r.key
+                );
+            }
+        } else if in_default_kind && !r.key.contains("[]") {
             let top = r.key.split('.').next().unwrap();
             if defaults.contains_key(top) {
                 let full = r.key.split(' ').next().unwrap();
@@ -152,6 +165,34 @@ fn every_declared_key_is_in_the_template_and_the_reference() {
     ] {
         assert!(rows.iter().any(|r| r.key == key), "no row for {key}");
     }
+}
+
+/// The template's commented examples of `[[defects]]`, one of each kind, make a
+/// valid scenario once uncommented: they show keys that work together.
+#[test]
+fn the_templates_examples_are_valid() {
+    let t = Scenario::template();
+    let i = t.find("# Discrete defects").expect("the defects' examples");
+    let mut text = t[..i].to_string();
+    for line in t[i..].lines() {
+        let Some(l) = line.strip_prefix("# ") else {
+            continue;
+        };
+        let is_key = l
+            .split_once(" = ")
+            .is_some_and(|(k, _)| k.chars().all(|c| c.is_ascii_lowercase() || c == '_'));
+        if l.starts_with("[[") || is_key {
+            text += l.split(" #").next().unwrap().trim_end();
+            text.push('\n');
+        }
+    }
+    let sc = scenario::parse(&text, "examples", &[]).unwrap_or_else(|e| panic!("{e}\n{text}"));
+    assert_eq!(sc.defects.len(), 3);
+    let errors: Vec<_> = scenario::validate(&sc)
+        .into_iter()
+        .filter(|f| f.severity == scenario::Severity::Error)
+        .collect();
+    assert!(errors.is_empty(), "{errors:?}");
 }
 
 /// A section declared as the scenario's are: a range beside its key is all it takes for

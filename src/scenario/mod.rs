@@ -54,16 +54,18 @@ pub enum DefectSection {
     /// A cosine dip of `depth_mm` over `length_m`, centred on the weld.
     DippedWeld {
         /// Where the defect is, on the track (inside the evaluation window).
+        #[schemars(example = 110.0)]
         position_m: f64,
         /// Depth of the dip.
-        #[schemars(transform = positive)]
+        #[schemars(transform = positive, example = 0.3)]
         depth_mm: f64,
         /// Length of the dip.
-        #[schemars(transform = positive)]
+        #[schemars(transform = positive, example = 0.8)]
         length_m: f64,
         /// Repeat the defect every `spacing_m` up to the end of the evaluation window;
         /// omitted: one defect.
         #[serde(default, skip_serializing_if = "Option::is_none")]
+        #[schemars(example = 15.0)]
         spacing_m: Option<f64>,
     },
     /// Both rail ends dipped towards the joint over `dip_length_m`, turning the wheel's
@@ -71,9 +73,10 @@ pub enum DefectSection {
     /// the rail ends, which the wheel bridges.
     Joint {
         /// Where the joint is, on the track (inside the evaluation window).
+        #[schemars(example = 110.0)]
         position_m: f64,
         /// Total dip angle 2 alpha of the wheel's path (Jenkins et al. 1974).
-        #[schemars(range(min = 0, max = 100), extend("x-why" = "the vertical contact holds for slopes up to 0.1 rad"))]
+        #[schemars(range(min = 0, max = 100), example = 10.0, extend("x-why" = "the vertical contact holds for slopes up to 0.1 rad"))]
         dip_angle_mrad: f64,
         /// Length of the dip on each rail end (British Rail's idealised dipped joint is
         /// a V over about a metre in all).
@@ -87,6 +90,7 @@ pub enum DefectSection {
         /// Repeat the joint every `spacing_m` up to the end of the evaluation window;
         /// omitted: one joint.
         #[serde(default, skip_serializing_if = "Option::is_none")]
+        #[schemars(example = 25.0)]
         spacing_m: Option<f64>,
     },
     /// A flat on one wheel (`irregularity::wheel_flat`): `vehicle` and `wheel` count
@@ -96,15 +100,16 @@ pub enum DefectSection {
     /// (`depth_mm`, if given, must agree with it); a rounded one needs `depth_mm`.
     WheelFlat {
         /// The vehicle, counted from 1 at the front.
-        #[schemars(range(min = 1))]
+        #[schemars(range(min = 1), example = 1)]
         vehicle: usize,
         /// The wheel of the vehicle, counted from 1 at the front.
-        #[schemars(range(min = 1, max = 4))]
+        #[schemars(range(min = 1, max = 4), example = 1)]
         wheel: usize,
         /// Where that wheel is when the flat's middle is under it.
+        #[schemars(example = 100.0)]
         position_m: f64,
         /// Length of the flat along the tread.
-        #[schemars(transform = positive)]
+        #[schemars(transform = positive, example = 50.0)]
         length_mm: f64,
         /// Depth of the flat: a rounded flat needs it; a sharp one's follows from its
         /// length (if given, it must agree).
@@ -112,6 +117,7 @@ pub enum DefectSection {
         #[schemars(transform = positive)]
         depth_mm: Option<f64>,
         /// "sharp" (a fresh chord) or "rounded" (a worn flat, a cosine radius deviation).
+        #[schemars(example = crate::irregularity::wheel_flat::FlatShape::Sharp)]
         shape: crate::irregularity::wheel_flat::FlatShape,
     },
 }

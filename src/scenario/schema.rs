@@ -597,6 +597,48 @@ fn write_sub_tables(
             _ => {}
         }
     }
+    // Arrays of tables by `kind` that the default leaves empty: one commented example
+    // of each kind, from the keys' defaults and examples.
+    for (k, p) in props {
+        let rp = resolve(root, p);
+        let Some(choice) = rp.get("items").and_then(|i| choice_of(root, i)) else {
+            continue;
+        };
+        if t.contains_key(*k) {
+            continue;
+        }
+        let full = if path.is_empty() {
+            k.to_string()
+        } else {
+            format!("{path}.{k}")
+        };
+        out.push('\n');
+        comment(
+            out,
+            &format!("{} Examples, one of each kind:", description(p)),
+        );
+        for alt in choice["oneOf"].as_array().into_iter().flatten() {
+            let alt = resolve(root, alt);
+            out.push_str("#\n");
+            comment(out, &description(alt));
+            out.push_str(&format!("# [[{full}]]\n"));
+            let kind = &alt["properties"]["kind"]["const"];
+            out.push_str(&format!("# kind = {kind}\n"));
+            for (name, q) in properties(root, alt)
+                .into_iter()
+                .filter(|(n, _)| *n != "kind")
+            {
+                let value = q
+                    .get("default")
+                    .filter(|d| !d.is_null())
+                    .or_else(|| q.get("examples").and_then(|e| e.get(0)));
+                if let Some(v) = value.and_then(|v| toml::Value::try_from(v).ok()) {
+                    let line = format!("# {name} = {}", toml_value(&v));
+                    out.push_str(&format!("{line:<32}#{}\n", tail(root, name, q)));
+                }
+            }
+        }
+    }
 }
 
 /// One row of the parameter reference: dotted key (with `[]` for an array's entries and
