@@ -10,10 +10,15 @@ pub fn steps_are_not_too_many(sc: &Scenario, v: &mut V) {
     if positive(r.speed_km_h) && positive(r.time_step_s) && positive(r.run_distance_m) {
         let steps = r.run_distance_m / (r.speed_km_h / 3.6) / r.time_step_s;
         if steps > 5.0e7 {
+            let shown = if steps >= 1e12 {
+                format!("{steps:.3e}")
+            } else {
+                format!("{steps:.0}")
+            };
             v.err(
                 "run.time_step_s",
                 r.time_step_s,
-                format!("gives {steps:.0} steps; at most 5e7 are allowed"),
+                format!("gives {shown} steps; at most 5e7 are allowed"),
             );
         }
     }
