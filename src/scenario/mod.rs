@@ -76,7 +76,7 @@ pub enum DefectSection {
         #[schemars(example = 110.0)]
         position_m: f64,
         /// Total dip angle 2 alpha of the wheel's path (Jenkins et al. 1974).
-        #[schemars(range(min = 0, max = 100), example = 10.0, extend("x-why" = "the vertical contact holds for slopes up to 0.1 rad"))]
+        #[schemars(range(min = 0, max = 1e3 * validate::MAX_DEFECT_SLOPE), example = 10.0, extend("x-why" = "the vertical contact holds for slopes up to 0.1 rad"))]
         dip_angle_mrad: f64,
         /// Length of the dip on each rail end (British Rail's idealised dipped joint is
         /// a V over about a metre in all).
@@ -1257,7 +1257,7 @@ pub struct AssessmentSection {
     pub bands: bool,
     /// Centre of the lowest band (IEC 61260-1 base-10 series; nominal or exact): 1 Hz,
     /// the lowest of ISO 2631-1 and GB 10070/10071 assessment.
-    #[schemars(range(min = 0.1), extend("x-why" = "a band's filter rings out for 24 / (pi x bandwidth) s after the record, 330 s at 0.1 Hz"))]
+    #[schemars(range(min = crate::assess::LOWEST_SUPPORTED_HZ), extend("x-why" = "a band's filter rings out for 24 / (pi x bandwidth) s after the record, 330 s at 0.1 Hz"))]
     pub lowest_band_hz: f64,
     /// Centre of the highest band; omitted: the highest whose upper edge lies below a
     /// third of the sampling rate (6300 Hz at 25 kHz), where the bilinear transform's
