@@ -140,9 +140,9 @@ fn resolve<'a>(root: &'a Value, s: &'a Value) -> &'a Value {
     s
 }
 
-/// The subschema of `s` that describes `value` (JSON): see `for_kind`.
-pub fn for_value<'a>(root: &'a Value, s: &'a Value, value: &Value) -> &'a Value {
-    for_kind(root, s, value.get("kind").and_then(Value::as_str))
+/// The `kind` of a table, if it has one.
+fn kind_of(t: &toml::Table) -> Option<&str> {
+    t.get("kind").and_then(toml::Value::as_str)
 }
 
 /// The subschema of `s` for a value of this `kind`: through `$ref`, and for a choice
@@ -249,7 +249,10 @@ pub fn check_ranges<T: serde::Serialize>(root: &Value, value: &T) -> Vec<Finding
 }
 
 fn walk(root: &Value, s: &Value, value: &toml::Value, key: &str, out: &mut Vec<Finding>) {
-    let kind = value.get("kind").and_then(toml::Value::as_str);
+    let kind = match value {
+        toml::Value::Table(t) => kind_of(t),
+        _ => None,
+    };
     let s = for_kind(root, s, kind);
     let why = s.get("x-why").and_then(Value::as_str);
     let mut err = |value: String, message: String| {
@@ -560,7 +563,7 @@ fn write_sub_tables(
                 if !out.ends_with("\n\n") {
                     out.push('\n');
                 }
-                let sub_s = for_value(root, p, &serde_json::to_value(sub).unwrap_or_default());
+                let sub_s = for_kind(root, p, kind_of(sub));
                 let choice = choice_of(root, p);
                 let d = [
                     description(p),
@@ -582,7 +585,7 @@ fn write_sub_tables(
                     let toml::Value::Table(it) = item else {
                         continue;
                     };
-                    let s = for_value(root, item_s, &serde_json::to_value(it).unwrap_or_default());
+                    let s = for_kind(root, item_s, kind_of(it));
                     let choice = choice_of(root, item_s);
                     if i > 0 {
                         out.push('\n');
