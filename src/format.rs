@@ -78,6 +78,26 @@ pub fn value_text(text: &str) -> std::borrow::Cow<'_, str> {
     }
 }
 
+/// A parameter value of any size in `digits` significant figures: in exponent form
+/// below 1e-3 and from 1e6 on (3.150e-7, 3.500e4 stays 35000), else as `significant`.
+pub fn value(x: f64, digits: usize) -> String {
+    if x.is_finite() && x != 0.0 && (x.abs() < 1e-3 || x.abs() >= 1e6) {
+        format!("{:.*e}", digits.saturating_sub(1), x)
+    } else {
+        significant(x, digits)
+    }
+}
+
+/// An input value of any size as given: `input` from 1e-3 to 1e6, else the shortest
+/// exponent form (1e-8, 3.15e-7).
+pub fn input_any(x: f64) -> String {
+    if x.is_finite() && x != 0.0 && (x.abs() < 1e-3 || x.abs() >= 1e6) {
+        format!("{x:e}")
+    } else {
+        input(x)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

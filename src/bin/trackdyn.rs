@@ -60,6 +60,10 @@ enum SchemaKind {
     Study,
     /// The 3D foundation model (`trackdyn calibrate-foundation`).
     Foundation,
+    /// A fit (`trackdyn fit`).
+    Fit,
+    /// A design question (`trackdyn design`).
+    Design,
 }
 
 /// `schema --format`.
@@ -149,6 +153,56 @@ enum Cmd {
         #[arg(long)]
         force: bool,
         /// Skip the plots.
+        #[arg(long)]
+        no_plots: bool,
+    },
+    /// Fit scenario keys to measured or published values: the cases run at every trial
+    /// set of values on the same seeds, Nelder-Mead on the uncertainty-weighted
+    /// log-ratios, the covariance at the optimum (docs/fit.md).
+    Fit {
+        /// The fit file (TOML; `--init` writes one with every key described).
+        fit: Option<PathBuf>,
+        /// Write an example fit file, every key described, and stop.
+        #[arg(long, value_name = "FILE")]
+        init: Option<PathBuf>,
+        /// Output directory (every evaluation's runs are kept there).
+        #[arg(long, default_value = "fit")]
+        out: PathBuf,
+        /// Runs in parallel, 1 to 1024 (default: all cores). Results do not depend on it.
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// Continue an interrupted fit: its complete runs are read back, not rerun.
+        #[arg(long)]
+        resume: bool,
+        /// Start again over an existing fit.
+        #[arg(long)]
+        force: bool,
+        /// Skip the plots.
+        #[arg(long)]
+        no_plots: bool,
+    },
+    /// Find the value of one key at which a statistic over seeds of one maximum meets a
+    /// limit (the paper's softest mat for 2 mm), by bracketing and Brent's method
+    /// (docs/fit.md).
+    Design {
+        /// The design file (TOML; `--init` writes one with every key described).
+        design: Option<PathBuf>,
+        /// Write the paper's design question as a design file, every key described, and stop.
+        #[arg(long, value_name = "FILE")]
+        init: Option<PathBuf>,
+        /// Output directory.
+        #[arg(long, default_value = "design")]
+        out: PathBuf,
+        /// Runs in parallel, 1 to 1024 (default: all cores).
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// Continue an interrupted search without rerunning its complete runs.
+        #[arg(long)]
+        resume: bool,
+        /// Start again over an existing design.
+        #[arg(long)]
+        force: bool,
+        /// Skip the plot.
         #[arg(long)]
         no_plots: bool,
     },
@@ -482,6 +536,34 @@ fn main() -> ExitCode {
             (write_scenario, with_soil_damping),
             force,
         ),
+        Cmd::Fit {
+            fit,
+            init,
+            out,
+            jobs,
+            resume,
+            force,
+            no_plots,
+        } => cmd_fit(
+            fit.as_deref(),
+            init.as_deref(),
+            out,
+            (jobs, resume, force, !no_plots),
+        ),
+        Cmd::Design {
+            design,
+            init,
+            out,
+            jobs,
+            resume,
+            force,
+            no_plots,
+        } => cmd_design(
+            design.as_deref(),
+            init.as_deref(),
+            out,
+            (jobs, resume, force, !no_plots),
+        ),
         Cmd::Receptance {
             scenario,
             at,
@@ -544,12 +626,15 @@ fn read_scenario(
 }
 
 fn cmd_schema(kind: SchemaKind, format: SchemaFormat, out: Option<&Path>, force: bool) -> ExitCode {
+    use trackdyn::fit::{DesignSpec, FitSpec};
     use trackdyn::scenario::{foundation3d, schema, Scenario};
     use trackdyn::study::spec::StudySpec;
     let root = match kind {
         SchemaKind::Scenario => Scenario::schema(),
         SchemaKind::Study => StudySpec::schema(),
         SchemaKind::Foundation => foundation3d::schema(),
+        SchemaKind::Fit => FitSpec::schema(),
+        SchemaKind::Design => DesignSpec::schema(),
     };
     let text = match (format, kind) {
         (SchemaFormat::Json, _) => {
@@ -557,6 +642,14 @@ fn cmd_schema(kind: SchemaKind, format: SchemaFormat, out: Option<&Path>, force:
         }
         (SchemaFormat::Template, SchemaKind::Scenario) => Scenario::template(),
         (SchemaFormat::Template, SchemaKind::Foundation) => foundation3d::template(),
+        (SchemaFormat::Template, SchemaKind::Fit) => FitSpec::template(),
+        (SchemaFormat::Template, SchemaKind::Design) => DesignSpec::template(),
+        (SchemaFormat::Markdown, SchemaKind::Fit | SchemaKind::Design) => {
+            return fail(
+                2,
+                "--format markdown: only a scenario and the 3D foundation file have parameter tables; `--format template` describes every key",
+            )
+        }
         (SchemaFormat::Markdown, SchemaKind::Scenario) => {
             schema::reference_table(root, &Scenario::default())
         }
@@ -1080,6 +1173,123 @@ fn cmd_study(
         }
         Err(StudyError::Invalid(m)) => fail(2, &m),
         Err(StudyError::Io(m)) => fail(1, &m),
+    }
+}
+
+/// Write a template (`fit --init`, `design --init`), unless the file exists.
+fn write_template(path: &Path, text: &str) -> ExitCode {
+    if path.exists() {
+        return fail(
+            2,
+            &format!("{} exists; remove it or name another file", path.display()),
+        );
+    }
+    match std::fs::write(path, text) {
+        Ok(()) => {
+            println!("wrote {}", path.display());
+            ExitCode::SUCCESS
+        }
+        Err(e) => fail(1, &format!("cannot write {}: {e}", path.display())),
+    }
+}
+
+/// The exit code of a fit's or a design's error.
+fn fit_failure(e: trackdyn::fit::FitError, out: &Path, what: &str) -> ExitCode {
+    use trackdyn::fit::FitError;
+    match e {
+        FitError::Invalid(m) => fail(2, &m),
+        FitError::Io(m) | FitError::Failed(m) => fail(1, &m),
+        FitError::Interrupted(m) => {
+            eprintln!("error: {m}");
+            eprintln!(
+                "error: {what} interrupted; the same command with --resume --out {} continues it without rerunning any complete run",
+                out.display()
+            );
+            ExitCode::from(130)
+        }
+    }
+}
+
+fn stop_flag() -> Arc<AtomicBool> {
+    let stop = Arc::new(AtomicBool::new(false));
+    let s = stop.clone();
+    let _ = ctrlc::set_handler(move || s.store(true, Ordering::SeqCst));
+    stop
+}
+
+fn cmd_fit(
+    file: Option<&Path>,
+    init: Option<&Path>,
+    out: PathBuf,
+    (jobs, resume, force, plots): (Option<usize>, bool, bool, bool),
+) -> ExitCode {
+    use trackdyn::fit::{search, spec, FitSpec};
+    if let Some(path) = init {
+        return write_template(path, &FitSpec::template());
+    }
+    let Some(file) = file else {
+        return fail(
+            2,
+            "a fit file is needed: `trackdyn fit FIT.toml`; `trackdyn fit --init fit.toml` writes an example",
+        );
+    };
+    let (fit, dir) = match spec::load_fit(file) {
+        Ok(x) => x,
+        Err(e) => return fit_failure(e, &out, "fit"),
+    };
+    let stop = stop_flag();
+    let opts = search::Options {
+        out: out.clone(),
+        jobs,
+        resume,
+        force,
+        plots,
+    };
+    match search::execute(fit, &dir, &opts, &stop, &|l| eprintln!("{l}")) {
+        Ok(r) => {
+            print!("{}", trackdyn::fit::report::terminal(&r));
+            println!("results in {}", out.display());
+            ExitCode::SUCCESS
+        }
+        Err(e) => fit_failure(e, &out, "fit"),
+    }
+}
+
+fn cmd_design(
+    file: Option<&Path>,
+    init: Option<&Path>,
+    out: PathBuf,
+    (jobs, resume, force, plots): (Option<usize>, bool, bool, bool),
+) -> ExitCode {
+    use trackdyn::fit::{design, spec, DesignSpec};
+    if let Some(path) = init {
+        return write_template(path, &DesignSpec::template());
+    }
+    let Some(file) = file else {
+        return fail(
+            2,
+            "a design file is needed: `trackdyn design DESIGN.toml`; `trackdyn design --init design.toml` writes the paper's question",
+        );
+    };
+    let (d, dir) = match spec::load_design(file) {
+        Ok(x) => x,
+        Err(e) => return fit_failure(e, &out, "design"),
+    };
+    let stop = stop_flag();
+    let opts = design::Options {
+        out: out.clone(),
+        jobs,
+        resume,
+        force,
+        plots,
+    };
+    match design::execute(d, &dir, &opts, &stop, &|l| eprintln!("{l}")) {
+        Ok(r) => {
+            println!("{}", design::sentence(&r));
+            println!("results in {}", out.display());
+            ExitCode::SUCCESS
+        }
+        Err(e) => fit_failure(e, &out, "design"),
     }
 }
 

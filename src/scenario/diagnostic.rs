@@ -709,6 +709,19 @@ pub fn locate_findings(
         .collect()
 }
 
+/// The value at a dotted key (`irregularity.spectra[1].a`) of a document as JSON (a
+/// scenario serialised), if it is there.
+pub fn value_at<'a>(v: &'a serde_json::Value, key: &str) -> Option<&'a serde_json::Value> {
+    let mut cur = v;
+    for seg in parse_dotted(key) {
+        cur = match seg {
+            Seg::Key(k) => cur.as_object()?.get(&k)?,
+            Seg::Index(i) => cur.as_array()?.get(i)?,
+        };
+    }
+    Some(cur)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
