@@ -283,6 +283,8 @@ fn every_shipped_file_validates_against_its_schema() {
     let scen = validator(Scenario::schema());
     let study = validator(StudySpec::schema());
     let found = validator(foundation3d::schema());
+    let fit = validator(trackdyn::fit::FitSpec::schema());
+    let design = validator(trackdyn::fit::DesignSpec::schema());
     for (name, text) in embedded::ALL {
         let f = failures(&scen, &as_json(text));
         assert!(f.is_empty(), "{name}: {f:?}");
@@ -290,11 +292,17 @@ fn every_shipped_file_validates_against_its_schema() {
     let mut files = Vec::new();
     toml_files(&root().join("scenarios"), &mut files);
     toml_files(&root().join("studies"), &mut files);
-    assert!(files.len() >= 15, "{files:?}");
+    toml_files(&root().join("fits"), &mut files);
+    toml_files(&root().join("designs"), &mut files);
+    assert!(files.len() >= 19, "{files:?}");
     for p in &files {
         let text = std::fs::read_to_string(p).unwrap();
         let v = if p.starts_with(root().join("studies")) {
             &study
+        } else if p.starts_with(root().join("fits")) {
+            &fit
+        } else if p.starts_with(root().join("designs")) {
+            &design
         } else if p.starts_with(root().join("scenarios/foundation")) {
             &found
         } else {
@@ -303,6 +311,34 @@ fn every_shipped_file_validates_against_its_schema() {
         let f = failures(v, &as_json(&text));
         assert!(f.is_empty(), "{}: {f:?}", p.display());
     }
+}
+
+/// The fit and design templates (`fit --init`, `design --init`) read back as valid
+/// files, and validate against their schemas.
+#[test]
+fn the_fit_and_design_templates_are_valid_files() {
+    use trackdyn::fit::{spec, DesignSpec, FitSpec};
+    let dir = std::env::temp_dir().join(format!("trackdyn-templates-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let f = dir.join("fit.toml");
+    std::fs::write(&f, FitSpec::template()).unwrap();
+    let (fit, _) = spec::load_fit(&f).unwrap_or_else(|e| panic!("{e}"));
+    fit.validate().unwrap();
+    assert!(failures(
+        &validator(FitSpec::schema()),
+        &as_json(&FitSpec::template())
+    )
+    .is_empty());
+    let d = dir.join("design.toml");
+    std::fs::write(&d, DesignSpec::template()).unwrap();
+    let (design, _) = spec::load_design(&d).unwrap_or_else(|e| panic!("{e}"));
+    design.validate().unwrap();
+    assert!(failures(
+        &validator(DesignSpec::schema()),
+        &as_json(&DesignSpec::template())
+    )
+    .is_empty());
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// The bad-scenario corpus against the schema: where the program rejects a file for a

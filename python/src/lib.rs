@@ -677,6 +677,63 @@ fn run_study(
     json_to_py(py, &v)
 }
 
+/// A fit (`fit`) or a design (`design`), as the command runs it; returns the fit.json or
+/// design.json document it wrote as a dict.
+#[pyfunction]
+#[pyo3(signature = (kind, file, out, jobs, plots, resume, force, progress))]
+#[allow(clippy::too_many_arguments)]
+fn run_search(
+    py: Python<'_>,
+    kind: &str,
+    file: PathBuf,
+    out: PathBuf,
+    jobs: Option<usize>,
+    plots: bool,
+    resume: bool,
+    force: bool,
+    progress: bool,
+) -> PyResult<Py<PyAny>> {
+    use trackdyn::fit::{design, search, spec, FitError};
+    let err = |e: FitError| match e {
+        FitError::Invalid(m) => scenario_error(one_line(&m)),
+        e => RunError_::new_err(one_line(&e.to_string())),
+    };
+    let stop = AtomicBool::new(false);
+    let done = AtomicUsize::new(0);
+    let bar = progress_bar(progress, 0, kind);
+    if let Some(b) = &bar {
+        b.set_style(
+            indicatif::ProgressStyle::with_template("{msg}: {pos} evaluations {elapsed}")
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+    }
+    let tick = |_: &str| {
+        done.fetch_add(1, Ordering::Relaxed);
+    };
+    let marker = match kind {
+        "fit" => {
+            let (f, dir) = spec::load_fit(&file).map_err(err)?;
+            let opts = search::Options { out: out.clone(), jobs, resume, force, plots };
+            compute(py, &stop, || search::execute(f, &dir, &opts, &stop, &tick).map(|_| ()), bar, &done)?
+                .map_err(err)?;
+            "fit.json"
+        }
+        _ => {
+            let (d, dir) = spec::load_design(&file).map_err(err)?;
+            let opts = design::Options { out: out.clone(), jobs, resume, force, plots };
+            compute(py, &stop, || design::execute(d, &dir, &opts, &stop, &tick).map(|_| ()), bar, &done)?
+                .map_err(err)?;
+            "design.json"
+        }
+    };
+    let path = out.join(marker);
+    let text = std::fs::read_to_string(&path)
+        .map_err(|e| RunError_::new_err(format!("{}: {e}", path.display())))?;
+    let v: serde_json::Value = serde_json::from_str(&text)
+        .map_err(|e| RunError_::new_err(format!("{}: {e}", path.display())))?;
+    json_to_py(py, &v)
+}
+
 fn study_error(e: &study::StudyError) -> PyErr {
     match e {
         study::StudyError::Invalid(m) => scenario_error(one_line(m)),
@@ -707,6 +764,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(receptance, m)?)?;
     m.add_function(wrap_pyfunction!(calibrate_foundation, m)?)?;
     m.add_function(wrap_pyfunction!(run_study, m)?)?;
+    m.add_function(wrap_pyfunction!(run_search, m)?)?;
     m.add_function(wrap_pyfunction!(scenarios, m)?)?;
     Ok(())
 }

@@ -319,6 +319,61 @@ def test_a_reduced_study_equals_the_binarys(tmp_path: Path) -> None:
         trackdyn.study(tmp_path / "missing.toml", progress=False)
 
 
+SHORT_CASE = ROOT / "tests" / "bad_fits" / "_short.toml"
+
+
+def _numbers(doc: dict) -> dict:
+    """What of fit.json does not depend on the run times."""
+    return {k: doc[k] for k in ("parameters", "objective", "targets", "covariance", "jacobian")} | {
+        "history": [(h["evaluation"], h["values"], h["objective"]) for h in doc["history"]]}
+
+
+def test_fit_and_design_equal_the_binarys(tmp_path: Path) -> None:
+    fit = tmp_path / "fit.toml"
+    fit.write_text(f"""name = "py"
+seeds = 1
+[[cases]]
+name = "short"
+scenario = "{SHORT_CASE}"
+[[parameters]]
+name = "mat_damping"
+key = "track.mat.damping_n_s_per_m3"
+min = 5e3
+max = 2e5
+start = 3.5e4
+scale = "log"
+[[targets]]
+case = "short"
+key = "tunnel_vibration_level_db"
+measured = 110.0
+uncertainty_db = 1.0
+[optimiser]
+max_evaluations = 8
+""")
+    binary("fit", str(fit), "--out", str(tmp_path / "cli"), "--no-plots")
+    cli = json.loads((tmp_path / "cli" / "fit.json").read_text())
+    doc = trackdyn.fit(fit, progress=False)
+    assert doc["status"] == "complete"
+    assert _numbers(doc) == _numbers(cli)
+    design = tmp_path / "design.toml"
+    design.write_text(f"""name = "py"
+scenario = "{SHORT_CASE}"
+seeds = 1
+key = "track.mat.zones[0].stiffness_n_per_mm3"
+min = 0.01
+max = 1.0
+limit = 2.5
+tolerance = 0.05
+""")
+    binary("design", str(design), "--out", str(tmp_path / "dcli"), "--no-plots")
+    dcli = json.loads((tmp_path / "dcli" / "design.json").read_text())
+    d = trackdyn.design(design, out=tmp_path / "dpy", plots=False, progress=False)
+    assert d["value"] == dcli["value"] and d["points"] == dcli["points"]
+    with pytest.raises(trackdyn.ScenarioError, match="bounds are reversed"):
+        design.write_text(design.read_text().replace("max = 1.0", "max = 0.001"))
+        trackdyn.design(design, progress=False)
+
+
 def test_calibrate_foundation_equals_the_binarys(tmp_path: Path) -> None:
     coarse = {
         "mesh.angular_elements": 12,

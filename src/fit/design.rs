@@ -425,14 +425,14 @@ pub fn sentence(r: &DesignResult) -> String {
         format::result(r.value),
         statistic_name(sp),
         sp.quantity,
-        format::result(at(r.value)),
+        format::significant(at(r.value), 5),
         match sp.limit_kind {
             LimitKind::AtMost => "at most",
             LimitKind::AtLeast => "at least",
         },
         format::input(sp.limit),
         format::result(r.failing_value),
-        format::result(at(r.failing_value)),
+        format::significant(at(r.failing_value), 5),
         r.points.len()
     )
 }
@@ -469,8 +469,8 @@ fn write(r: &DesignResult, out: &Path, draw: bool) -> Result<Vec<PathBuf>, FitEr
     for p in &pts {
         md += &format!(
             "| {} | {} | {} | {} |\n",
-            format::input(p.value),
-            format::result(p.statistic),
+            format::value(p.value, 6),
+            format::significant(p.statistic, 5),
             if p.meets { "yes" } else { "no" },
             p.seeds
                 .iter()

@@ -222,6 +222,19 @@ impl<'a> Evaluator<'a> {
             self.stop,
             &|_| {},
         );
+        self.read_back(batch, &jobs, &owner, &outcomes)
+    }
+
+    /// The evaluations of a batch from its runs' outcomes and, for their numbers, the
+    /// files the runs wrote.
+    fn read_back(
+        &self,
+        batch: &[(String, Vec<f64>, Option<f64>)],
+        jobs: &[Job],
+        owner: &[usize],
+        outcomes: &[(usize, Outcome)],
+    ) -> Result<Vec<Evaluation>, FitError> {
+        let names: Vec<&str> = self.cases.iter().map(|c| c.name.as_str()).collect();
         let mut out: Vec<Evaluation> = batch
             .iter()
             .map(|(label, values, dt)| Evaluation {
@@ -235,7 +248,7 @@ impl<'a> Evaluator<'a> {
                 runs_reused: 0,
             })
             .collect();
-        for (i, o) in &outcomes {
+        for (i, o) in outcomes {
             let j = &jobs[*i];
             let e = &mut out[owner[*i]];
             match o {

@@ -119,7 +119,7 @@ pub fn json(r: &FitResult) -> serde_json::Value {
         "evaluations": {
             "search": r.history.len(),
             "own_step": r.own_step.as_ref().map_or(0, |_| 1),
-            "jacobian": r.jacobian_evaluations,
+            "jacobian": r.jacobian_steps.len(),
             "runs_made": made,
             "runs_reused": reused,
             "time_loop_s": loop_s,

@@ -135,7 +135,8 @@ pub struct FitResult {
     pub uncertainty: Uncertainty,
     /// Each parameter at a bound: "lower", "upper" or "".
     pub at_bound: Vec<&'static str>,
-    pub jacobian_evaluations: usize,
+    /// The Jacobian's evaluations.
+    pub jacobian_steps: Vec<Step>,
     pub wall_time_s: f64,
     pub stopped_by: String,
     pub files: Vec<PathBuf>,
@@ -332,31 +333,16 @@ impl Search<'_, '_> {
         if !fresh.is_empty() {
             let evals = self.evaluator.evaluate(&fresh)?;
             for e in evals {
-                let model = model_values(self.rows, &e)?;
-                let residuals: Vec<f64> = self
-                    .rows
-                    .iter()
-                    .zip(&model)
-                    .map(|(r, m)| r.target.residual(*m))
-                    .collect();
-                let obj = objective::objective(&residuals);
-                let obj = if obj.is_finite() { obj } else { f64::MAX };
+                let mut step = step_of(self.rows, &e)?;
+                if !step.objective.is_finite() {
+                    // A maximum of zero under a log-ratio: the worst the simplex can see.
+                    step.objective = f64::MAX;
+                }
                 let mut h = self.history.borrow_mut();
-                let best = h
+                step.best_objective = h
                     .last()
-                    .map(|s: &Step| s.best_objective.min(obj))
-                    .unwrap_or(obj);
-                let step = Step {
-                    evaluation: e.label.clone(),
-                    values: e.values.clone(),
-                    objective: obj,
-                    best_objective: best,
-                    model,
-                    residuals,
-                    runs_made: e.runs_made,
-                    runs_reused: e.runs_reused,
-                    run_time_s: e.run_time_s,
-                };
+                    .map(|s: &Step| s.best_objective.min(step.objective))
+                    .unwrap_or(step.objective);
                 (self.progress)(&progress_line(&step, self.budget, self.params));
                 self.by_point
                     .borrow_mut()
@@ -574,30 +560,35 @@ fn write_status(out: &Path, spec: &FitSpec, status: &str, reason: &str) -> Resul
     .map_err(|e| FitError::Io(format!("error: {e}")))
 }
 
-/// The search, the check at the own time step and the Jacobian.
-fn search(
-    spec: &FitSpec,
-    params: &[Parameter],
-    rows: &[Row],
-    evaluator: &Evaluator,
-    progress: &(dyn Fn(&str) + Sync),
-) -> Result<FitResult, FitError> {
-    let n = params.len();
-    let s = Search {
-        evaluator,
-        rows,
-        params,
-        time_step_s: spec.optimiser.time_step_s,
-        budget: spec.optimiser.max_evaluations,
-        history: RefCell::new(Vec::new()),
-        by_point: RefCell::new(HashMap::new()),
-        error: RefCell::new(None),
-        progress,
-    };
+/// The residuals and the objective of an evaluation made outside the search.
+fn step_of(rows: &[Row], e: &Evaluation) -> Result<Step, FitError> {
+    let model = model_values(rows, e)?;
+    let residuals: Vec<f64> = rows
+        .iter()
+        .zip(&model)
+        .map(|(r, m)| r.target.residual(*m))
+        .collect();
+    let obj = objective::objective(&residuals);
+    Ok(Step {
+        evaluation: e.label.clone(),
+        values: e.values.clone(),
+        objective: obj,
+        best_objective: obj,
+        model,
+        residuals,
+        runs_made: e.runs_made,
+        runs_reused: e.runs_reused,
+        run_time_s: e.run_time_s,
+    })
+}
+
+/// Nelder–Mead from the start; every evaluation lands in `s.history`. Why it stopped.
+fn nelder_mead(s: &Search, spec: &FitSpec) -> Result<String, FitError> {
+    let n = s.params.len();
     let u0: Vec<f64> = spec
         .parameters
         .iter()
-        .zip(params)
+        .zip(s.params)
         .map(|(sp, p)| p.unit(sp.start))
         .collect();
     // The initial simplex: the start and a step of a fifth of each range, inwards.
@@ -612,89 +603,58 @@ fn search(
         simplex.push(v);
     }
     // Evaluated together, so their runs share the cores; the search then finds them.
-    let stopped_by = match s.evaluate(&simplex[..simplex.len().min(s.budget)]) {
-        Err(FitError::Invalid(m)) if m == BUDGET => BUDGET.to_string(),
+    match s.evaluate(&simplex[..simplex.len().min(s.budget)]) {
+        Err(FitError::Invalid(m)) if m == BUDGET => return Ok(BUDGET.to_string()),
         Err(e) => return Err(e),
-        Ok(_) if s.budget <= n => BUDGET.to_string(),
-        Ok(_) => {
-            let solver = argmin::solver::neldermead::NelderMead::new(simplex)
-                .with_sd_tolerance(spec.optimiser.objective_tolerance)
-                .map_err(|e| FitError::Invalid(format!("error: {e}")))?;
-            let res = argmin::core::Executor::new(Cost(&s), solver)
-                .configure(|st| st.max_iters(100 * spec.optimiser.max_evaluations as u64))
-                .run();
-            match (res, s.error.borrow_mut().take()) {
-                (_, Some(FitError::Invalid(m))) if m == BUDGET => BUDGET.to_string(),
-                (_, Some(e)) => return Err(e),
-                (Err(e), None) => return Err(FitError::Failed(format!("error: the search: {e}"))),
-                (Ok(r), None) => {
-                    use argmin::core::State;
-                    match r.state().get_termination_status() {
-                        argmin::core::TerminationStatus::Terminated(
-                            argmin::core::TerminationReason::SolverConverged,
-                        ) => format!(
-                            "converged: the objective's spread over the simplex fell below {} after {} iterations",
-                            spec.optimiser.objective_tolerance,
-                            r.state().get_iter()
-                        ),
-                        st => format!("{st} after {} iterations", r.state().get_iter()),
-                    }
-                }
-            }
-        }
-    };
-    let history = s.history.borrow().clone();
-    let optimum = (0..history.len())
-        .min_by(|&a, &b| {
-            history[a]
-                .objective
-                .total_cmp(&history[b].objective)
-                .then(a.cmp(&b))
-        })
-        .expect("at least one evaluation");
-    let best = history[optimum].values.clone();
-    let ub: Vec<f64> = params.iter().zip(&best).map(|(p, v)| p.unit(*v)).collect();
-    // The optimum at each case's own step.
-    let own_step = match spec.optimiser.time_step_s {
-        None => None,
-        Some(_) => {
-            let e = evaluator.evaluate(&[("optimum-own-step".into(), best.clone(), None)])?;
-            let e = &e[0];
-            let model = model_values(rows, e)?;
-            let residuals: Vec<f64> = rows
-                .iter()
-                .zip(&model)
-                .map(|(r, m)| r.target.residual(*m))
-                .collect();
-            let obj = objective::objective(&residuals);
-            progress(&format!(
-                "[optimum at each case's own time step] objective {obj:.6} ({} runs)",
-                e.runs_made + e.runs_reused
-            ));
-            Some(Step {
-                evaluation: e.label.clone(),
-                values: e.values.clone(),
-                objective: obj,
-                best_objective: obj,
-                model,
-                residuals,
-                runs_made: e.runs_made,
-                runs_reused: e.runs_reused,
-                run_time_s: e.run_time_s,
+        Ok(_) if s.budget <= n => return Ok(BUDGET.to_string()),
+        Ok(_) => {}
+    }
+    let solver = argmin::solver::neldermead::NelderMead::new(simplex)
+        .with_sd_tolerance(spec.optimiser.objective_tolerance)
+        .map_err(|e| FitError::Invalid(format!("error: {e}")))?;
+    let res = argmin::core::Executor::new(Cost(s), solver)
+        .configure(|st| st.max_iters(100 * spec.optimiser.max_evaluations as u64))
+        .run();
+    match (res, s.error.borrow_mut().take()) {
+        (_, Some(FitError::Invalid(m))) if m == BUDGET => Ok(BUDGET.to_string()),
+        (_, Some(e)) => Err(e),
+        (Err(e), None) => Err(FitError::Failed(format!("error: the search: {e}"))),
+        (Ok(r), None) => {
+            use argmin::core::{State, TerminationReason, TerminationStatus};
+            let iters = r.state().get_iter();
+            Ok(match r.state().get_termination_status() {
+                TerminationStatus::Terminated(TerminationReason::SolverConverged) => format!(
+                    "converged: the objective's spread over the simplex fell below {} after {iters} iterations",
+                    spec.optimiser.objective_tolerance
+                ),
+                st => format!("{st} after {iters} iterations"),
             })
         }
-    };
-    // The Jacobian by central differences in the unit cube (one-sided at a bound).
+    }
+}
+
+/// The Jacobian of the residuals with respect to the parameters on their scale, by
+/// central differences in the unit cube (one-sided at a bound), at `best` (its
+/// residuals `at_best`); and how many evaluations it took.
+fn jacobian(
+    spec: &FitSpec,
+    params: &[Parameter],
+    rows: &[Row],
+    evaluator: &Evaluator,
+    best: &[f64],
+    at_best: &[f64],
+) -> Result<(DMatrix<f64>, Vec<Step>), FitError> {
+    let n = params.len();
     let h = spec.optimiser.jacobian_step;
     let mut batch = Vec::new();
     let mut ends = Vec::new();
     for i in 0..n {
-        let lo = (ub[i] - h).max(0.0);
-        let hi = (ub[i] + h).min(1.0);
+        let u = params[i].unit(best[i]);
+        let (lo, hi) = ((u - h).max(0.0), (u + h).min(1.0));
         let mut points = Vec::new();
-        for (side, u) in [("minus", lo), ("plus", hi)] {
-            let mut v = best.clone();
-            v[i] = params[i].value(u);
+        for (side, x) in [("minus", lo), ("plus", hi)] {
+            let mut v = best.to_vec();
+            v[i] = params[i].value(x);
             if v[i] != best[i] {
                 batch.push((
                     format!("jacobian-{}-{side}", i + 1),
@@ -708,40 +668,93 @@ fn search(
         }
         ends.push((points, lo, hi));
     }
-    let jac_evals = evaluator.evaluate(&batch)?;
-    progress(&format!(
-        "[Jacobian] {} evaluations at the optimum",
-        jac_evals.len()
-    ));
+    let steps = evaluator
+        .evaluate(&batch)?
+        .iter()
+        .map(|e| step_of(rows, e))
+        .collect::<Result<Vec<_>, _>>()?;
     let at = |k: Option<usize>| -> Result<Vec<f64>, FitError> {
         match k {
-            None => Ok(history[optimum].residuals.clone()),
-            Some(k) => {
-                let m = model_values(rows, &jac_evals[k])?;
-                Ok(rows
-                    .iter()
-                    .zip(&m)
-                    .map(|(r, m)| r.target.residual(*m))
-                    .collect())
-            }
+            None => Ok(at_best.to_vec()),
+            Some(k) => Ok(steps[k].residuals.clone()),
         }
     };
-    let mut jacobian = DMatrix::zeros(rows.len(), n);
+    let mut j = DMatrix::zeros(rows.len(), n);
     for (i, (points, lo, hi)) in ends.iter().enumerate() {
-        let rm = at(points[0])?;
-        let rp = at(points[1])?;
+        let (rm, rp) = (at(points[0])?, at(points[1])?);
         let ds = (hi - lo) * params[i].span();
         for r in 0..rows.len() {
-            jacobian[(r, i)] = if ds > 0.0 { (rp[r] - rm[r]) / ds } else { 0.0 };
+            j[(r, i)] = if ds > 0.0 { (rp[r] - rm[r]) / ds } else { 0.0 };
         }
     }
+    Ok((j, steps))
+}
+
+/// The search, the check at the own time step and the Jacobian.
+fn search(
+    spec: &FitSpec,
+    params: &[Parameter],
+    rows: &[Row],
+    evaluator: &Evaluator,
+    progress: &(dyn Fn(&str) + Sync),
+) -> Result<FitResult, FitError> {
+    let s = Search {
+        evaluator,
+        rows,
+        params,
+        time_step_s: spec.optimiser.time_step_s,
+        budget: spec.optimiser.max_evaluations,
+        history: RefCell::new(Vec::new()),
+        by_point: RefCell::new(HashMap::new()),
+        error: RefCell::new(None),
+        progress,
+    };
+    let stopped_by = nelder_mead(&s, spec)?;
+    let history = s.history.borrow().clone();
+    let optimum = (0..history.len())
+        .min_by(|&a, &b| {
+            history[a]
+                .objective
+                .total_cmp(&history[b].objective)
+                .then(a.cmp(&b))
+        })
+        .expect("at least one evaluation");
+    let best = history[optimum].values.clone();
+    // The optimum at each case's own step.
+    let own_step = match spec.optimiser.time_step_s {
+        None => None,
+        Some(_) => {
+            let e = evaluator.evaluate(&[("optimum-own-step".into(), best.clone(), None)])?;
+            let st = step_of(rows, &e[0])?;
+            progress(&format!(
+                "[optimum at each case's own time step] objective {:.6} ({} runs)",
+                st.objective,
+                st.runs_made + st.runs_reused
+            ));
+            Some(st)
+        }
+    };
+    let (jacobian, jacobian_steps) = jacobian(
+        spec,
+        params,
+        rows,
+        evaluator,
+        &best,
+        &history[optimum].residuals,
+    )?;
+    progress(&format!(
+        "[Jacobian] {} evaluations at the optimum",
+        jacobian_steps.len()
+    ));
     let uncertainty = objective::gauss_newton(&jacobian, UNDETERMINED_RATIO);
-    let at_bound = ub
+    let at_bound = params
         .iter()
-        .map(|u| {
-            if *u <= 1e-3 {
+        .zip(&best)
+        .map(|(p, v)| {
+            let u = p.unit(*v);
+            if u <= 1e-3 {
                 "lower"
-            } else if *u >= 1.0 - 1e-3 {
+            } else if u >= 1.0 - 1e-3 {
                 "upper"
             } else {
                 ""
@@ -758,7 +771,7 @@ fn search(
         jacobian,
         uncertainty,
         at_bound,
-        jacobian_evaluations: jac_evals.len(),
+        jacobian_steps,
         wall_time_s: 0.0,
         stopped_by,
         files: Vec::new(),

@@ -396,7 +396,7 @@ impl FitSpec {
             &FitSpec::example(),
             "trackdyn fit file: the paper's unknown Sato level and mat damping fitted to the \
              published Table 5 of cases 3 and 7 and to the three site measurements of section 4 \
-             (a shorter form of studies/paper-fit.toml). Generated from the declarations of \
+             (a shorter form of fits/paper-unknowns.toml). Generated from the declarations of \
              src/fit/spec.rs (`trackdyn fit --init`); docs/fit.md explains every key.",
         )
     }

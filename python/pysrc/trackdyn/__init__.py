@@ -38,6 +38,8 @@ __all__ = [
     "run",
     "receptance",
     "study",
+    "fit",
+    "design",
     "scenarios",
     "irregularity",
     "__version__",
@@ -437,6 +439,50 @@ def study(
     doc = _native.run_study(spec, seeds, jobs, os.fspath(out),
                             True if plots is None else plots, resume, force, progress)
     return StudyResult(doc, os.fspath(out))
+
+
+def _search(kind: str, file: "str | os.PathLike[str]", out: "str | os.PathLike[str] | None",
+            jobs: int | None, plots: bool | None, resume: bool, force: bool,
+            progress: bool) -> dict[str, Any]:
+    if out is None:
+        with tempfile.TemporaryDirectory(prefix=f"trackdyn-{kind}-") as tmp:
+            return _native.run_search(kind, os.fspath(file), os.path.join(tmp, kind), jobs,
+                                      bool(plots), resume, force, progress)
+    return _native.run_search(kind, os.fspath(file), os.fspath(out), jobs,
+                              True if plots is None else plots, resume, force, progress)
+
+
+def fit(
+    file: "str | os.PathLike[str]",
+    out: "str | os.PathLike[str] | None" = None,
+    jobs: int | None = None,
+    plots: bool | None = None,
+    resume: bool = False,
+    force: bool = False,
+    progress: bool = True,
+) -> dict[str, Any]:
+    """Run a fit file as ``trackdyn fit FILE --out OUT`` does and return its fit.json as a
+    dict: ``parameters`` (each ``optimum``, ``standard_error`` and ``interval_1sd``,
+    ``at_bound``), ``correlations``, ``undetermined``, ``objective``, ``targets`` (model
+    and residual at the start, the optimum and the own time step), ``history``. Without
+    ``out`` the evaluations go to a temporary directory that is removed afterwards."""
+    return _search("fit", file, out, jobs, plots, resume, force, progress)
+
+
+def design(
+    file: "str | os.PathLike[str]",
+    out: "str | os.PathLike[str] | None" = None,
+    jobs: int | None = None,
+    plots: bool | None = None,
+    resume: bool = False,
+    force: bool = False,
+    progress: bool = True,
+) -> dict[str, Any]:
+    """Answer a design file as ``trackdyn design FILE --out OUT`` does and return its
+    design.json as a dict: ``value`` (the end of the final bracket that meets the limit),
+    ``failing_value``, ``bracket_width``, ``points`` (every evaluated value, its seeds and
+    statistic) and ``sentence``."""
+    return _search("design", file, out, jobs, plots, resume, force, progress)
 
 
 def scenarios() -> list[tuple[str, str]]:

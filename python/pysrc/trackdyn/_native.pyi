@@ -70,3 +70,13 @@ def run_study(
     progress: bool,
 ) -> dict[str, Any]: ...
 def scenarios() -> list[tuple[str, str]]: ...
+def run_search(
+    kind: str,
+    file: str,
+    out: str,
+    jobs: int | None,
+    plots: bool,
+    resume: bool,
+    force: bool,
+    progress: bool,
+) -> dict[str, Any]: ...
