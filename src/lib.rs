@@ -14,6 +14,7 @@ pub mod contact;
 pub mod continuum;
 pub mod fit;
 pub mod format;
+pub mod ground;
 pub mod irregularity;
 pub mod output;
 pub mod plot;

@@ -375,3 +375,109 @@ fn every_bad_fit_and_design_file_is_refused_with_its_message_and_writes_nothing(
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
+
+/// The mean over seeds 7 and 8 of the tunnel's band levels at x = 30 m, band by band,
+/// for the bands from 10 to 250 Hz (where the mat's damping shows), at a mat damping.
+fn truth_bands(dir: &Path, damping: f64) -> Vec<(String, f64)> {
+    let mut sum: Vec<(String, f64)> = Vec::new();
+    for seed in [7, 8] {
+        let out = dir.join(format!("bands-{seed}"));
+        let o = Command::new(BIN)
+            .arg("run")
+            .arg(short())
+            .args([
+                "--set",
+                &format!("track.mat.damping_n_s_per_m3={damping:?}"),
+            ])
+            .args(["--set", &format!("irregularity.seed={seed}")])
+            .arg("--out")
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let text = std::fs::read_to_string(out.join("spectra.csv")).unwrap();
+        let rows: Vec<(String, f64)> = text
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').collect::<Vec<_>>())
+            .filter(|c| c[1] == "tunnel")
+            .filter(|c| (10.0..=250.0).contains(&c[2].parse::<f64>().unwrap()))
+            .map(|c| (c[2].to_string(), c[4].parse::<f64>().unwrap()))
+            .collect();
+        if sum.is_empty() {
+            sum = rows;
+        } else {
+            for (s, r) in sum.iter_mut().zip(rows) {
+                assert_eq!(s.0, r.0);
+                s.1 += r.1;
+            }
+        }
+    }
+    sum.into_iter().map(|(c, l)| (c, l / 2.0)).collect()
+}
+
+#[test]
+fn a_fit_to_measured_band_levels_recovers_the_mat_damping() {
+    let dir = tmp("bands");
+    let truth = 1.2e4;
+    let bands = truth_bands(&dir, truth);
+    assert!(bands.len() >= 10, "{bands:?}");
+    let mut csv = String::from(
+        "# the tunnel at 30 m, made by the program at 1.2e4 N s/m^3\ncentre_hz,level_db\n",
+    );
+    for (c, l) in &bands {
+        csv += &format!("{c},{l:?}\n");
+    }
+    std::fs::write(dir.join("measured.csv"), csv).unwrap();
+    let file = dir.join("fit.toml");
+    std::fs::write(
+        &file,
+        format!(
+            r#"name = "bands"
+seeds = 2
+
+[[cases]]
+name = "short"
+scenario = "{}"
+
+[[parameters]]
+name = "mat_damping"
+key = "track.mat.damping_n_s_per_m3"
+min = 3e3
+max = 2e5
+start = 3.5e4
+scale = "log"
+
+[[band_targets]]
+case = "short"
+file = "measured.csv"
+x_m = 30.0
+beam = "tunnel"
+uncertainty_db = 1.0
+
+[optimiser]
+max_evaluations = 30
+objective_tolerance = 1e-4
+"#,
+            short().display()
+        ),
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let o = fit(&file, &out, &["--no-plots"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v = json(&out.join("fit.json"));
+    assert_eq!(v["targets"].as_array().unwrap().len(), bands.len());
+    let p = &v["parameters"][0];
+    let got = p["optimum"].as_f64().unwrap();
+    let se = p["standard_error"].as_f64().unwrap();
+    // The model's band levels are read back from spectra.csv as the measured ones were
+    // made, so the objective is 0 at the truth; the fit must land within its standard
+    // error of it (about 1 dB over a dozen bands pins the damping to some per cent).
+    assert!(se > 0.0 && se < 1.0, "se {se}");
+    assert!(
+        (got / truth).ln().abs() < se,
+        "{got} against {truth}, se {se}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -508,6 +508,12 @@ fn write(r: &DesignResult, out: &Path, draw: bool) -> Result<Vec<PathBuf>, FitEr
                     markers: true,
                 },
                 Line {
+                    label: "between the evaluations".into(),
+                    points: pts.iter().map(|p| (p.value, p.statistic)).collect(),
+                    color: 0,
+                    markers: false,
+                },
+                Line {
                     label: format!("design value {}", format::result(r.value)),
                     points: vec![(r.value, ymin), (r.value, ymax)],
                     color: 2,

@@ -33,6 +33,18 @@ fn uncertainty_text(c: &Comparison) -> String {
     }
 }
 
+/// What is to be said of a parameter beside its value.
+fn flag(r: &FitResult, i: usize) -> String {
+    let mut f = Vec::new();
+    if !r.at_bound[i].is_empty() {
+        f.push(format!("at the {} bound", r.at_bound[i]));
+    }
+    if r.beyond_bounds[i] {
+        f.push("not determined within its bounds (1 sd exceeds the range)".to_string());
+    }
+    f.join("; ")
+}
+
 /// fit.json.
 pub fn json(r: &FitResult) -> serde_json::Value {
     let opt = &r.history[r.optimum];
@@ -57,6 +69,7 @@ pub fn json(r: &FitResult) -> serde_json::Value {
                 "standard_error_of": match p.scale { Scale::Log => "ln(value)", Scale::Linear => "value" },
                 "interval_1sd": s.map(|s| { let (a, b) = interval(p.scale, v, s); [a, b] }),
                 "at_bound": if r.at_bound[i].is_empty() { None } else { Some(r.at_bound[i]) },
+                "determined_within_bounds": !r.beyond_bounds[i],
             })
         })
         .collect();
@@ -168,11 +181,7 @@ pub fn markdown(r: &FitResult) -> String {
             }
             None => ("undetermined".into(), "–".into()),
         };
-        let flag = if r.at_bound[i].is_empty() {
-            String::new()
-        } else {
-            format!("at the {} bound", r.at_bound[i])
-        };
+        let flag = flag(r, i);
         s += &format!(
             "| {} | `{}` | {} | {} – {} | {} | **{}** | {se_text} | {iv} | {flag} |\n",
             p.name,
@@ -207,8 +216,20 @@ pub fn markdown(r: &FitResult) -> String {
         "\nSmallest over largest eigenvalue of JᵀJ: {:.3e}.",
         r.uncertainty.condition_ratio
     );
-    if r.uncertainty.undetermined.is_empty() {
+    let loose: Vec<&str> = r
+        .parameters
+        .iter()
+        .zip(&r.beyond_bounds)
+        .filter(|(_, b)| **b)
+        .map(|(p, _)| p.name.as_str())
+        .collect();
+    if r.uncertainty.undetermined.is_empty() && loose.is_empty() {
         s += " Every direction of the parameters is determined by the targets.\n";
+    } else if r.uncertainty.undetermined.is_empty() {
+        s += &format!(
+            " JᵀJ is not singular, but the standard error of {} exceeds the whole range of its bounds: **the targets do not determine it within them**.\n",
+            loose.join(", ")
+        );
     } else {
         s += " **Undetermined by the targets** (directions whose eigenvalue is below 1e-6 of the largest):\n\n";
         for d in &r.uncertainty.undetermined {
@@ -549,11 +570,7 @@ pub fn terminal(r: &FitResult) -> String {
                 format!("{} - {}", format::value(a, 4), format::value(b, 4))
             })
             .unwrap_or("undetermined".into());
-        let flag = if r.at_bound[i].is_empty() {
-            String::new()
-        } else {
-            format!("at the {} bound", r.at_bound[i])
-        };
+        let flag = flag(r, i);
         s += &format!(
             "{:<24} {:>14} {:>28}  {flag}\n",
             p.name,

@@ -43,6 +43,8 @@ pub struct Parameter {
     pub key: String,
     pub min: f64,
     pub max: f64,
+    /// Where the search starts: the value at its unit coordinate, exactly as given.
+    pub start: f64,
     pub scale: Scale,
 }
 
@@ -59,13 +61,17 @@ impl Parameter {
         self.s(self.max) - self.s(self.min)
     }
 
-    /// The value at unit coordinate `u` (clamped into [0, 1]; the bounds exactly).
+    /// The value at unit coordinate `u` (clamped into [0, 1]; the bounds and the start
+    /// exactly, not through a logarithm and back).
     pub fn value(&self, u: f64) -> f64 {
         if u <= 0.0 {
             return self.min;
         }
         if u >= 1.0 {
             return self.max;
+        }
+        if u.to_bits() == self.unit(self.start).to_bits() {
+            return self.start;
         }
         let s = self.s(self.min) + u * self.span();
         match self.scale {
@@ -135,6 +141,9 @@ pub struct FitResult {
     pub uncertainty: Uncertainty,
     /// Each parameter at a bound: "lower", "upper" or "".
     pub at_bound: Vec<&'static str>,
+    /// Each parameter whose standard error on its scale exceeds its whole range: the
+    /// targets do not determine it within its bounds.
+    pub beyond_bounds: Vec<bool>,
     /// The Jacobian's evaluations.
     pub jacobian_steps: Vec<Step>,
     pub wall_time_s: f64,
@@ -411,6 +420,7 @@ pub fn parameters(spec: &FitSpec) -> Vec<Parameter> {
             key: p.key.clone(),
             min: p.min,
             max: p.max,
+            start: p.start,
             scale: p.scale,
         })
         .collect()
@@ -761,7 +771,18 @@ fn search(
             }
         })
         .collect();
+    let beyond_bounds = params
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            uncertainty
+                .standard_errors
+                .as_ref()
+                .is_some_and(|se| se[i] > p.span())
+        })
+        .collect();
     Ok(FitResult {
+        beyond_bounds,
         spec: spec.clone(),
         parameters: params.to_vec(),
         rows: rows.to_vec(),

@@ -1,0 +1,190 @@
+//! Closed-form fundamental solutions of elastodynamics, the references the 2.5D
+//! tunnel–ground model is tested against (issue 32): harmonic loads in a homogeneous,
+//! isotropic, hysteretically damped full space, and the half-space's Rayleigh wave.
+//!
+//! Conventions: time factor e^{iωt}, so outgoing waves go as e^{−ikr} and the 2D ones
+//! as the Hankel functions H^{(2)}; a loss factor η makes the moduli complex,
+//! μ* = μ(1 + iη), λ* = λ(1 + iη), and with them the wave speeds and wavenumbers
+//! (Im k < 0: the waves decay as they travel). Every solution is the displacement per
+//! unit force (m/N for a point load, m/(N/m) for a line load).
+//!
+//! - `stokes`: a point load in the full space (Stokes 1849; Aki & Richards 2002,
+//!   eq. 4.23, in the frequency domain), with the static Kelvin solution as its ω → 0
+//!   limit (`kelvin`).
+//! - `line_load`: a line load in the full space, plane strain (the P–SV components)
+//!   and antiplane (SH): Kausel, *Fundamental Solutions in Elastodynamics* (2006),
+//!   section 3.1, with Hankel functions of complex argument (the `complex-bessel`
+//!   crate, Amos's algorithm 644).
+//! - `rayleigh_speed`: the root of the Rayleigh equation below the shear speed.
+//!
+//! Not wired into a command yet: the 2.5D model that uses them is still to be built.
+
+use complex_bessel::hankel2;
+use num_complex::Complex64 as C;
+
+/// A homogeneous isotropic solid with hysteretic damping.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Solid {
+    pub youngs_modulus_pa: f64,
+    pub poisson_ratio: f64,
+    pub density_kg_m3: f64,
+    /// Loss factor η of both moduli (0: undamped).
+    pub loss_factor: f64,
+}
+
+impl Solid {
+    /// The complex shear modulus μ(1 + iη).
+    pub fn mu(&self) -> C {
+        let mu = self.youngs_modulus_pa / (2.0 * (1.0 + self.poisson_ratio));
+        C::new(mu, mu * self.loss_factor)
+    }
+
+    /// The complex Lamé constant λ(1 + iη).
+    pub fn lambda(&self) -> C {
+        let nu = self.poisson_ratio;
+        let l = self.youngs_modulus_pa * nu / ((1.0 + nu) * (1.0 - 2.0 * nu));
+        C::new(l, l * self.loss_factor)
+    }
+
+    /// The complex shear-wave speed sqrt(μ*/ρ), m/s.
+    pub fn shear_speed(&self) -> C {
+        (self.mu() / self.density_kg_m3).sqrt()
+    }
+
+    /// The complex compression-wave speed sqrt((λ* + 2μ*)/ρ), m/s.
+    pub fn compression_speed(&self) -> C {
+        ((self.lambda() + 2.0 * self.mu()) / self.density_kg_m3).sqrt()
+    }
+}
+
+/// The unit direction and the distance of `x` from the origin.
+fn direction(x: [f64; 3]) -> ([f64; 3], f64) {
+    let r = (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).sqrt();
+    ([x[0] / r, x[1] / r, x[2] / r], r)
+}
+
+fn delta(i: usize, j: usize) -> f64 {
+    if i == j {
+        1.0
+    } else {
+        0.0
+    }
+}
+
+/// The displacement u_i at `x` (m, from the load) per unit harmonic point force in
+/// direction j at the origin, angular frequency `omega_rad_s` > 0: G[i][j], m/N.
+///
+/// Aki & Richards (2002) eq. 4.23 for a force e^{iωt}: the near-field term
+/// (3γᵢγⱼ − δᵢⱼ)/(4πρr³) ∫_{r/α}^{r/β} τ e^{−iωτ} dτ, the P term
+/// γᵢγⱼ e^{−iωr/α}/(4πρα²r) and the S term −(γᵢγⱼ − δᵢⱼ) e^{−iωr/β}/(4πρβ²r), with
+/// the complex speeds α, β of the damped solid (the correspondence principle).
+pub fn stokes(s: &Solid, omega_rad_s: f64, x: [f64; 3]) -> [[C; 3]; 3] {
+    let (g, r) = direction(x);
+    let (a, b) = (s.compression_speed(), s.shear_speed());
+    let w = omega_rad_s;
+    let i = C::i();
+    // ∫ τ e^{−iωτ} dτ = e^{−iωτ} (iτ/ω + 1/ω²), between r/α and r/β.
+    let prim = |tau: C| (-i * w * tau).exp() * (i * tau / w + 1.0 / (w * w));
+    let near = prim(r / b) - prim(r / a);
+    let rho = s.density_kg_m3;
+    let pi4 = 4.0 * std::f64::consts::PI * rho;
+    let ep = (-i * w * r / a).exp() / (pi4 * a * a * r);
+    let es = (-i * w * r / b).exp() / (pi4 * b * b * r);
+    let mut out = [[C::new(0.0, 0.0); 3]; 3];
+    for (ii, row) in out.iter_mut().enumerate() {
+        for (jj, v) in row.iter_mut().enumerate() {
+            let gg = g[ii] * g[jj];
+            let d = delta(ii, jj);
+            *v = (3.0 * gg - d) * near / (pi4 * r * r * r) + gg * ep - (gg - d) * es;
+        }
+    }
+    out
+}
+
+/// Kelvin's static point-load solution: u_i per unit force in j,
+/// [(3 − 4ν)δᵢⱼ + γᵢγⱼ] / (16πμ(1 − ν)r), with the real moduli.
+pub fn kelvin(s: &Solid, x: [f64; 3]) -> [[f64; 3]; 3] {
+    let (g, r) = direction(x);
+    let nu = s.poisson_ratio;
+    let mu = s.youngs_modulus_pa / (2.0 * (1.0 + nu));
+    let c = 1.0 / (16.0 * std::f64::consts::PI * mu * (1.0 - nu) * r);
+    let mut out = [[0.0; 3]; 3];
+    for (ii, row) in out.iter_mut().enumerate() {
+        for (jj, v) in row.iter_mut().enumerate() {
+            *v = c * ((3.0 - 4.0 * nu) * delta(ii, jj) + g[ii] * g[jj]);
+        }
+    }
+    out
+}
+
+/// Why a fundamental solution could not be evaluated (a Bessel function's
+/// overflow or loss of precision, far outside the distances and frequencies used).
+#[derive(Debug, thiserror::Error)]
+#[error("Hankel function of {0}: {1}")]
+pub struct BesselError(C, String);
+
+fn h2(n: f64, z: C) -> Result<C, BesselError> {
+    hankel2(n, z).map_err(|e| BesselError(z, format!("{e:?}")))
+}
+
+/// A line load along the track axis (x) in the full space, at frequency
+/// `omega_rad_s` > 0: the displacement at (y, z) (m, from the line) per unit force
+/// per unit length. The in-plane components (plane strain, P–SV) as a 2 × 2 matrix
+/// over (y, z), and the antiplane one (SH, force and displacement along x), m/(N/m).
+///
+/// G_ij = [ψ δᵢⱼ + χ γᵢγⱼ] / (4iμ) (Kausel 2006, section 3.1, in the sign convention
+/// of e^{iωt}; from G = [k_S² g_S I + ∇∇(g_S − g_P)] / (ρω²) with the 2D Helmholtz
+/// Green's functions g = −i H₀^{(2)}(kr) / 4), with
+/// ψ = H₀(k_S r) − [H₁(k_S r) − (β/α) H₁(k_P r)] / (k_S r),
+/// χ = H₂(k_S r) − (β/α)² H₂(k_P r), and G_xx = H₀(k_S r) / (4iμ); all H = H^{(2)}.
+pub fn line_load(
+    s: &Solid,
+    omega_rad_s: f64,
+    y: f64,
+    z: f64,
+) -> Result<([[C; 2]; 2], C), BesselError> {
+    let r = (y * y + z * z).sqrt();
+    let g = [y / r, z / r];
+    let (a, b) = (s.compression_speed(), s.shear_speed());
+    let (kp, ks) = (omega_rad_s / a, omega_rad_s / b);
+    let (zs, zp) = (ks * r, kp * r);
+    let ba = b / a;
+    let psi = h2(0.0, zs)? - (h2(1.0, zs)? - ba * h2(1.0, zp)?) / zs;
+    let chi = h2(2.0, zs)? - ba * ba * h2(2.0, zp)?;
+    let c = 1.0 / (4.0 * C::i() * s.mu());
+    let mut inplane = [[C::new(0.0, 0.0); 2]; 2];
+    for (i, row) in inplane.iter_mut().enumerate() {
+        for (j, v) in row.iter_mut().enumerate() {
+            *v = c * (psi * delta(i, j) + chi * g[i] * g[j]);
+        }
+    }
+    Ok((inplane, c * h2(0.0, zs)?))
+}
+
+/// The Rayleigh wave's speed on the surface of an undamped half-space of Poisson
+/// ratio `nu`, as a fraction of the shear speed: the root in (0, 1) of
+/// (2 − c²)² − 4 sqrt(1 − c² κ²) sqrt(1 − c²) = 0, κ = β/α (c in units of β), by
+/// bisection to 1e-14.
+pub fn rayleigh_speed(nu: f64) -> f64 {
+    let k2 = (1.0 - 2.0 * nu) / (2.0 * (1.0 - nu)); // (β/α)²
+    let f = |c: f64| {
+        let c2 = c * c;
+        (2.0 - c2).powi(2) - 4.0 * (1.0 - c2 * k2).sqrt() * (1.0 - c2).sqrt()
+    };
+    // f ≈ −2(1 − κ²)c² < 0 for small c and f(1) = 1 > 0, one root between; the root
+    // lies above 0.87 for every ν in [0, 0.5), and f(0.5) < 0.
+    let mut lo = 0.5;
+    let mut hi = 1.0;
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if (f(mid) > 0.0) == (f(hi) > 0.0) {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+        if hi - lo < 1e-14 {
+            break;
+        }
+    }
+    0.5 * (lo + hi)
+}
