@@ -30,31 +30,30 @@ fn json(p: &Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
 }
 
+/// Run the short case with overrides into `out` (replacing what is there).
+fn run_short(out: &Path, sets: &[String]) {
+    let mut c = Command::new(BIN);
+    c.arg("run").arg(short());
+    for s in sets {
+        c.args(["--set", s]);
+    }
+    let o = c.arg("--out").arg(out).arg("--force").output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
 /// The seed means of some maxima of the short case at a mat stiffness and Sato level.
 fn truth(dir: &Path, k: f64, a: f64, keys: &[&str]) -> Vec<f64> {
     let mut sums = vec![0.0; keys.len()];
     for seed in [7, 8] {
         let out = dir.join(format!("truth-{seed}"));
-        let o = Command::new(BIN)
-            .arg("run")
-            .arg(short())
-            .args([
-                "--set",
-                &format!("track.mat.zones[0].stiffness_n_per_mm3={k:?}"),
-            ])
-            .args(["--set", &format!("irregularity.spectra[1].a={a:?}")])
-            .args(["--set", &format!("irregularity.seed={seed}")])
-            .args([
-                "--set",
-                "output.timeseries=false",
-                "--set",
-                "output.envelopes=false",
-            ])
-            .arg("--out")
-            .arg(&out)
-            .output()
-            .unwrap();
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        run_short(
+            &out,
+            &[
+                format!("track.mat.zones[0].stiffness_n_per_mm3={k:?}"),
+                format!("irregularity.spectra[1].a={a:?}"),
+                format!("irregularity.seed={seed}"),
+            ],
+        );
         let m = json(&out.join("summary.json"));
         for (s, k) in sums.iter_mut().zip(keys) {
             *s += m["maxima"][k].as_f64().unwrap();
@@ -287,20 +286,13 @@ tolerance = {tol:?}
         let mut s = 0.0;
         for seed in [7, 8] {
             let r = dir.join(format!("check-{seed}"));
-            let o = Command::new(BIN)
-                .arg("run")
-                .arg(short())
-                .args([
-                    "--set",
-                    &format!("track.mat.zones[0].stiffness_n_per_mm3={k:?}"),
-                ])
-                .args(["--set", &format!("irregularity.seed={seed}")])
-                .arg("--out")
-                .arg(&r)
-                .arg("--force")
-                .output()
-                .unwrap();
-            assert!(o.status.success());
+            run_short(
+                &r,
+                &[
+                    format!("track.mat.zones[0].stiffness_n_per_mm3={k:?}"),
+                    format!("irregularity.seed={seed}"),
+                ],
+            );
             s += json(&r.join("summary.json"))["maxima"]["rail_displacement_mm"]
                 .as_f64()
                 .unwrap();
@@ -382,19 +374,13 @@ fn truth_bands(dir: &Path, damping: f64) -> Vec<(String, f64)> {
     let mut sum: Vec<(String, f64)> = Vec::new();
     for seed in [7, 8] {
         let out = dir.join(format!("bands-{seed}"));
-        let o = Command::new(BIN)
-            .arg("run")
-            .arg(short())
-            .args([
-                "--set",
-                &format!("track.mat.damping_n_s_per_m3={damping:?}"),
-            ])
-            .args(["--set", &format!("irregularity.seed={seed}")])
-            .arg("--out")
-            .arg(&out)
-            .output()
-            .unwrap();
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        run_short(
+            &out,
+            &[
+                format!("track.mat.damping_n_s_per_m3={damping:?}"),
+                format!("irregularity.seed={seed}"),
+            ],
+        );
         let text = std::fs::read_to_string(out.join("spectra.csv")).unwrap();
         let rows: Vec<(String, f64)> = text
             .lines()

@@ -693,7 +693,7 @@ fn run_search(
     force: bool,
     progress: bool,
 ) -> PyResult<Py<PyAny>> {
-    use trackdyn::fit::{design, search, spec, FitError};
+    use trackdyn::fit::{design, search, spec, FitError, Options};
     let err = |e: FitError| match e {
         FitError::Invalid(m) => scenario_error(one_line(&m)),
         e => RunError_::new_err(one_line(&e.to_string())),
@@ -713,16 +713,40 @@ fn run_search(
     let marker = match kind {
         "fit" => {
             let (f, dir) = spec::load_fit(&file).map_err(err)?;
-            let opts = search::Options { out: out.clone(), jobs, resume, force, plots };
-            compute(py, &stop, || search::execute(f, &dir, &opts, &stop, &tick).map(|_| ()), bar, &done)?
-                .map_err(err)?;
+            let opts = Options {
+                out: out.clone(),
+                jobs,
+                resume,
+                force,
+                plots,
+            };
+            compute(
+                py,
+                &stop,
+                || search::execute(f, &dir, &opts, &stop, &tick).map(|_| ()),
+                bar,
+                &done,
+            )?
+            .map_err(err)?;
             "fit.json"
         }
         _ => {
             let (d, dir) = spec::load_design(&file).map_err(err)?;
-            let opts = design::Options { out: out.clone(), jobs, resume, force, plots };
-            compute(py, &stop, || design::execute(d, &dir, &opts, &stop, &tick).map(|_| ()), bar, &done)?
-                .map_err(err)?;
+            let opts = Options {
+                out: out.clone(),
+                jobs,
+                resume,
+                force,
+                plots,
+            };
+            compute(
+                py,
+                &stop,
+                || design::execute(d, &dir, &opts, &stop, &tick).map(|_| ()),
+                bar,
+                &done,
+            )?
+            .map_err(err)?;
             "design.json"
         }
     };

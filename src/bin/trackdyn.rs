@@ -456,68 +456,9 @@ fn main() -> ExitCode {
             taper,
             out,
             force,
-        } => {
-            use trackdyn::commands::irregularity as ic;
-            if let Err(code) = refuse_existing(&out, "summary.json", force) {
-                return code;
-            }
-            let o = ic::Options {
-                spectra: spectrum,
-                sato_a,
-                length_m: length,
-                dx_m: dx,
-                seed,
-                method: match method {
-                    MethodArg::Series => trackdyn::irregularity::Method::Series,
-                    MethodArg::Ifft => trackdyn::irregularity::Method::Ifft,
-                },
-                taper_m: taper,
-                out: out.clone(),
-            };
-            match ic::execute(&o) {
-                Ok(r) => {
-                    for w in &r.warnings {
-                        eprintln!("{w}");
-                    }
-                    println!(
-                        "{} points at {} m, generated in {:.3} s (seed {seed})",
-                        r.points, dx, r.generation_s
-                    );
-                    println!(
-                        "{:<12} {:>18} {:>16} {:>16} {:>8}",
-                        "band", "wavelengths (m)", "target sd (mm)", "sample sd (mm)", "ratio"
-                    );
-                    for b in &r.bands {
-                        println!(
-                            "{:<12} {:>18} {:>16} {:>16} {:>8}",
-                            b.label,
-                            format!(
-                                "{} - {}",
-                                format::input(b.min_wavelength_m),
-                                format::input(b.max_wavelength_m)
-                            ),
-                            format::result(b.target_sd_mm),
-                            format::result(b.sample_sd_mm),
-                            format::result(b.sample_sd_mm / b.target_sd_mm)
-                        );
-                    }
-                    let worst = r
-                        .third_octaves
-                        .iter()
-                        .map(|t| t.difference_db.abs())
-                        .fold(0.0, f64::max);
-                    println!(
-                        "PSD estimate against target: {} third-octave bands, largest difference {} dB",
-                        r.third_octaves.len(),
-                        format::result(worst)
-                    );
-                    println!("wrote {}", out.display());
-                    ExitCode::SUCCESS
-                }
-                Err(ic::CommandError::Invalid(m)) => fail(2, &m),
-                Err(ic::CommandError::Io(m)) => fail(1, &m),
-            }
-        }
+        } => cmd_irregularity(
+            spectrum, sato_a, length, dx, seed, method, taper, out, force,
+        ),
         Cmd::CalibrateFoundation {
             config,
             init,
@@ -544,7 +485,8 @@ fn main() -> ExitCode {
             resume,
             force,
             no_plots,
-        } => cmd_fit(
+        } => cmd_search(
+            SearchKind::Fit,
             fit.as_deref(),
             init.as_deref(),
             out,
@@ -558,7 +500,8 @@ fn main() -> ExitCode {
             resume,
             force,
             no_plots,
-        } => cmd_design(
+        } => cmd_search(
+            SearchKind::Design,
             design.as_deref(),
             init.as_deref(),
             out,
@@ -596,6 +539,81 @@ fn main() -> ExitCode {
             check,
             threads.into(),
         ),
+    }
+}
+
+/// `trackdyn irregularity`: a sample, its PSD check and plots.
+#[allow(clippy::too_many_arguments)]
+fn cmd_irregularity(
+    spectrum: Vec<String>,
+    sato_a: f64,
+    length: f64,
+    dx: f64,
+    seed: u64,
+    method: MethodArg,
+    taper: f64,
+    out: PathBuf,
+    force: bool,
+) -> ExitCode {
+    use trackdyn::commands::irregularity as ic;
+    if let Err(code) = refuse_existing(&out, "summary.json", force) {
+        return code;
+    }
+    let o = ic::Options {
+        spectra: spectrum,
+        sato_a,
+        length_m: length,
+        dx_m: dx,
+        seed,
+        method: match method {
+            MethodArg::Series => trackdyn::irregularity::Method::Series,
+            MethodArg::Ifft => trackdyn::irregularity::Method::Ifft,
+        },
+        taper_m: taper,
+        out: out.clone(),
+    };
+    match ic::execute(&o) {
+        Ok(r) => {
+            for w in &r.warnings {
+                eprintln!("{w}");
+            }
+            println!(
+                "{} points at {} m, generated in {:.3} s (seed {seed})",
+                r.points, dx, r.generation_s
+            );
+            println!(
+                "{:<12} {:>18} {:>16} {:>16} {:>8}",
+                "band", "wavelengths (m)", "target sd (mm)", "sample sd (mm)", "ratio"
+            );
+            for b in &r.bands {
+                println!(
+                    "{:<12} {:>18} {:>16} {:>16} {:>8}",
+                    b.label,
+                    format!(
+                        "{} - {}",
+                        format::input(b.min_wavelength_m),
+                        format::input(b.max_wavelength_m)
+                    ),
+                    format::result(b.target_sd_mm),
+                    format::result(b.sample_sd_mm),
+                    format::result(b.sample_sd_mm / b.target_sd_mm)
+                );
+            }
+            let worst = r
+                .third_octaves
+                .iter()
+                .map(|t| t.difference_db.abs())
+                .fold(0.0, f64::max);
+            println!(
+                "PSD estimate against target: {} third-octave bands, largest difference {} dB",
+                r.third_octaves.len(),
+                format::result(worst)
+            );
+            println!("wrote {}", out.display());
+            ExitCode::SUCCESS
+        }
+        Err(ic::CommandError::Invalid(m)) => fail(2, &m),
+        Err(ic::CommandError::Io(m)) => fail(1, &m),
     }
 }
 
@@ -1217,79 +1235,62 @@ fn stop_flag() -> Arc<AtomicBool> {
     stop
 }
 
-fn cmd_fit(
-    file: Option<&Path>,
-    init: Option<&Path>,
-    out: PathBuf,
-    (jobs, resume, force, plots): (Option<usize>, bool, bool, bool),
-) -> ExitCode {
-    use trackdyn::fit::{search, spec, FitSpec};
-    if let Some(path) = init {
-        return write_template(path, &FitSpec::template());
-    }
-    let Some(file) = file else {
-        return fail(
-            2,
-            "a fit file is needed: `trackdyn fit FIT.toml`; `trackdyn fit --init fit.toml` writes an example",
-        );
-    };
-    let (fit, dir) = match spec::load_fit(file) {
-        Ok(x) => x,
-        Err(e) => return fit_failure(e, &out, "fit"),
-    };
-    let stop = stop_flag();
-    let opts = search::Options {
-        out: out.clone(),
-        jobs,
-        resume,
-        force,
-        plots,
-    };
-    match search::execute(fit, &dir, &opts, &stop, &|l| eprintln!("{l}")) {
-        Ok(r) => {
-            print!("{}", trackdyn::fit::report::terminal(&r));
-            println!("results in {}", out.display());
-            ExitCode::SUCCESS
-        }
-        Err(e) => fit_failure(e, &out, "fit"),
-    }
+/// `fit` or `design`.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum SearchKind {
+    Fit,
+    Design,
 }
 
-fn cmd_design(
+fn cmd_search(
+    kind: SearchKind,
     file: Option<&Path>,
     init: Option<&Path>,
     out: PathBuf,
     (jobs, resume, force, plots): (Option<usize>, bool, bool, bool),
 ) -> ExitCode {
-    use trackdyn::fit::{design, spec, DesignSpec};
+    use trackdyn::fit::{design, report, search, spec, DesignSpec, FitSpec, Options};
+    let name = match kind {
+        SearchKind::Fit => "fit",
+        SearchKind::Design => "design",
+    };
     if let Some(path) = init {
-        return write_template(path, &DesignSpec::template());
+        let text = match kind {
+            SearchKind::Fit => FitSpec::template(),
+            SearchKind::Design => DesignSpec::template(),
+        };
+        return write_template(path, &text);
     }
     let Some(file) = file else {
         return fail(
             2,
-            "a design file is needed: `trackdyn design DESIGN.toml`; `trackdyn design --init design.toml` writes the paper's question",
+            &format!("a {name} file is needed: `trackdyn {name} FILE.toml`; `trackdyn {name} --init {name}.toml` writes an example"),
         );
     };
-    let (d, dir) = match spec::load_design(file) {
-        Ok(x) => x,
-        Err(e) => return fit_failure(e, &out, "design"),
-    };
     let stop = stop_flag();
-    let opts = design::Options {
+    let opts = Options {
         out: out.clone(),
         jobs,
         resume,
         force,
         plots,
     };
-    match design::execute(d, &dir, &opts, &stop, &|l| eprintln!("{l}")) {
-        Ok(r) => {
-            println!("{}", design::sentence(&r));
+    let progress = |l: &str| eprintln!("{l}");
+    let done = match kind {
+        SearchKind::Fit => spec::load_fit(file)
+            .and_then(|(f, dir)| search::execute(f, &dir, &opts, &stop, &progress))
+            .map(|r| report::terminal(&r)),
+        SearchKind::Design => spec::load_design(file)
+            .and_then(|(d, dir)| design::execute(d, &dir, &opts, &stop, &progress))
+            .map(|r| design::sentence(&r) + "\n"),
+    };
+    match done {
+        Ok(text) => {
+            print!("{text}");
             println!("results in {}", out.display());
             ExitCode::SUCCESS
         }
-        Err(e) => fit_failure(e, &out, "design"),
+        Err(e) => fit_failure(e, &out, name),
     }
 }
 

@@ -24,15 +24,7 @@ use crate::output;
 use crate::plot::{self, Chart, HLine, Line};
 use crate::study::CaseSpec;
 
-/// Options of one design search.
-#[derive(Clone, Debug)]
-pub struct Options {
-    pub out: PathBuf,
-    pub jobs: Option<usize>,
-    pub resume: bool,
-    pub force: bool,
-    pub plots: bool,
-}
+pub use super::Options;
 
 /// One evaluated value of the key.
 #[derive(Clone, Debug, Serialize)]
@@ -396,18 +388,7 @@ fn bracket(points: &[Point], key: &Key) -> (Point, Point, usize) {
 }
 
 fn write_status(out: &Path, spec: &DesignSpec, status: &str, reason: &str) -> Result<(), FitError> {
-    let v = serde_json::json!({
-        "status": status,
-        "reason": reason,
-        "design": spec,
-        "trackdyn_version": env!("CARGO_PKG_VERSION"),
-    });
-    output::write_atomic(
-        out,
-        "design.json",
-        serde_json::to_string_pretty(&v).expect("json").as_bytes(),
-    )
-    .map_err(|e| FitError::Io(format!("error: {e}")))
+    super::write_status(out, "design.json", "design", spec, status, reason)
 }
 
 /// The answer in one sentence.

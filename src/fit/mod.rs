@@ -18,3 +18,40 @@ pub mod search;
 pub mod spec;
 
 pub use spec::{DesignSpec, FitError, FitSpec};
+
+use std::path::{Path, PathBuf};
+
+/// Options of a fit or a design search.
+#[derive(Clone, Debug)]
+pub struct Options {
+    pub out: PathBuf,
+    /// Runs side by side (None: all cores).
+    pub jobs: Option<usize>,
+    pub resume: bool,
+    pub force: bool,
+    pub plots: bool,
+}
+
+/// Write `file` (fit.json, design.json) with a status and the file the search runs
+/// under `key`: what an unfinished search leaves.
+pub(crate) fn write_status<T: serde::Serialize>(
+    out: &Path,
+    file: &str,
+    key: &str,
+    spec: &T,
+    status: &str,
+    reason: &str,
+) -> Result<(), FitError> {
+    let mut v = serde_json::json!({
+        "status": status,
+        "reason": reason,
+        "trackdyn_version": env!("CARGO_PKG_VERSION"),
+    });
+    v[key] = serde_json::to_value(spec).expect("json");
+    crate::output::write_atomic(
+        out,
+        file,
+        serde_json::to_string_pretty(&v).expect("json").as_bytes(),
+    )
+    .map_err(|e| FitError::Io(format!("error: {e}")))
+}

@@ -23,18 +23,8 @@ use serde::Serialize;
 use super::evaluate::{seed_mean, Evaluation, Evaluator, Setting};
 use super::objective::{self, Comparison, Target, Uncertainty};
 use super::spec::{is_level, FitError, FitSpec, Scale};
-use crate::output;
 
-/// Options of one fit.
-#[derive(Clone, Debug)]
-pub struct Options {
-    pub out: PathBuf,
-    /// Runs side by side (None: all cores).
-    pub jobs: Option<usize>,
-    pub resume: bool,
-    pub force: bool,
-    pub plots: bool,
-}
+pub use super::Options;
 
 /// A fitted parameter: its bounds on its scale.
 #[derive(Clone, Debug, Serialize)]
@@ -556,18 +546,7 @@ fn prepare(spec: &FitSpec, opts: &Options) -> Result<(), FitError> {
 }
 
 fn write_status(out: &Path, spec: &FitSpec, status: &str, reason: &str) -> Result<(), FitError> {
-    let v = serde_json::json!({
-        "status": status,
-        "reason": reason,
-        "fit": spec,
-        "trackdyn_version": env!("CARGO_PKG_VERSION"),
-    });
-    output::write_atomic(
-        out,
-        "fit.json",
-        serde_json::to_string_pretty(&v).expect("json").as_bytes(),
-    )
-    .map_err(|e| FitError::Io(format!("error: {e}")))
+    super::write_status(out, "fit.json", "fit", spec, status, reason)
 }
 
 /// The residuals and the objective of an evaluation made outside the search.
