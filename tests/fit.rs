@@ -467,3 +467,88 @@ objective_tolerance = 1e-4
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_parameter_of_one_case_is_set_in_that_case_only() {
+    let dir = tmp("per-case");
+    let file = dir.join("fit.toml");
+    std::fs::write(
+        &file,
+        format!(
+            r#"name = "per-case"
+seeds = 1
+
+[[cases]]
+name = "soft"
+scenario = "{s}"
+set = ["track.mat.zones[0].stiffness_n_per_mm3=0.02"]
+
+[[cases]]
+name = "stiff"
+scenario = "{s}"
+set = ["track.mat.zones[0].stiffness_n_per_mm3=0.1"]
+
+[[parameters]]
+name = "soft_damping"
+key = "track.mat.damping_n_s_per_m3"
+min = 5e3
+max = 2e5
+start = 2e4
+scale = "log"
+cases = ["soft"]
+
+[[parameters]]
+name = "stiff_damping"
+key = "track.mat.damping_n_s_per_m3"
+min = 5e3
+max = 2e5
+start = 5e4
+scale = "log"
+cases = ["stiff"]
+
+[[targets]]
+case = "soft"
+key = "tunnel_vibration_level_db"
+measured = 105.0
+uncertainty_db = 1.0
+
+[[targets]]
+case = "stiff"
+key = "tunnel_vibration_level_db"
+measured = 110.0
+uncertainty_db = 1.0
+
+[optimiser]
+max_evaluations = 3
+"#,
+            s = short().display()
+        ),
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let o = fit(&file, &out, &["--no-plots"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let e = json(&out.join("evaluations/0001/evaluation.json"));
+    let sets = |c: &str| -> Vec<String> {
+        e["sets"][c]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|s| s.as_str().unwrap().to_string())
+            .collect()
+    };
+    // The start of each, in its own case; the other case's value nowhere else.
+    assert!(sets("soft").contains(&"track.mat.damping_n_s_per_m3=20000.0".to_string()));
+    assert!(!sets("soft").iter().any(|s| s.ends_with("=50000.0")));
+    assert!(sets("stiff").contains(&"track.mat.damping_n_s_per_m3=50000.0".to_string()));
+    assert!(!sets("stiff").iter().any(|s| s.ends_with("=20000.0")));
+    let v = json(&out.join("fit.json"));
+    assert_eq!(v["stopped_by"], "the budget of evaluations is spent");
+    assert_eq!(v["history"].as_array().unwrap().len(), 3);
+    // The fitted scenarios carry each case's own value.
+    let soft = std::fs::read_to_string(out.join("scenarios/soft.toml")).unwrap();
+    let stiff = std::fs::read_to_string(out.join("scenarios/stiff.toml")).unwrap();
+    assert!(soft.contains("# track.mat.damping_n_s_per_m3="));
+    assert_ne!(soft, stiff);
+    let _ = std::fs::remove_dir_all(&dir);
+}
