@@ -104,6 +104,7 @@ pub fn json(r: &FitResult) -> serde_json::Value {
         .history
         .iter()
         .chain(r.own_step.iter())
+        .chain(r.jacobian_steps.iter())
         .fold((0, 0, 0.0), |(a, b, c), s| {
             (a + s.runs_made, b + s.runs_reused, c + s.run_time_s)
         });
