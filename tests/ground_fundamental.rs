@@ -4,11 +4,15 @@
 //!   satisfies the damped Navier equation away from the load (finite differences);
 //! - the line load (Kausel's Hankel-function form) equals Stokes' point load
 //!   integrated along the line, in-plane and antiplane;
+//! - the point load in the wavenumber domain along the track, transformed back over
+//!   ξ, is Stokes's point load; at ξ = 0 it is the line load;
 //! - the Rayleigh speed matches its exact values at ν = 0.25 and 0.5 and Viktorov's
 //!   approximation elsewhere.
 
 use num_complex::Complex64 as C;
-use trackdyn::ground::fundamental::{kelvin, line_load, rayleigh_speed, stokes, Solid};
+use trackdyn::ground::fundamental::{
+    kelvin, line_load, rayleigh_speed, stokes, stokes_wavenumber, Solid,
+};
 
 /// The paper's soil (60 MPa, 1900 kg/m³): a shear wave of 108 m/s.
 fn soil(loss: f64) -> Solid {
@@ -173,5 +177,66 @@ fn the_rayleigh_speed_matches_its_exact_values_and_viktorovs_approximation() {
             (c / viktorov - 1.0).abs() < 5e-3,
             "ν = {nu}: {c} against Viktorov's {viktorov}"
         );
+    }
+}
+
+#[test]
+fn the_point_load_transformed_back_over_the_wavenumber_is_stokes() {
+    let s = soil(0.1);
+    for (f_hz, x, y, z) in [
+        (20.0, 5.0, 10.0, 0.0),
+        (20.0, 0.0, 3.0, -4.0),
+        (40.0, 8.0, 0.0, 5.0),
+    ] {
+        let w = 2.0 * std::f64::consts::PI * f_hz;
+        // At ξ = 0 the transform is the line load.
+        let (inplane, antiplane) = line_load(&s, w, y, z).unwrap();
+        let g0 = stokes_wavenumber(&s, w, 0.0, y, z).unwrap();
+        assert!((g0[0][0] - antiplane).norm() < 1e-12 * antiplane.norm());
+        for i in 0..2 {
+            for j in 0..2 {
+                assert!((g0[i + 1][j + 1] - inplane[i][j]).norm() < 1e-12 * inplane[0][0].norm());
+            }
+        }
+        // (1/2π) ∫ G̃ e^{−iξx} dξ by Simpson over |ξ| ≤ 40/r (beyond, G̃ ~ e^{−|ξ|r}
+        // < 1e-17), with dξ = 2e-3 rad/m: 200 points across the damped branch points
+        // (width Im k ≈ 0.06 rad/m at 20 Hz).
+        let r = (y * y + z * z).sqrt();
+        let (lim, h) = (40.0 / r, 2e-3);
+        let n = (2.0 * lim / h).round() as usize / 2 * 2;
+        let h = 2.0 * lim / n as f64;
+        let mut acc = [[C::new(0.0, 0.0); 3]; 3];
+        for k in 0..=n {
+            let xi = -lim + k as f64 * h;
+            let wgt = if k == 0 || k == n {
+                1.0
+            } else if k % 2 == 1 {
+                4.0
+            } else {
+                2.0
+            };
+            let g = stokes_wavenumber(&s, w, xi, y, z).unwrap();
+            let e = C::new(0.0, -xi * x).exp() * (wgt * h / 3.0 / (2.0 * std::f64::consts::PI));
+            for (a, row) in acc.iter_mut().zip(g) {
+                for (b, v) in a.iter_mut().zip(row) {
+                    *b += v * e;
+                }
+            }
+        }
+        let want = stokes(&s, w, [x, y, z]);
+        let scale = want[0][0]
+            .norm()
+            .max(want[1][1].norm())
+            .max(want[2][2].norm());
+        for i in 0..3 {
+            for j in 0..3 {
+                assert!(
+                    (acc[i][j] - want[i][j]).norm() < 1e-4 * scale,
+                    "{f_hz} Hz ({x}, {y}, {z}) {i}{j}: transformed back {} against Stokes {}",
+                    acc[i][j],
+                    want[i][j]
+                );
+            }
+        }
     }
 }

@@ -15,6 +15,8 @@
 //!   and antiplane (SH): Kausel, *Fundamental Solutions in Elastodynamics* (2006),
 //!   section 3.1, with Hankel functions of complex argument (the `complex-bessel`
 //!   crate, Amos's algorithm 644).
+//! - `stokes_wavenumber`: the point load transformed along the track axis, the form a
+//!   2.5D model works in, whose inverse transform is `stokes`.
 //! - `rayleigh_speed`: the root of the Rayleigh equation below the shear speed.
 //!
 //! Not wired into a command yet: the 2.5D model that uses them is still to be built.
@@ -159,6 +161,62 @@ pub fn line_load(
         }
     }
     Ok((inplane, c * h2(0.0, zs)?))
+}
+
+/// The point load of `stokes` transformed along the track axis x, at wavenumber
+/// `xi_rad_m` (∫ G(x, y, z) e^{iξx} dx): the displacement at (y, z) per unit force,
+/// G̃[i][j] over (x, y, z), m/N·m. The inverse, (1/2π) ∫ G̃ e^{−iξx} dξ, is Stokes's
+/// solution at x; at ξ = 0 it is the line load.
+///
+/// From G = [k_S² g_S I + ∇∇(g_S − g_P)] / (ρω²) with g = e^{−ikR}/(4πR), whose
+/// transform is g̃ = −i H₀^{(2)}(k_z r) / 4, k_z = sqrt(k² − ξ²) with Im k_z < 0 (the
+/// principal root, for a damped solid), and ∂_x → −iξ.
+pub fn stokes_wavenumber(
+    s: &Solid,
+    omega_rad_s: f64,
+    xi_rad_m: f64,
+    y: f64,
+    z: f64,
+) -> Result<[[C; 3]; 3], BesselError> {
+    let r = (y * y + z * z).sqrt();
+    let g = [0.0, y / r, z / r];
+    let i = C::i();
+    // The second derivatives D_a D_b of g̃ for one wave: D_x = −iξ, D_y, D_z = ∂.
+    let second = |k: C| -> Result<[[C; 3]; 3], BesselError> {
+        let kz = (k * k - xi_rad_m * xi_rad_m).sqrt();
+        let kz = if kz.im > 0.0 { -kz } else { kz };
+        let z = kz * r;
+        let (h0, h1, h2) = (h2(0.0, z)?, h2(1.0, z)?, h2(2.0, z)?);
+        let g0 = -i * h0 / 4.0;
+        // ∂_j g̃ = (i k_z / 4) H₁ γ_j; ∂_i∂_j g̃ = (i k_z² / 4)(H₁/(k_z r) δ_ij − H₂ γ_i γ_j).
+        let d1 = i * kz * h1 / 4.0;
+        let mut d = [[C::new(0.0, 0.0); 3]; 3];
+        d[0][0] = -xi_rad_m * xi_rad_m * g0;
+        for a in 1..3 {
+            d[0][a] = -i * xi_rad_m * d1 * g[a];
+            d[a][0] = d[0][a];
+            for b in 1..3 {
+                d[a][b] = i * kz * kz / 4.0 * (h1 / z * delta(a, b) - h2 * g[a] * g[b]);
+            }
+        }
+        Ok(d)
+    };
+    let (kp, ks) = (
+        omega_rad_s / s.compression_speed(),
+        omega_rad_s / s.shear_speed(),
+    );
+    let (ds, dp) = (second(ks)?, second(kp)?);
+    let kz = (ks * ks - xi_rad_m * xi_rad_m).sqrt();
+    let kz = if kz.im > 0.0 { -kz } else { kz };
+    let gs = -i * h2(0.0, kz * r)? / 4.0;
+    let rw2 = s.density_kg_m3 * omega_rad_s * omega_rad_s;
+    let mut out = [[C::new(0.0, 0.0); 3]; 3];
+    for (a, row) in out.iter_mut().enumerate() {
+        for (b, v) in row.iter_mut().enumerate() {
+            *v = (ks * ks * gs * delta(a, b) + ds[a][b] - dp[a][b]) / rw2;
+        }
+    }
+    Ok(out)
 }
 
 /// The Rayleigh wave's speed on the surface of an undamped half-space of Poisson
