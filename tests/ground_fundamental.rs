@@ -108,6 +108,17 @@ fn stokes_satisfies_the_damped_navier_equation_away_from_the_load() {
     }
 }
 
+/// The composite Simpson weight of point k of 0..=n (n even), without h/3.
+fn simpson(k: usize, n: usize) -> f64 {
+    if k == 0 || k == n {
+        1.0
+    } else if k % 2 == 1 {
+        4.0
+    } else {
+        2.0
+    }
+}
+
 /// ∫ G(x, y, z) dx over the line by the composite Simpson rule, to where the damped
 /// waves have died out.
 fn integrated(s: &Solid, w: f64, y: f64, z: f64) -> [[C; 3]; 3] {
@@ -115,13 +126,7 @@ fn integrated(s: &Solid, w: f64, y: f64, z: f64) -> [[C; 3]; 3] {
     let mut acc = [[C::new(0.0, 0.0); 3]; 3];
     for k in 0..=n {
         let x = k as f64 * h;
-        let wgt = if k == 0 || k == n {
-            1.0
-        } else if k % 2 == 1 {
-            4.0
-        } else {
-            2.0
-        };
+        let wgt = simpson(k, n);
         // Both sides: the integrand is even in x for the components used here.
         let f = 2.0;
         let g = stokes(s, w, [x, y, z]);
@@ -208,13 +213,7 @@ fn the_point_load_transformed_back_over_the_wavenumber_is_stokes() {
         let mut acc = [[C::new(0.0, 0.0); 3]; 3];
         for k in 0..=n {
             let xi = -lim + k as f64 * h;
-            let wgt = if k == 0 || k == n {
-                1.0
-            } else if k % 2 == 1 {
-                4.0
-            } else {
-                2.0
-            };
+            let wgt = simpson(k, n);
             let g = stokes_wavenumber(&s, w, xi, y, z).unwrap();
             let e = C::new(0.0, -xi * x).exp() * (wgt * h / 3.0 / (2.0 * std::f64::consts::PI));
             for (a, row) in acc.iter_mut().zip(g) {

@@ -710,45 +710,27 @@ fn run_search(
     let tick = |_: &str| {
         done.fetch_add(1, Ordering::Relaxed);
     };
-    let marker = match kind {
-        "fit" => {
-            let (f, dir) = spec::load_fit(&file).map_err(err)?;
-            let opts = Options {
-                out: out.clone(),
-                jobs,
-                resume,
-                force,
-                plots,
-            };
-            compute(
-                py,
-                &stop,
-                || search::execute(f, &dir, &opts, &stop, &tick).map(|_| ()),
-                bar,
-                &done,
-            )?
-            .map_err(err)?;
-            "fit.json"
+    let opts = Options {
+        out: out.clone(),
+        jobs,
+        resume,
+        force,
+        plots,
+    };
+    let run = || -> Result<(), FitError> {
+        if kind == "fit" {
+            let (f, dir) = spec::load_fit(&file)?;
+            search::execute(f, &dir, &opts, &stop, &tick).map(|_| ())
+        } else {
+            let (d, dir) = spec::load_design(&file)?;
+            design::execute(d, &dir, &opts, &stop, &tick).map(|_| ())
         }
-        _ => {
-            let (d, dir) = spec::load_design(&file).map_err(err)?;
-            let opts = Options {
-                out: out.clone(),
-                jobs,
-                resume,
-                force,
-                plots,
-            };
-            compute(
-                py,
-                &stop,
-                || design::execute(d, &dir, &opts, &stop, &tick).map(|_| ()),
-                bar,
-                &done,
-            )?
-            .map_err(err)?;
-            "design.json"
-        }
+    };
+    compute(py, &stop, run, bar, &done)?.map_err(err)?;
+    let marker = if kind == "fit" {
+        "fit.json"
+    } else {
+        "design.json"
     };
     let path = out.join(marker);
     let text = std::fs::read_to_string(&path)

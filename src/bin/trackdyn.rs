@@ -51,6 +51,23 @@ impl From<ThreadsArg> for run::Threads {
     }
 }
 
+/// The options `fit` and `design` share.
+#[derive(clap::Args)]
+struct SearchArgs {
+    /// Runs in parallel, 1 to 1024 (default: all cores). Results do not depend on it.
+    #[arg(long)]
+    jobs: Option<usize>,
+    /// Continue an interrupted search: its complete runs are read back, not rerun.
+    #[arg(long)]
+    resume: bool,
+    /// Start again over an existing search in the output directory.
+    #[arg(long)]
+    force: bool,
+    /// Skip the plots.
+    #[arg(long)]
+    no_plots: bool,
+}
+
 /// `schema KIND`: the input file kinds.
 #[derive(Clone, Copy, Debug, clap::ValueEnum)]
 enum SchemaKind {
@@ -168,18 +185,8 @@ enum Cmd {
         /// Output directory (every evaluation's runs are kept there).
         #[arg(long, default_value = "fit")]
         out: PathBuf,
-        /// Runs in parallel, 1 to 1024 (default: all cores). Results do not depend on it.
-        #[arg(long)]
-        jobs: Option<usize>,
-        /// Continue an interrupted fit: its complete runs are read back, not rerun.
-        #[arg(long)]
-        resume: bool,
-        /// Start again over an existing fit.
-        #[arg(long)]
-        force: bool,
-        /// Skip the plots.
-        #[arg(long)]
-        no_plots: bool,
+        #[command(flatten)]
+        search: SearchArgs,
     },
     /// Find the value of one key at which a statistic over seeds of one maximum meets a
     /// limit (the paper's softest mat for 2 mm), by bracketing and Brent's method
@@ -190,21 +197,11 @@ enum Cmd {
         /// Write the paper's design question as a design file, every key described, and stop.
         #[arg(long, value_name = "FILE")]
         init: Option<PathBuf>,
-        /// Output directory.
+        /// Output directory (every evaluation's runs are kept there).
         #[arg(long, default_value = "design")]
         out: PathBuf,
-        /// Runs in parallel, 1 to 1024 (default: all cores).
-        #[arg(long)]
-        jobs: Option<usize>,
-        /// Continue an interrupted search without rerunning its complete runs.
-        #[arg(long)]
-        resume: bool,
-        /// Start again over an existing design.
-        #[arg(long)]
-        force: bool,
-        /// Skip the plot.
-        #[arg(long)]
-        no_plots: bool,
+        #[command(flatten)]
+        search: SearchArgs,
     },
     /// The track's receptances: rail point and rail-to-slab and rail-to-tunnel transfer
     /// receptances for a unit harmonic force on the rail above a fastener and at
@@ -481,31 +478,25 @@ fn main() -> ExitCode {
             fit,
             init,
             out,
-            jobs,
-            resume,
-            force,
-            no_plots,
+            search,
         } => cmd_search(
             SearchKind::Fit,
             fit.as_deref(),
             init.as_deref(),
             out,
-            (jobs, resume, force, !no_plots),
+            search,
         ),
         Cmd::Design {
             design,
             init,
             out,
-            jobs,
-            resume,
-            force,
-            no_plots,
+            search,
         } => cmd_search(
             SearchKind::Design,
             design.as_deref(),
             init.as_deref(),
             out,
-            (jobs, resume, force, !no_plots),
+            search,
         ),
         Cmd::Receptance {
             scenario,
@@ -1247,7 +1238,7 @@ fn cmd_search(
     file: Option<&Path>,
     init: Option<&Path>,
     out: PathBuf,
-    (jobs, resume, force, plots): (Option<usize>, bool, bool, bool),
+    a: SearchArgs,
 ) -> ExitCode {
     use trackdyn::fit::{design, report, search, spec, DesignSpec, FitSpec, Options};
     let name = match kind {
@@ -1270,10 +1261,10 @@ fn cmd_search(
     let stop = stop_flag();
     let opts = Options {
         out: out.clone(),
-        jobs,
-        resume,
-        force,
-        plots,
+        jobs: a.jobs,
+        resume: a.resume,
+        force: a.force,
+        plots: !a.no_plots,
     };
     let progress = |l: &str| eprintln!("{l}");
     let done = match kind {
