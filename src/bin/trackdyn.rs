@@ -68,6 +68,34 @@ struct SearchArgs {
     no_plots: bool,
 }
 
+/// `ground WHAT`.
+#[derive(Subcommand)]
+enum GroundCmd {
+    /// Transfer functions from a unit vertical point force (on the slab, at the invert,
+    /// on the surface) to the receivers: transfer.csv, the point and line-source
+    /// transfer mobilities per one-third-octave band (mobility.csv, plots), transfer.json.
+    Transfer {
+        /// The ground model's file (TOML; default: the paper's tunnel in the paper's
+        /// soil, `--init` writes it).
+        config: Option<PathBuf>,
+        /// Write the default file, with a comment on every key, and stop.
+        #[arg(long, value_name = "FILE")]
+        init: Option<PathBuf>,
+        /// Override a key, e.g. --set soil.halfspace.loss_factor=0.1 (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
+        /// Output directory.
+        #[arg(long, default_value = "ground")]
+        out: PathBuf,
+        /// Overwrite results already in the output directory (or the --init file).
+        #[arg(long)]
+        force: bool,
+        /// Skip the plots.
+        #[arg(long)]
+        no_plots: bool,
+    },
+}
+
 /// `schema KIND`: the input file kinds.
 #[derive(Clone, Copy, Debug, clap::ValueEnum)]
 enum SchemaKind {
@@ -77,6 +105,8 @@ enum SchemaKind {
     Study,
     /// The 3D foundation model (`trackdyn calibrate-foundation`).
     Foundation,
+    /// The 2.5D ground model (`trackdyn ground transfer`).
+    Ground,
     /// A fit (`trackdyn fit`).
     Fit,
     /// A design question (`trackdyn design`).
@@ -257,6 +287,12 @@ enum Cmd {
         /// Overwrite results already in the output directory (or the --init file).
         #[arg(long)]
         force: bool,
+    },
+    /// The 2.5D tunnel–ground model (docs/ground.md): the ground around the tunnel in
+    /// motion, uniform along the track, solved per frequency and wavenumber.
+    Ground {
+        #[command(subcommand)]
+        what: GroundCmd,
     },
     /// Draw a random irregularity sample; write it, its PSD against the target and plots.
     Irregularity {
@@ -456,6 +492,24 @@ fn main() -> ExitCode {
         } => cmd_irregularity(
             spectrum, sato_a, length, dx, seed, method, taper, out, force,
         ),
+        Cmd::Ground {
+            what:
+                GroundCmd::Transfer {
+                    config,
+                    init,
+                    sets,
+                    out,
+                    force,
+                    no_plots,
+                },
+        } => cmd_ground_transfer(
+            config.as_deref(),
+            init.as_deref(),
+            &sets,
+            out,
+            force,
+            no_plots,
+        ),
         Cmd::CalibrateFoundation {
             config,
             init,
@@ -642,6 +696,7 @@ fn cmd_schema(kind: SchemaKind, format: SchemaFormat, out: Option<&Path>, force:
         SchemaKind::Scenario => Scenario::schema(),
         SchemaKind::Study => StudySpec::schema(),
         SchemaKind::Foundation => foundation3d::schema(),
+        SchemaKind::Ground => trackdyn::scenario::ground::schema(),
         SchemaKind::Fit => FitSpec::schema(),
         SchemaKind::Design => DesignSpec::schema(),
     };
@@ -651,6 +706,7 @@ fn cmd_schema(kind: SchemaKind, format: SchemaFormat, out: Option<&Path>, force:
         }
         (SchemaFormat::Template, SchemaKind::Scenario) => Scenario::template(),
         (SchemaFormat::Template, SchemaKind::Foundation) => foundation3d::template(),
+        (SchemaFormat::Template, SchemaKind::Ground) => trackdyn::scenario::ground::template(),
         (SchemaFormat::Template, SchemaKind::Fit) => FitSpec::template(),
         (SchemaFormat::Template, SchemaKind::Design) => DesignSpec::template(),
         (SchemaFormat::Markdown, SchemaKind::Fit | SchemaKind::Design) => {
@@ -664,6 +720,9 @@ fn cmd_schema(kind: SchemaKind, format: SchemaFormat, out: Option<&Path>, force:
         }
         (SchemaFormat::Markdown, SchemaKind::Foundation) => {
             schema::reference_table(root, &foundation3d::Foundation3dFile::default())
+        }
+        (SchemaFormat::Markdown, SchemaKind::Ground) => {
+            schema::reference_table(root, &trackdyn::scenario::ground::GroundFile::default())
         }
         (_, SchemaKind::Study) => {
             return fail(
@@ -696,6 +755,67 @@ fn cmd_schema(kind: SchemaKind, format: SchemaFormat, out: Option<&Path>, force:
             ExitCode::SUCCESS
         }
         Err(e) => fail(1, &format!("cannot write {}: {e}", path.display())),
+    }
+}
+
+fn cmd_ground_transfer(
+    config: Option<&Path>,
+    init: Option<&Path>,
+    sets: &[String],
+    out: PathBuf,
+    force: bool,
+    no_plots: bool,
+) -> ExitCode {
+    use trackdyn::commands::ground as gr;
+    use trackdyn::commands::irregularity::CommandError;
+    use trackdyn::scenario::ground;
+    if let Some(path) = init {
+        if path.exists() && !force {
+            return fail(
+                2,
+                &format!("{} exists; pass --force to overwrite", path.display()),
+            );
+        }
+        return match std::fs::write(path, ground::template()) {
+            Ok(()) => {
+                println!("wrote {}", path.display());
+                ExitCode::SUCCESS
+            }
+            Err(e) => fail(1, &format!("cannot write {}: {e}", path.display())),
+        };
+    }
+    let (text, origin) = match config {
+        None => (
+            ground::TEMPLATE.to_string(),
+            "paper tunnel (default)".to_string(),
+        ),
+        Some(p) => match std::fs::read_to_string(p) {
+            Ok(t) => (t, p.display().to_string()),
+            Err(e) => return fail(2, &format!("cannot read {}: {e}", p.display())),
+        },
+    };
+    let file = match ground::parse(&text, &origin, sets) {
+        Ok(f) => f,
+        Err(d) => return fail(2, &render_all(&d)),
+    };
+    if let Err(code) = refuse_existing(&out, "transfer.json", force) {
+        return code;
+    }
+    let _ = std::fs::remove_file(out.join("transfer.json"));
+    let opts = gr::Options {
+        out: out.clone(),
+        force: true,
+        progress: std::io::stderr().is_terminal(),
+        plots: !no_plots,
+    };
+    match gr::transfer(&file, &origin, &opts) {
+        Ok(r) => {
+            print!("{}", gr::terminal_table(&file, &r));
+            println!("wrote {}", out.display());
+            ExitCode::SUCCESS
+        }
+        Err(CommandError::Invalid(m)) => fail(2, &m),
+        Err(CommandError::Io(m)) => fail(1, &m),
     }
 }
 

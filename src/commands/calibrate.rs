@@ -137,14 +137,14 @@ fn invalid(s: String) -> CommandError {
 }
 
 /// Memory available to the process (MemAvailable of /proc/meminfo), if known.
-fn available_bytes() -> Option<usize> {
+pub(crate) fn available_bytes() -> Option<usize> {
     let text = std::fs::read_to_string("/proc/meminfo").ok()?;
     let line = text.lines().find(|l| l.starts_with("MemAvailable:"))?;
     let kb: usize = line.split_whitespace().nth(1)?.parse().ok()?;
     Some(kb * 1024)
 }
 
-fn bar(show: bool, len: u64, what: &str) -> indicatif::ProgressBar {
+pub(crate) fn bar(show: bool, len: u64, what: &str) -> indicatif::ProgressBar {
     if !show {
         return indicatif::ProgressBar::hidden();
     }

@@ -2,5 +2,6 @@
 //! parsed options, calls the library and writes its files. The binary only parses
 //! arguments and maps errors to exit codes.
 pub mod calibrate;
+pub mod ground;
 pub mod irregularity;
 pub mod receptance;

@@ -1,8 +1,13 @@
-//! The ground around the tunnel in motion (issue 32).
+//! The ground around the tunnel in motion (issue 32): the 2.5D tunnel–ground model.
 //!
-//! Built so far: `fundamental`, the closed-form fundamental solutions of
-//! elastodynamics the 2.5D tunnel–ground model is to be tested against. The model
-//! itself, its transfer functions and the tunnel's impedance are not built yet, and no
-//! command uses this module.
+//! - `fundamental`: closed-form fundamental solutions of elastodynamics, the references
+//!   the model is tested against;
+//! - `section`: the cross-section mesh of one frequency (the tunnel of the foundation
+//!   model, the layered ground, the perfectly matched layers);
+//! - `element`: the nine-node 2.5D element with complex moduli and stretched coordinates.
+//!
+//! The solver is `analysis::ground`; this module is the model only.
 
+pub mod element;
 pub mod fundamental;
+pub mod section;

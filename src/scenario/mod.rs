@@ -8,6 +8,7 @@
 pub mod diagnostic;
 pub mod embedded;
 pub mod foundation3d;
+pub mod ground;
 pub mod rules;
 pub mod schema;
 pub mod validate;

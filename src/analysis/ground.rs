@@ -1,0 +1,945 @@
+//! The 2.5D tunnel–ground solver: for one frequency, the cross-section mesh's complex
+//! symmetric K0 + ξ K1 + ξ² K2 − ω² M is assembled once, its sparsity pattern analysed
+//! once, and factored and solved for each wavenumber ξ the quadrature asks for.
+//!
+//! The factorisation: A = R + iI complex symmetric is solved as the real symmetric
+//! indefinite [[R, I], [I, −R]] (x, −y) = (b_r, b_i), interleaved per DOF, with faer's
+//! supernodal Bunch–Kaufman LBLᵀ (AMD ordering, symbolic part once per mesh). faer's
+//! complex sparse LU bounds its fill by the pattern of AᵀA (COLAMD); on the 240 000-DOF
+//! full-space mesh at 80 Hz it took 33 s a factorisation against 5.8 s for this, with
+//! the same displacements to four digits (docs/ground.md). The point response is the
+//! inverse transform over ξ (`inverse_transform`), by an adaptive quadrature that splits
+//! the intervals whose estimate moves until the whole moves by less than the tolerance.
+//!
+//! The source is a vertical harmonic point force, unit amplitude, at x = 0 along the
+//! track: its transform is 1 at every ξ. By symmetry the vertical and across responses
+//! are even in ξ and the along-track one is odd, so only ξ ≥ 0 is solved:
+//! u(z) = (1/π) ∫₀^∞ Û(ξ) cos(ξz) dξ, u_along(z) = (1/π) ∫₀^∞ W(ξ) sin(ξz) dξ.
+
+use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, SymmetricOrdering};
+use faer::sparse::{SparseColMat, SymbolicSparseColMat};
+use faer::Side;
+use num_complex::Complex64 as C;
+use std::collections::HashMap;
+
+use crate::continuum::element::shape;
+use crate::ground::element::{ElementMatrices, FoldedElement};
+use crate::ground::section::GroundMesh;
+
+/// Why a frequency could not be solved.
+#[derive(Debug, thiserror::Error)]
+pub enum GroundSolveError {
+    #[error(transparent)]
+    Folded(#[from] FoldedElement),
+    #[error("the point ({x:.3}, {y:.3}) m of {what} is not in the mesh")]
+    Outside { what: String, x: f64, y: f64 },
+    #[error(
+        "the sparse factorisation failed at {frequency_hz} Hz, xi = {xi_rad_m} rad/m: {detail}"
+    )]
+    Factor {
+        frequency_hz: f64,
+        xi_rad_m: f64,
+        detail: String,
+    },
+    #[error("the factorisation at {frequency_hz} Hz needs about {need_gib:.2} GiB, more than the {limit_gib:.2} GiB allowed (output.max_memory_gib); use fewer elements per wavelength or a smaller domain")]
+    Memory {
+        frequency_hz: f64,
+        need_gib: f64,
+        limit_gib: f64,
+    },
+}
+
+/// The assembled system of one mesh at one frequency (its PML depends on ω).
+pub struct System {
+    pub n: usize,
+    /// Equation number of (node, component), `u32::MAX` where fixed.
+    eq: Vec<[u32; 3]>,
+    /// K0 − ω² M, K1, K2 on the pattern.
+    a0: Vec<C>,
+    k1: Vec<C>,
+    k2: Vec<C>,
+    /// The real symmetric equivalent [[Re A, Im A], [Im A, −Re A]] (per DOF), its
+    /// upper triangle's entries as (complex entry, part: 0 Re, 1 Im, 2 −Re).
+    real_map: Vec<(u32, u8)>,
+    /// The complex pattern (full columns), for products.
+    pattern: SymbolicSparseColMat<usize>,
+    real_mat: SparseColMat<usize, f64>,
+    real_symbolic: faer::sparse::linalg::cholesky::SymbolicCholesky<usize>,
+    /// Nonzeros of L of a symmetric (AMD) ordering of the pattern: the fill estimate.
+    pub fill_estimate: usize,
+}
+
+/// Where a section point is: the equations and shape-function weights of its element's
+/// nodes, per component.
+#[derive(Clone, Debug)]
+pub struct PointWeights {
+    pub entries: [Vec<(u32, f64)>; 3],
+}
+
+/// Locate a point in the mesh: its element and local coordinates (Newton's method on
+/// the isoparametric map, from the centre of each element whose box holds the point).
+pub fn locate(mesh: &GroundMesh, p: [f64; 2]) -> Option<(usize, f64, f64)> {
+    let tol = 1e-9;
+    for (e, el) in mesh.elements.iter().enumerate() {
+        let xy: Vec<[f64; 2]> = el.nodes.iter().map(|&n| mesh.nodes[n]).collect();
+        let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+        for q in &xy {
+            x0 = x0.min(q[0]);
+            x1 = x1.max(q[0]);
+            y0 = y0.min(q[1]);
+            y1 = y1.max(q[1]);
+        }
+        let pad = 1e-6 * (x1 - x0 + y1 - y0);
+        if p[0] < x0 - pad || p[0] > x1 + pad || p[1] < y0 - pad || p[1] > y1 + pad {
+            continue;
+        }
+        let (mut s, mut t) = (0.0, 0.0);
+        for _ in 0..30 {
+            let (n, ns, nt) = shape(s, t);
+            let (mut fx, mut fy, mut j11, mut j12, mut j21, mut j22) =
+                (-p[0], -p[1], 0.0, 0.0, 0.0, 0.0);
+            for a in 0..9 {
+                fx += n[a] * xy[a][0];
+                fy += n[a] * xy[a][1];
+                j11 += ns[a] * xy[a][0];
+                j21 += ns[a] * xy[a][1];
+                j12 += nt[a] * xy[a][0];
+                j22 += nt[a] * xy[a][1];
+            }
+            let det = j11 * j22 - j12 * j21;
+            if det.abs() < 1e-300 {
+                break;
+            }
+            let ds = (j22 * fx - j12 * fy) / det;
+            let dt = (-j21 * fx + j11 * fy) / det;
+            s -= ds;
+            t -= dt;
+            if ds.abs() + dt.abs() < 1e-13 {
+                break;
+            }
+        }
+        if s.abs() <= 1.0 + tol && t.abs() <= 1.0 + tol {
+            return Some((e, s.clamp(-1.0, 1.0), t.clamp(-1.0, 1.0)));
+        }
+    }
+    None
+}
+
+impl System {
+    /// Assemble the mesh's matrices at angular frequency `omega`.
+    pub fn assemble(mesh: &GroundMesh, omega: f64) -> Result<Self, GroundSolveError> {
+        let nn = mesh.nodes.len();
+        let mut eq = vec![[0u32; 3]; nn];
+        for &(node, c) in &mesh.fixed {
+            eq[node][c as usize] = u32::MAX;
+        }
+        let mut n = 0u32;
+        for e in eq.iter_mut() {
+            for c in e.iter_mut() {
+                if *c != u32::MAX {
+                    *c = n;
+                    n += 1;
+                }
+            }
+        }
+        let n = n as usize;
+        // node adjacency
+        let mut adj: Vec<Vec<u32>> = vec![vec![]; nn];
+        for el in &mesh.elements {
+            for &a in &el.nodes {
+                for &b in &el.nodes {
+                    adj[a].push(b as u32);
+                }
+            }
+        }
+        for v in adj.iter_mut() {
+            v.sort_unstable();
+            v.dedup();
+        }
+        // columns in equation order: equations of a node are consecutive
+        let mut col_ptr = Vec::with_capacity(n + 1);
+        let mut row_idx = Vec::new();
+        col_ptr.push(0);
+        for (node, e) in eq.iter().enumerate() {
+            for &c in e.iter() {
+                if c == u32::MAX {
+                    continue;
+                }
+                for &m in &adj[node] {
+                    for &r in &eq[m as usize] {
+                        if r != u32::MAX {
+                            row_idx.push(r as usize);
+                        }
+                    }
+                }
+                let start = *col_ptr.last().unwrap();
+                row_idx[start..].sort_unstable();
+                col_ptr.push(row_idx.len());
+            }
+        }
+        drop(adj);
+        let nnz = row_idx.len();
+        let z = C::new(0.0, 0.0);
+        let (mut a0, mut k1, mut k2) = (vec![z; nnz], vec![z; nnz], vec![z; nnz]);
+        // Elements of the same shape, medium and stretch have the same matrices: the
+        // structured regions repeat a few shapes many times.
+        let mut cache: HashMap<Vec<u64>, Box<ElementMatrices>> = HashMap::new();
+        let w2 = omega * omega;
+        for el in &mesh.elements {
+            let mut xy = [[0.0; 2]; 9];
+            for (a, &nd) in el.nodes.iter().enumerate() {
+                xy[a] = mesh.nodes[nd];
+            }
+            let o = xy[0];
+            let mut key: Vec<u64> = Vec::with_capacity(22);
+            key.push(el.medium as u64);
+            for q in &xy {
+                key.push(((q[0] - o[0]) * 1e9).round() as i64 as u64);
+                key.push(((q[1] - o[1]) * 1e9).round() as i64 as u64);
+            }
+            let c = xy[4];
+            let (sx, sy) = mesh.pml.stretch(c[0], c[1]);
+            let in_x = sx.im != 0.0 || mesh.pml.stretch(xy[2][0], c[1]).0.im != 0.0;
+            let in_y = sy.im != 0.0
+                || mesh.pml.stretch(c[0], xy[0][1]).1.im != 0.0
+                || mesh.pml.stretch(c[0], xy[8][1]).1.im != 0.0;
+            key.push(if in_x { o[0].to_bits() } else { 0 });
+            key.push(if in_y { o[1].to_bits() } else { 0 });
+            let em = match cache.get(&key) {
+                Some(m) => m,
+                None => {
+                    let m = ElementMatrices::new(&xy, &mesh.media[el.medium], &mesh.pml)?;
+                    cache.entry(key).or_insert(m)
+                }
+            };
+            for (a, &na) in el.nodes.iter().enumerate() {
+                for ca in 0..3 {
+                    let r = eq[na][ca];
+                    if r == u32::MAX {
+                        continue;
+                    }
+                    for (b, &nb) in el.nodes.iter().enumerate() {
+                        for cb in 0..3 {
+                            let col = eq[nb][cb];
+                            if col == u32::MAX {
+                                continue;
+                            }
+                            let (p, q) = (3 * a + ca, 3 * b + cb);
+                            let (s, t) = (col_ptr[col as usize], col_ptr[col as usize + 1]);
+                            let k = s + row_idx[s..t]
+                                .binary_search(&(r as usize))
+                                .expect("in the pattern");
+                            a0[k] += em.k0[p][q] - w2 * em.m[p][q];
+                            k1[k] += em.k1[p][q];
+                            k2[k] += em.k2[p][q];
+                        }
+                    }
+                }
+            }
+        }
+        let sym = SymbolicSparseColMat::new_checked(n, n, col_ptr, None, row_idx);
+        // the real symmetric equivalent, upper triangle
+        let (cp, ri) = (sym.col_ptr(), sym.row_idx());
+        let mut rcol = vec![0usize];
+        let mut rrow = vec![];
+        let mut real_map = vec![];
+        for c in 0..n {
+            for half in 0..2 {
+                for k in cp[c]..cp[c + 1] {
+                    let r = ri[k];
+                    if r > c {
+                        break;
+                    }
+                    // column 2c: rows 2r (Re), 2r+1 (Im); column 2c+1: 2r (Im), 2r+1 (−Re)
+                    let parts: &[(usize, u8)] = match (half, r == c) {
+                        (0, false) => &[(0, 0), (1, 1)],
+                        (0, true) => &[(0, 0)],
+                        (_, _) => &[(0, 1), (1, 2)],
+                    };
+                    for &(off, part) in parts {
+                        rrow.push(2 * r + off);
+                        real_map.push((k as u32, part));
+                    }
+                }
+                rcol.push(rrow.len());
+            }
+        }
+        let rsym = SymbolicSparseColMat::new_checked(2 * n, 2 * n, rcol, None, rrow);
+        let real_symbolic = factorize_symbolic_cholesky(
+            rsym.as_ref(),
+            Side::Upper,
+            SymmetricOrdering::Amd,
+            Default::default(),
+        )
+        .map_err(|e| GroundSolveError::Factor {
+            frequency_hz: omega / (2.0 * std::f64::consts::PI),
+            xi_rad_m: 0.0,
+            detail: format!("{e:?}"),
+        })?;
+        let fill_estimate = real_symbolic.len_val();
+        let pattern = sym;
+        let real_mat = SparseColMat::new(rsym, vec![0.0; real_map.len()]);
+        Ok(System {
+            pattern,
+            real_map,
+            real_mat,
+            real_symbolic,
+            n,
+            eq,
+            a0,
+            k1,
+            k2,
+            fill_estimate,
+        })
+    }
+
+    /// Bytes the factorisation is expected to need: the factor of the real equivalent
+    /// (its symbolic size, known before factoring), plus the system's own arrays.
+    pub fn memory_estimate_bytes(&self) -> f64 {
+        let nnz = self.a0.len() as f64;
+        self.fill_estimate as f64 * 8.0 + nnz * (3.0 * 16.0 + 8.0) + 2.5 * nnz * 16.0
+    }
+
+    /// The weights of a section point per component.
+    pub fn point_weights(
+        &self,
+        mesh: &GroundMesh,
+        p: [f64; 2],
+        what: &str,
+    ) -> Result<PointWeights, GroundSolveError> {
+        let (e, s, t) = locate(mesh, p).ok_or_else(|| GroundSolveError::Outside {
+            what: what.to_string(),
+            x: p[0],
+            y: p[1],
+        })?;
+        let (n, _, _) = shape(s, t);
+        let mut entries: [Vec<(u32, f64)>; 3] = Default::default();
+        for (a, &node) in mesh.elements[e].nodes.iter().enumerate() {
+            if n[a].abs() < 1e-14 {
+                continue;
+            }
+            for (c, list) in entries.iter_mut().enumerate() {
+                let r = self.eq[node][c];
+                if r != u32::MAX {
+                    list.push((r, n[a]));
+                }
+            }
+        }
+        Ok(PointWeights { entries })
+    }
+
+    /// Factor at wavenumber ξ and solve for the right-hand sides in `rhs` (n × k,
+    /// overwritten with the solutions).
+    pub fn solve(&mut self, xi: f64, rhs: &mut faer::Mat<C>) -> Result<(), GroundSolveError> {
+        let f = self.factor(xi);
+        self.solve_factored(&f, rhs);
+        Ok(())
+    }
+
+    /// Factor A(ξ) = K0 − ω²M + ξK1 + ξ²K2 as its real symmetric equivalent with faer's
+    /// supernodal Bunch–Kaufman (intranode) LBLᵀ.
+    pub fn factor(&mut self, xi: f64) -> Factored {
+        use faer::dyn_stack::{MemBuffer, MemStack};
+        let vals = self.real_mat.val_mut();
+        for (v, &(k, part)) in vals.iter_mut().zip(&self.real_map) {
+            let k = k as usize;
+            let c = self.a0[k] + xi * self.k1[k] + (xi * xi) * self.k2[k];
+            *v = match part {
+                0 => c.re,
+                1 => c.im,
+                _ => -c.re,
+            };
+        }
+        let sym = &self.real_symbolic;
+        let n2 = 2 * self.n;
+        let par = faer::Par::Seq;
+        let mut f = Factored {
+            l: vec![0.0f64; sym.len_val()],
+            subdiag: vec![0.0f64; n2],
+            fwd: vec![0usize; n2],
+            inv: vec![0usize; n2],
+        };
+        let req = sym.factorize_numeric_intranode_lblt_scratch::<f64>(par, Default::default());
+        let mut mem = MemBuffer::new(req);
+        sym.factorize_numeric_intranode_lblt(
+            &mut f.l,
+            &mut f.subdiag,
+            &mut f.fwd,
+            &mut f.inv,
+            self.real_mat.as_ref(),
+            Side::Upper,
+            par,
+            MemStack::new(&mut mem),
+            Default::default(),
+        );
+        f
+    }
+
+    /// Solve with a factorisation for the right-hand sides in `rhs` (n × k, overwritten
+    /// with the solutions): (x, −y) of the real system for the solution x + iy.
+    pub fn solve_factored(&self, f: &Factored, rhs: &mut faer::Mat<C>) {
+        use faer::dyn_stack::{MemBuffer, MemStack};
+        use faer::sparse::linalg::cholesky::IntranodeLbltRef;
+        let sym = &self.real_symbolic;
+        let n2 = 2 * self.n;
+        let k = rhs.ncols();
+        let par = faer::Par::Seq;
+        let perm = faer::perm::PermRef::new_checked(&f.fwd, &f.inv, n2);
+        let lblt = IntranodeLbltRef::new(sym, &f.l, &f.subdiag, perm);
+        let mut mem = MemBuffer::new(sym.solve_in_place_scratch::<f64>(k, par));
+        let mut b = faer::Mat::<f64>::zeros(n2, k);
+        for j in 0..k {
+            for i in 0..self.n {
+                b[(2 * i, j)] = rhs[(i, j)].re;
+                b[(2 * i + 1, j)] = rhs[(i, j)].im;
+            }
+        }
+        lblt.solve_in_place_with_conj(faer::Conj::No, b.as_mut(), par, MemStack::new(&mut mem));
+        for j in 0..k {
+            for i in 0..self.n {
+                rhs[(i, j)] = C::new(b[(2 * i, j)], -b[(2 * i + 1, j)]);
+            }
+        }
+    }
+}
+
+/// A factorisation of one wavenumber's matrix (the real equivalent's LBLᵀ).
+pub struct Factored {
+    l: Vec<f64>,
+    subdiag: Vec<f64>,
+    fwd: Vec<usize>,
+    inv: Vec<usize>,
+}
+
+/// A vertical point force at a section point, and its share in the half model (½ on
+/// the centreline plane, where the mirror half takes the other half).
+#[derive(Clone, Debug)]
+pub struct SectionSource {
+    pub point: [f64; 2],
+    pub force_n: f64,
+}
+
+/// Samples of the receivers' responses over ξ: (ξ, per receiver (across, vertical, W)).
+pub type Samples = Vec<(f64, Vec<[C; 3]>)>;
+
+/// Options of the wavenumber solution and of the inverse transform over ξ.
+#[derive(Clone, Copy, Debug)]
+pub struct XiOptions {
+    /// The quadrature stops when its estimated error at every receiver is below this
+    /// fraction of that receiver's largest response.
+    pub tolerance: f64,
+    /// The most wavenumbers the quadrature evaluates (on the reduced model).
+    pub max_evaluations: usize,
+    /// Intervals of the quadrature's first pass.
+    pub initial_intervals: usize,
+    /// The reduced model over ξ: snapshots are added until the relative residual
+    /// ‖F − A(ξ) V y‖ / ‖F‖ is below this at every candidate wavenumber.
+    pub residual_tolerance: f64,
+    /// The most snapshots (factorisations) per frequency.
+    pub max_snapshots: usize,
+    /// Candidate wavenumbers, evenly over [0, ξ_max], where the residual is checked.
+    pub candidates: usize,
+}
+
+impl Default for XiOptions {
+    fn default() -> Self {
+        XiOptions {
+            tolerance: 0.01,
+            max_evaluations: 20_000,
+            initial_intervals: 64,
+            residual_tolerance: 1e-6,
+            max_snapshots: 80,
+            candidates: 1000,
+        }
+    }
+}
+
+/// A receiver in the section with the distances along the track to evaluate at.
+#[derive(Clone, Debug)]
+pub struct SectionReceiver {
+    pub point: [f64; 2],
+    pub along_m: Vec<f64>,
+}
+
+/// The response of one frequency: for each receiver and distance along the track,
+/// (across, vertical, along) displacement per unit force, m/N.
+#[derive(Clone, Debug)]
+pub struct FrequencyResponse {
+    pub frequency_hz: f64,
+    pub u: Vec<Vec<[C; 3]>>,
+    /// The wavenumbers the quadrature evaluated, the largest, and its estimated error
+    /// (relative to each receiver's largest response, the worst receiver).
+    pub evaluations: usize,
+    pub xi_max_rad_m: f64,
+    pub estimated_error: f64,
+    pub converged: bool,
+    /// The reduced model: its snapshots (factorisations) and its largest relative
+    /// residual over the candidates.
+    pub snapshots: Vec<f64>,
+    pub max_residual: f64,
+    pub dofs: usize,
+    pub elements: usize,
+    pub memory_estimate_bytes: f64,
+    /// The samples: ξ and each receiver's Û (across, vertical, W along).
+    pub samples: Samples,
+}
+
+/// Weights of ∫_a^b f(ξ) cos(ξx) dξ and ∫ f sin(ξx) dξ for f linear between f(a) and
+/// f(b) (Filon's rule with a linear interpolant): ((wa_cos, wb_cos), (wa_sin, wb_sin)).
+fn filon(a: f64, b: f64, x: f64) -> ((f64, f64), (f64, f64)) {
+    let h = b - a;
+    let th = x * h;
+    // E0 = ∫₀¹ e^{iθt} dt, E1 = ∫₀¹ t e^{iθt} dt
+    let (e0, e1) = if th.abs() < 1e-3 {
+        let t2 = th * th;
+        (
+            C::new(1.0 - t2 / 6.0, th / 2.0 - th * t2 / 24.0),
+            C::new(0.5 - t2 / 8.0, th / 3.0 - th * t2 / 30.0),
+        )
+    } else {
+        let e = C::new(th.cos(), th.sin());
+        let ith = C::new(0.0, th);
+        let e0 = (e - 1.0) / ith;
+        (e0, e / ith + (e - 1.0) / (th * th))
+    };
+    let ph = C::new((x * a).cos(), (x * a).sin());
+    let wa = ph * (e0 - e1) * h;
+    let wb = ph * e1 * h;
+    ((wa.re, wb.re), (wa.im, wb.im))
+}
+
+/// The inverse transform of the samples (sorted by ξ) at distance `x` along the track:
+/// (1/π)∫ Û cos for across and vertical, (1/π)∫ W sin for along.
+pub fn inverse_transform(samples: &[(f64, Vec<[C; 3]>)], receiver: usize, x: f64) -> [C; 3] {
+    let mut out = [C::new(0.0, 0.0); 3];
+    for w in samples.windows(2) {
+        let ((ca, cb), (sa, sb)) = filon(w[0].0, w[1].0, x);
+        let (ua, ub) = (&w[0].1[receiver], &w[1].1[receiver]);
+        out[0] += ua[0] * ca + ub[0] * cb;
+        out[1] += ua[1] * ca + ub[1] * cb;
+        out[2] += ua[2] * sa + ub[2] * sb;
+    }
+    for v in out.iter_mut() {
+        *v /= std::f64::consts::PI;
+    }
+    out
+}
+
+/// y = A x for a matrix on the system's pattern (full columns).
+fn matvec(sys: &System, vals: &[C], x: &[C], y: &mut [C]) {
+    let (cp, ri) = (sys.pattern.col_ptr(), sys.pattern.row_idx());
+    y.iter_mut().for_each(|v| *v = C::new(0.0, 0.0));
+    for (c, &xc) in x.iter().enumerate() {
+        for k in cp[c]..cp[c + 1] {
+            y[ri[k]] += vals[k] * xc;
+        }
+    }
+}
+
+fn dot(a: &[C], b: &[C]) -> C {
+    a.iter().zip(b).map(|(x, y)| x.conj() * y).sum()
+}
+
+/// The minimal-residual reduced model over ξ: an orthonormal basis V of snapshots
+/// A(ξ_k)⁻¹ F, and the Gram matrix of the products P_{k,i} = A_i v_k (A_0 = K0 − ω²M,
+/// A_1 = K1, A_2 = K2), so that y(ξ) = argmin ‖F − A(ξ) V y‖ and its residual cost
+/// O(m³) for any ξ.
+struct Reduced {
+    f: Vec<C>,
+    ff: f64,
+    v: Vec<Vec<C>>,
+    p: Vec<Vec<C>>,
+    /// gram[q][q'] = P_qᴴ P_q' over q = 3 k + i; gf[q] = P_qᴴ F.
+    gram: Vec<Vec<C>>,
+    gf: Vec<C>,
+    /// The receivers' values of each basis vector.
+    at_receivers: Vec<Vec<[C; 3]>>,
+}
+
+impl Reduced {
+    /// Add a snapshot to the basis (orthonormalised twice); false if it adds nothing.
+    fn add(&mut self, sys: &System, u: &[C], recv: &[PointWeights]) -> bool {
+        let mut w = u.to_vec();
+        let norm0 = dot(&w, &w).re.sqrt();
+        for _ in 0..2 {
+            for v in &self.v {
+                let c = dot(v, &w);
+                w.iter_mut().zip(v).for_each(|(a, b)| *a -= c * b);
+            }
+        }
+        let norm = dot(&w, &w).re.sqrt();
+        if norm <= 1e-10 * norm0 || norm == 0.0 {
+            return false;
+        }
+        w.iter_mut().for_each(|a| *a /= norm);
+        let mut new_p = vec![];
+        for vals in [&sys.a0, &sys.k1, &sys.k2] {
+            let mut y = vec![C::new(0.0, 0.0); sys.n];
+            matvec(sys, vals, &w, &mut y);
+            new_p.push(y);
+        }
+        let q0 = self.p.len();
+        for (i, pn) in new_p.into_iter().enumerate() {
+            self.gf.push(dot(&pn, &self.f));
+            self.p.push(pn);
+            let q = q0 + i;
+            let row: Vec<C> = (0..=q).map(|r| dot(&self.p[q], &self.p[r])).collect();
+            for (r, g) in row.iter().enumerate().take(q) {
+                self.gram[r].push(g.conj());
+            }
+            self.gram.push(row);
+        }
+        self.at_receivers.push(
+            recv.iter()
+                .map(|pw| {
+                    let mut out = [C::new(0.0, 0.0); 3];
+                    for (c, o) in out.iter_mut().enumerate() {
+                        for &(r, x) in &pw.entries[c] {
+                            *o += w[r as usize] * x;
+                        }
+                    }
+                    out
+                })
+                .collect(),
+        );
+        self.v.push(w);
+        true
+    }
+
+    /// The reduced solution at ξ and its relative residual.
+    fn solve(&self, xi: f64) -> (Vec<C>, f64) {
+        let m = self.v.len();
+        let c = [1.0, xi, xi * xi];
+        let mut a = nalgebra::DMatrix::<C>::zeros(m, m);
+        let mut b = nalgebra::DVector::<C>::zeros(m);
+        for k in 0..m {
+            for i in 0..3 {
+                b[k] += self.gf[3 * k + i] * c[i];
+            }
+            for l in 0..m {
+                let mut s = C::new(0.0, 0.0);
+                for i in 0..3 {
+                    for j in 0..3 {
+                        s += self.gram[3 * k + i][3 * l + j] * (c[i] * c[j]);
+                    }
+                }
+                a[(k, l)] = s;
+            }
+        }
+        let y = a
+            .lu()
+            .solve(&b)
+            .unwrap_or_else(|| nalgebra::DVector::zeros(m));
+        let yb: C = y.iter().zip(b.iter()).map(|(p, q)| p.conj() * q).sum();
+        let r2 = (self.ff - yb.re).max(0.0);
+        (y.iter().copied().collect(), (r2 / self.ff).sqrt())
+    }
+
+    /// ‖F − A(ξ) V y‖ / ‖F‖ from the stored products.
+    fn explicit_residual(&self, xi: f64) -> f64 {
+        let (y, _) = self.solve(xi);
+        let c = [1.0, xi, xi * xi];
+        let mut r = self.f.clone();
+        for (k, yk) in y.iter().enumerate() {
+            for (i, ci) in c.iter().enumerate() {
+                let a = yk * ci;
+                for (rv, pv) in r.iter_mut().zip(&self.p[3 * k + i]) {
+                    *rv -= a * pv;
+                }
+            }
+        }
+        (dot(&r, &r).re / self.ff).sqrt()
+    }
+
+    fn receivers(&self, y: &[C]) -> Vec<[C; 3]> {
+        let nr = self.at_receivers.first().map_or(0, |v| v.len());
+        let mut out = vec![[C::new(0.0, 0.0); 3]; nr];
+        for (k, yk) in y.iter().enumerate() {
+            for (o, r) in out.iter_mut().zip(&self.at_receivers[k]) {
+                for c in 0..3 {
+                    o[c] += r[c] * yk;
+                }
+            }
+        }
+        out
+    }
+}
+
+/// Solve one frequency: the response at the receivers to a unit vertical point force.
+/// `xi_max` bounds the wavenumbers; `max_memory_bytes` refuses a factorisation
+/// expected to need more.
+pub fn frequency_response(
+    mesh: &GroundMesh,
+    frequency_hz: f64,
+    source: &SectionSource,
+    receivers: &[SectionReceiver],
+    xi_max: f64,
+    opts: &XiOptions,
+    max_memory_bytes: f64,
+) -> Result<FrequencyResponse, GroundSolveError> {
+    let omega = 2.0 * std::f64::consts::PI * frequency_hz;
+    let mut sys = System::assemble(mesh, omega)?;
+    let need = sys.memory_estimate_bytes();
+    if need > max_memory_bytes {
+        return Err(GroundSolveError::Memory {
+            frequency_hz,
+            need_gib: need / 2f64.powi(30),
+            limit_gib: max_memory_bytes / 2f64.powi(30),
+        });
+    }
+    let src = sys.point_weights(mesh, source.point, "the source")?;
+    let share = if source.point[0] == 0.0 { 0.5 } else { 1.0 };
+    let recv: Vec<PointWeights> = receivers
+        .iter()
+        .enumerate()
+        .map(|(i, r)| sys.point_weights(mesh, r.point, &format!("receiver {}", i + 1)))
+        .collect::<Result<_, _>>()?;
+    let mut f = vec![C::new(0.0, 0.0); sys.n];
+    for &(r, w) in &src.entries[1] {
+        f[r as usize] += C::from(w * share * source.force_n);
+    }
+    let ff = dot(&f, &f).re;
+    let mut red = Reduced {
+        f: f.clone(),
+        ff,
+        v: vec![],
+        p: vec![],
+        gram: vec![],
+        gf: vec![],
+        at_receivers: vec![],
+    };
+    let mut snapshots = vec![];
+    // A snapshot is one factorisation: the solution and its first two derivatives in ξ
+    // (A u' = −A' u, A u'' = −2 A' u' − A'' u, with A' = K1 + 2ξK2, A'' = 2K2), which
+    // cost a solve each.
+    let snapshot = |red: &mut Reduced,
+                    snapshots: &mut Vec<f64>,
+                    xi: f64,
+                    sys: &mut System|
+     -> Result<(), GroundSolveError> {
+        let fac = sys.factor(xi);
+        let n = sys.n;
+        let mut rhs = faer::Mat::<C>::zeros(n, 1);
+        for (i, v) in f.iter().enumerate() {
+            rhs[(i, 0)] = *v;
+        }
+        sys.solve_factored(&fac, &mut rhs);
+        let u: Vec<C> = (0..n).map(|i| rhs[(i, 0)]).collect();
+        let d1: Vec<C> = sys
+            .a0
+            .iter()
+            .zip(&sys.k1)
+            .zip(&sys.k2)
+            .map(|((_, k1), k2)| k1 + 2.0 * xi * k2)
+            .collect();
+        let mut t = vec![C::new(0.0, 0.0); n];
+        matvec(sys, &d1, &u, &mut t);
+        for i in 0..n {
+            rhs[(i, 0)] = -t[i];
+        }
+        sys.solve_factored(&fac, &mut rhs);
+        let du: Vec<C> = (0..n).map(|i| rhs[(i, 0)]).collect();
+        let mut t2 = vec![C::new(0.0, 0.0); n];
+        matvec(sys, &d1, &du, &mut t);
+        matvec(sys, &sys.k2, &u, &mut t2);
+        for i in 0..n {
+            rhs[(i, 0)] = -2.0 * t[i] - 2.0 * t2[i];
+        }
+        sys.solve_factored(&fac, &mut rhs);
+        let ddu: Vec<C> = (0..n).map(|i| rhs[(i, 0)]).collect();
+        for v in [&u, &du, &ddu] {
+            red.add(sys, v, &recv);
+        }
+        snapshots.push(xi);
+        Ok(())
+    };
+    for xi in [0.0, 0.5 * xi_max, xi_max] {
+        snapshot(&mut red, &mut snapshots, xi, &mut sys)?;
+    }
+    // Greedy: the candidate of the largest estimated residual gets the next snapshot,
+    // until the residual there, computed explicitly (the Gram estimate loses half the
+    // digits), is below the tolerance.
+    let nc = opts.candidates.max(8);
+    let mut max_residual;
+    loop {
+        let (mut worst, mut at) = (-1.0f64, 0.0);
+        for i in 0..=nc {
+            let xi = xi_max * i as f64 / nc as f64;
+            let (_, r) = red.solve(xi);
+            if r > worst {
+                worst = r;
+                at = xi;
+            }
+        }
+        max_residual = red.explicit_residual(at);
+        if max_residual < opts.residual_tolerance || snapshots.len() >= opts.max_snapshots {
+            break;
+        }
+        let before = red.v.len();
+        snapshot(&mut red, &mut snapshots, at, &mut sys)?;
+        if red.v.len() == before {
+            break;
+        }
+    }
+    let eval = |xi: f64| red.receivers(&red.solve(xi).0);
+    let (pts, estimated_error, converged) = quadrature(&eval, receivers, xi_max, opts);
+    let u = receivers
+        .iter()
+        .enumerate()
+        .map(|(r, rc)| {
+            rc.along_m
+                .iter()
+                .map(|&x| inverse_transform(&pts, r, x))
+                .collect()
+        })
+        .collect();
+    Ok(FrequencyResponse {
+        frequency_hz,
+        u,
+        evaluations: pts.len(),
+        xi_max_rad_m: xi_max,
+        estimated_error,
+        converged,
+        snapshots,
+        max_residual,
+        dofs: sys.n,
+        elements: mesh.elements.len(),
+        memory_estimate_bytes: need,
+        samples: pts,
+    })
+}
+
+/// Adaptive quadrature of the inverse transform: intervals [a, b] with their midpoint;
+/// an interval's error is how much its two halves' integral differs from its own, at
+/// every receiver and distance, relative to the receiver's largest response. Intervals
+/// over their share of the tolerance are split until the sum over intervals is below
+/// it. Returns the samples, the estimated error and whether it converged.
+pub fn quadrature(
+    eval: &dyn Fn(f64) -> Vec<[C; 3]>,
+    receivers: &[SectionReceiver],
+    xi_max: f64,
+    opts: &XiOptions,
+) -> (Samples, f64, bool) {
+    let mut pts: Vec<(f64, Vec<[C; 3]>)> = vec![];
+    let n0 = opts.initial_intervals.max(2);
+    for i in 0..=2 * n0 {
+        let xi = xi_max * i as f64 / (2 * n0) as f64;
+        pts.push((xi, eval(xi)));
+    }
+    let scale = |p: &[(f64, Vec<[C; 3]>)]| -> Vec<f64> {
+        receivers
+            .iter()
+            .enumerate()
+            .map(|(r, rc)| {
+                rc.along_m
+                    .iter()
+                    .map(|&x| {
+                        inverse_transform(p, r, x)
+                            .iter()
+                            .map(|v| v.norm())
+                            .fold(0.0, f64::max)
+                    })
+                    .fold(0.0, f64::max)
+                    .max(1e-300)
+            })
+            .collect()
+    };
+    loop {
+        let s = scale(&pts);
+        // interval i spans pts[2i]..pts[2i+2] with midpoint pts[2i+1]: always so,
+        // since every split inserts two points
+        let nint = (pts.len() - 1) / 2;
+        let mut errs = vec![0.0f64; nint];
+        let mut worst = vec![0.0f64; receivers.len()];
+        for (i, err) in errs.iter_mut().enumerate() {
+            let seg = &pts[2 * i..=2 * i + 2];
+            let coarse = [seg[0].clone(), seg[2].clone()];
+            for (r, rc) in receivers.iter().enumerate() {
+                let mut e = 0.0f64;
+                for &x in &rc.along_m {
+                    let a = inverse_transform(seg, r, x);
+                    let b = inverse_transform(&coarse, r, x);
+                    for c in 0..3 {
+                        e = e.max((a[c] - b[c]).norm());
+                    }
+                }
+                let rel = e / s[r];
+                worst[r] += rel;
+                *err = err.max(rel);
+            }
+        }
+        let estimated = worst.iter().copied().fold(0.0, f64::max);
+        if estimated < opts.tolerance {
+            return (pts, estimated, true);
+        }
+        let budget = opts.tolerance / nint as f64;
+        let split: Vec<usize> = (0..nint).filter(|&i| errs[i] > budget).collect();
+        if split.is_empty() || pts.len() + 2 * split.len() > opts.max_evaluations {
+            return (pts, estimated, false);
+        }
+        // insert the quarter points of each split interval, from the back
+        for &i in split.iter().rev() {
+            let (a, m, b) = (pts[2 * i].0, pts[2 * i + 1].0, pts[2 * i + 2].0);
+            let (q1, q3) = (0.5 * (a + m), 0.5 * (m + b));
+            let (u1, u3) = (eval(q1), eval(q3));
+            pts.insert(2 * i + 2, (q3, u3));
+            pts.insert(2 * i + 1, (q1, u1));
+        }
+    }
+}
+
+/// The response at section points to the unit source at one wavenumber ξ (a
+/// cross-section problem; at ξ = 0 the plane-strain line load): (across, vertical, W
+/// along) per point, m/(N/m).
+pub fn wavenumber_response(
+    mesh: &GroundMesh,
+    frequency_hz: f64,
+    xi: f64,
+    sources: &[SectionSource],
+    points: &[[f64; 2]],
+) -> Result<Vec<Vec<[C; 3]>>, GroundSolveError> {
+    let omega = 2.0 * std::f64::consts::PI * frequency_hz;
+    let t0 = std::time::Instant::now();
+    let mut sys = System::assemble(mesh, omega)?;
+    if std::env::var("TRACKDYN_GROUND_TIMING").is_ok() {
+        eprintln!(
+            "assemble+symbolic {:?} n {} nnz {} fill {}",
+            t0.elapsed(),
+            sys.n,
+            sys.a0.len(),
+            sys.fill_estimate
+        );
+    }
+    let mut rhs = faer::Mat::<C>::zeros(sys.n, sources.len());
+    for (j, s) in sources.iter().enumerate() {
+        let w = sys.point_weights(mesh, s.point, "the source")?;
+        let share = if s.point[0] == 0.0 { 0.5 } else { 1.0 };
+        for &(r, v) in &w.entries[1] {
+            rhs[(r as usize, j)] += C::from(v * share * s.force_n);
+        }
+    }
+    let pw: Vec<PointWeights> = points
+        .iter()
+        .map(|&p| sys.point_weights(mesh, p, "a receiver"))
+        .collect::<Result<_, _>>()?;
+    let t0 = std::time::Instant::now();
+    sys.solve(xi, &mut rhs)?;
+    if std::env::var("TRACKDYN_GROUND_TIMING").is_ok() {
+        eprintln!("solve {:?}", t0.elapsed());
+    }
+    Ok((0..sources.len())
+        .map(|j| {
+            pw.iter()
+                .map(|w| {
+                    let mut u = [C::new(0.0, 0.0); 3];
+                    for (c, v) in u.iter_mut().enumerate() {
+                        for &(r, x) in &w.entries[c] {
+                            *v += rhs[(r as usize, j)] * x;
+                        }
+                    }
+                    u
+                })
+                .collect()
+        })
+        .collect())
+}

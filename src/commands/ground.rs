@@ -1,0 +1,477 @@
+//! `trackdyn ground transfer`: the 2.5D tunnel–ground model's transfer functions from
+//! a unit vertical point force to the receivers, per frequency, and the point and
+//! line-source transfer mobilities per one-third-octave band.
+//!
+//! Each frequency has its own mesh (`ground::section`), solved over the wavenumber by
+//! the reduced model of `analysis::ground`; the frequencies run in parallel (rayon).
+//! Nothing is written until every frequency is solved; `transfer.json` is written last.
+
+use std::path::PathBuf;
+
+use num_complex::Complex64 as C;
+use rayon::prelude::*;
+use serde::Serialize;
+
+use super::calibrate::{available_bytes, bar};
+use super::irregularity::CommandError;
+use crate::analysis::ground::{
+    frequency_response, FrequencyResponse, SectionReceiver, SectionSource, XiOptions,
+};
+use crate::assess::bands::Band;
+use crate::ground::section::{build, sizing, Domain, Geometry, GroundMesh};
+use crate::output::write_atomic;
+use crate::plot;
+use crate::scenario::ground::{GeometryKey, GroundFile, SourceAt};
+
+/// How `ground transfer` runs.
+pub struct Options {
+    pub out: PathBuf,
+    pub force: bool,
+    pub progress: bool,
+    pub plots: bool,
+}
+
+/// One frequency's numbers, as transfer.json reports them.
+#[derive(Clone, Debug, Serialize)]
+pub struct FrequencyReport {
+    pub frequency_hz: f64,
+    pub band_hz: Option<f64>,
+    pub element_m: f64,
+    pub pml_thickness_m: f64,
+    pub elements: usize,
+    pub dofs: usize,
+    pub memory_estimate_gib: f64,
+    pub factorisations: usize,
+    pub reduced_model_residual: f64,
+    pub xi_max_rad_m: f64,
+    pub quadrature_points: usize,
+    pub quadrature_error: f64,
+    pub quadrature_converged: bool,
+    pub wall_s: f64,
+}
+
+/// A receiver as placed: x along the track from the source, y across, z up.
+#[derive(Clone, Debug, Serialize)]
+pub struct ReceiverReport {
+    pub name: String,
+    pub x_m: f64,
+    pub y_m: f64,
+    pub z_m: f64,
+}
+
+/// transfer.json.
+#[derive(Clone, Debug, Serialize)]
+pub struct TransferReport {
+    pub status: &'static str,
+    pub config: String,
+    pub geometry: GeometryKey,
+    pub source: SourceAt,
+    /// The source's height (z, up from the ground surface; from the origin for the
+    /// full space), at x = 0, y = 0 (or y = ±rail offset for the rail seats).
+    pub source_z_m: f64,
+    pub source_y_m: f64,
+    pub receivers: Vec<ReceiverReport>,
+    pub domain_half_width_m: f64,
+    pub domain_depth_m: f64,
+    pub frequencies: Vec<FrequencyReport>,
+    pub line_source_length_m: f64,
+    pub wall_s: f64,
+    pub units: &'static str,
+}
+
+fn io(e: impl std::fmt::Display) -> CommandError {
+    CommandError::Io(format!("error: {e}"))
+}
+
+fn invalid(s: String) -> CommandError {
+    CommandError::Invalid(format!("error: {s}"))
+}
+
+/// The section's source point (x across ≥ 0, y up) for a mesh.
+fn source_point(file: &GroundFile, mesh: &GroundMesh) -> Result<[f64; 2], CommandError> {
+    let lm = mesh.landmarks;
+    let need = |what: &str| {
+        invalid(format!(
+            "source.at = \"{what}\" needs model.geometry = \"tunnel\" (it is \"{}\")",
+            geometry_name(file.model.geometry)
+        ))
+    };
+    Ok(match file.source.at {
+        SourceAt::SlabCentre => [0.0, lm.ok_or_else(|| need("slab-centre"))?.slab_top_y_m],
+        SourceAt::RailSeats => [
+            file.source.rail_offset_m,
+            lm.ok_or_else(|| need("rail-seats"))?.slab_top_y_m,
+        ],
+        SourceAt::Invert => [
+            0.0,
+            lm.ok_or_else(|| need("invert"))?.lining_inner_invert_y_m,
+        ],
+        SourceAt::Surface => {
+            if file.model.geometry == GeometryKey::FullSpace {
+                return Err(invalid(
+                    "source.at = \"surface\": the full space has no surface; use \"origin\"".into(),
+                ));
+            }
+            [0.0, 0.0]
+        }
+        SourceAt::Origin => {
+            if file.model.geometry != GeometryKey::FullSpace {
+                return Err(invalid(format!(
+                    "source.at = \"origin\" is the full space's source; with model.geometry = \"{}\" use \"surface\", \"slab-centre\", \"rail-seats\" or \"invert\"",
+                    geometry_name(file.model.geometry)
+                )));
+            }
+            [0.0, 0.0]
+        }
+    })
+}
+
+fn geometry_name(g: GeometryKey) -> &'static str {
+    match g {
+        GeometryKey::Tunnel => "tunnel",
+        GeometryKey::HalfSpace => "half-space",
+        GeometryKey::FullSpace => "full-space",
+    }
+}
+
+/// The domain: the farthest receiver plus the margin across; the deepest of the
+/// receivers, the source and the tunnel plus `depth_below_m` down.
+fn domain(file: &GroundFile) -> Domain {
+    let m = &file.mesh;
+    let far = file
+        .receivers
+        .iter()
+        .map(|r| r.across_m.abs())
+        .fold(0.0, f64::max)
+        .max(file.source.rail_offset_m);
+    let deepest = file
+        .receivers
+        .iter()
+        .map(|r| r.depth_m.abs())
+        .fold(0.0, f64::max);
+    let t = &file.tunnel;
+    let (w_min, d_tunnel) = match file.model.geometry {
+        GeometryKey::Tunnel => (
+            t.lining_outer_radius_m + t.near_field_m + m.margin_m,
+            t.cover_m + 2.0 * t.lining_outer_radius_m + t.near_field_m,
+        ),
+        _ => (0.0, 0.0),
+    };
+    Domain {
+        half_width_m: (far + m.margin_m).max(w_min).max(m.margin_m.max(1.0)),
+        depth_m: deepest.max(d_tunnel) + m.depth_below_m,
+    }
+}
+
+/// The line source's offsets along the track: 0, Δ, ... up to half its length.
+fn line_offsets(file: &GroundFile) -> Vec<f64> {
+    let half = 0.5 * file.output.line_source_length_m;
+    let dx = file.output.line_source_spacing_m.min(half);
+    let n = (half / dx).round().max(1.0) as usize;
+    (0..=n).map(|k| half * k as f64 / n as f64).collect()
+}
+
+/// What one frequency gives: its report and the responses (receiver × offset).
+struct Solved {
+    report: FrequencyReport,
+    source: [f64; 2],
+    response: FrequencyResponse,
+}
+
+fn solve_frequency(
+    file: &GroundFile,
+    f_hz: f64,
+    dom: Domain,
+    offsets: &[f64],
+    max_bytes: f64,
+) -> Result<Solved, CommandError> {
+    let t0 = std::time::Instant::now();
+    let ground = file.ground();
+    let z = sizing(
+        &ground,
+        f_hz,
+        file.mesh.elements_per_wavelength,
+        file.mesh.max_element_m,
+        file.pml.thickness_wavelengths,
+        file.pml.nepers,
+    );
+    let geometry = match file.model.geometry {
+        GeometryKey::Tunnel => Geometry::Tunnel(file.tunnel()),
+        GeometryKey::HalfSpace => Geometry::HalfSpace,
+        GeometryKey::FullSpace => Geometry::FullSpace,
+    };
+    let mesh = build(&geometry, &ground, dom, z).map_err(|e| invalid(e.to_string()))?;
+    let sp = source_point(file, &mesh)?;
+    let receivers: Vec<SectionReceiver> = file
+        .receivers
+        .iter()
+        .map(|r| {
+            let mut along = vec![r.along_m.abs()];
+            along.extend_from_slice(offsets);
+            SectionReceiver {
+                point: [r.across_m.abs(), -r.depth_m],
+                along_m: along,
+            }
+        })
+        .collect();
+    let omega = 2.0 * std::f64::consts::PI * f_hz;
+    let c_r = ground
+        .solids()
+        .map(|s| crate::ground::fundamental::rayleigh_speed(s.poisson_ratio) * s.shear_speed().re)
+        .fold(f64::INFINITY, f64::min);
+    let d_min = receivers
+        .iter()
+        .map(|r| ((r.point[0] - sp[0]).powi(2) + (r.point[1] - sp[1]).powi(2)).sqrt())
+        .fold(f64::INFINITY, f64::min)
+        .max(z.element_m);
+    let xi_max = 1.1 * omega / c_r + 10.0 / d_min;
+    let w = &file.wavenumbers;
+    let opts = XiOptions {
+        tolerance: w.tolerance,
+        residual_tolerance: w.residual_tolerance,
+        max_snapshots: w.max_snapshots,
+        ..Default::default()
+    };
+    let src = SectionSource {
+        point: sp,
+        force_n: if file.source.at == SourceAt::RailSeats {
+            0.5
+        } else {
+            1.0
+        },
+    };
+    let r = frequency_response(&mesh, f_hz, &src, &receivers, xi_max, &opts, max_bytes)
+        .map_err(|e| invalid(e.to_string()))?;
+    let band = Band::at(crate::units::FrequencyHz(f_hz))
+        .ok()
+        .map(|b| b.nominal_hz());
+    Ok(Solved {
+        report: FrequencyReport {
+            frequency_hz: f_hz,
+            band_hz: band,
+            element_m: z.element_m,
+            pml_thickness_m: z.pml_thickness_m,
+            elements: mesh.elements.len(),
+            dofs: r.dofs,
+            memory_estimate_gib: r.memory_estimate_bytes / 2f64.powi(30),
+            factorisations: r.snapshots.len(),
+            reduced_model_residual: r.max_residual,
+            xi_max_rad_m: r.xi_max_rad_m,
+            quadrature_points: r.evaluations,
+            quadrature_error: r.estimated_error,
+            quadrature_converged: r.converged,
+            wall_s: t0.elapsed().as_secs_f64(),
+        },
+        response: r,
+        source: sp,
+    })
+}
+
+/// The point mobility (dB re 1 (m/s)/N) and the line-source mobility (dB re 1
+/// (m/s)/(N/m^0.5)) of the vertical response: 20 log10(ω|u_z(x_r)|) and
+/// 10 log10(∫ ω²|u_z(x)|² dx) over the line (trapezoid, both halves).
+fn mobilities(f_hz: f64, own: &[C; 3], line: &[[C; 3]], offsets: &[f64]) -> (f64, f64) {
+    let omega = 2.0 * std::f64::consts::PI * f_hz;
+    let point = 20.0 * (omega * own[1].norm()).log10();
+    let mut e = 0.0;
+    for k in 1..offsets.len() {
+        let (a, b) = (line[k - 1][1].norm_sqr(), line[k][1].norm_sqr());
+        e += 0.5 * (a + b) * (offsets[k] - offsets[k - 1]);
+    }
+    let line = 10.0 * (2.0 * omega * omega * e).log10();
+    (point, line)
+}
+
+/// Run the transfer functions of a ground file and write them into `opts.out`.
+pub fn transfer(
+    file: &GroundFile,
+    origin: &str,
+    opts: &Options,
+) -> Result<TransferReport, CommandError> {
+    let t0 = std::time::Instant::now();
+    if opts.out.join("transfer.json").exists() && !opts.force {
+        return Err(invalid(format!(
+            "{} holds results already; pass --force to overwrite",
+            opts.out.display()
+        )));
+    }
+    std::fs::create_dir_all(&opts.out).map_err(|e| io(format!("{}: {e}", opts.out.display())))?;
+    // nothing stale may look current: transfer.json (the marker of a complete run) first
+    for f in [
+        "transfer.json",
+        "transfer.csv",
+        "mobility.csv",
+        "mobility.png",
+        "mobility.svg",
+    ] {
+        let _ = std::fs::remove_file(opts.out.join(f));
+    }
+    let freqs = file.frequencies_hz();
+    let dom = domain(file);
+    let offsets = line_offsets(file);
+    let threads = rayon::current_num_threads().max(1) as f64;
+    let limit = file
+        .output
+        .max_memory_gib
+        .map(|g| g * 2f64.powi(30))
+        .or_else(|| available_bytes().map(|b| b as f64))
+        .unwrap_or(f64::INFINITY);
+    let pb = bar(
+        opts.progress,
+        freqs.len() as u64,
+        "ground transfer: frequencies",
+    );
+    // the highest frequencies cost most: start them first
+    let mut order: Vec<usize> = (0..freqs.len()).collect();
+    order.sort_by(|&a, &b| freqs[b].total_cmp(&freqs[a]));
+    let solved: Vec<(usize, Result<Solved, CommandError>)> = order
+        .par_iter()
+        .map(|&i| {
+            let r = solve_frequency(file, freqs[i], dom, &offsets, limit / threads);
+            pb.inc(1);
+            (i, r)
+        })
+        .collect();
+    pb.finish_and_clear();
+    let mut solved: Vec<(usize, Solved)> = solved
+        .into_iter()
+        .map(|(i, r)| r.map(|s| (i, s)))
+        .collect::<Result<_, _>>()?;
+    solved.sort_by_key(|s| s.0);
+    // transfer.csv and mobility.csv
+    let mut tcsv =
+        String::from("frequency_hz,receiver,x_m,y_m,z_m,ux_re,ux_im,uy_re,uy_im,uz_re,uz_im\n");
+    let mut mcsv =
+        String::from("band_hz,frequency_hz,receiver,point_mobility_db,line_source_mobility_db\n");
+    let mut lines_point: Vec<Vec<(f64, f64)>> = vec![vec![]; file.receivers.len()];
+    let mut lines_line: Vec<Vec<(f64, f64)>> = vec![vec![]; file.receivers.len()];
+    for (_, s) in &solved {
+        let f = s.report.frequency_hz;
+        for (ri, r) in file.receivers.iter().enumerate() {
+            let u = &s.response.u[ri];
+            let sign = if r.across_m < 0.0 { -1.0 } else { 1.0 };
+            let along_sign = if r.along_m < 0.0 { -1.0 } else { 1.0 };
+            // model components: 0 across, 1 vertical, 2 along
+            let (ux, uy, uz) = (u[0][2] * along_sign, u[0][0] * sign, u[0][1]);
+            tcsv += &format!(
+                "{f},{},{},{},{},{:e},{:e},{:e},{:e},{:e},{:e}\n",
+                r.name, r.along_m, r.across_m, -r.depth_m, ux.re, ux.im, uy.re, uy.im, uz.re, uz.im
+            );
+            let (p, l) = mobilities(f, &u[0], &u[1..], &offsets);
+            let band = s.report.band_hz.map_or(String::new(), |b| b.to_string());
+            mcsv += &format!("{band},{f},{},{p:.3},{l:.3}\n", r.name);
+            lines_point[ri].push((f, p));
+            lines_line[ri].push((f, l));
+        }
+    }
+    write_atomic(&opts.out, "transfer.csv", tcsv.as_bytes()).map_err(io)?;
+    write_atomic(&opts.out, "mobility.csv", mcsv.as_bytes()).map_err(io)?;
+    if opts.plots {
+        let chart = |title: &str, y: &str, data: &[Vec<(f64, f64)>]| plot::Chart {
+            title: title.into(),
+            x_label: "frequency (Hz)".into(),
+            y_label: y.into(),
+            x_log: freqs.len() > 1,
+            lines: file
+                .receivers
+                .iter()
+                .zip(data)
+                .enumerate()
+                .map(|(i, (r, d))| plot::Line {
+                    label: r.name.clone(),
+                    points: d.clone(),
+                    color: i,
+                    markers: true,
+                })
+                .collect(),
+            legend_lower_left: true,
+            ..Default::default()
+        };
+        plot::save(
+            &opts.out.join("mobility"),
+            &[
+                chart(
+                    "Point transfer mobility, vertical (unit force at the source)",
+                    "dB re 1 (m/s)/N",
+                    &lines_point,
+                ),
+                chart(
+                    &format!(
+                        "Line-source transfer mobility ({} m line of incoherent point forces)",
+                        file.output.line_source_length_m
+                    ),
+                    "dB re 1 (m/s)/(N/m^0.5)",
+                    &lines_line,
+                ),
+            ],
+            1000,
+            900,
+        )
+        .map_err(io)?;
+    }
+    let sp = solved[0].1.source;
+    let report = TransferReport {
+        status: "complete",
+        config: origin.to_string(),
+        geometry: file.model.geometry,
+        source: file.source.at,
+        source_z_m: sp[1],
+        source_y_m: sp[0],
+        receivers: file
+            .receivers
+            .iter()
+            .map(|r| ReceiverReport {
+                name: r.name.clone(),
+                x_m: r.along_m,
+                y_m: r.across_m,
+                z_m: -r.depth_m,
+            })
+            .collect(),
+        domain_half_width_m: dom.half_width_m,
+        domain_depth_m: dom.depth_m,
+        frequencies: solved.iter().map(|s| s.1.report.clone()).collect(),
+        line_source_length_m: file.output.line_source_length_m,
+        wall_s: t0.elapsed().as_secs_f64(),
+        units: "displacement per unit force, m/N; x along the track from the source, y across from the centreline, z up from the ground surface (the full space: from the source)",
+    };
+    let json = serde_json::to_string_pretty(&report).map_err(io)?;
+    write_atomic(&opts.out, "transfer.json", json.as_bytes()).map_err(io)?;
+    Ok(report)
+}
+
+/// The terminal's summary: each frequency's cost and each receiver's point mobility.
+pub fn terminal_table(file: &GroundFile, r: &TransferReport) -> String {
+    let mut out = format!(
+        "2.5D ground model ({}, {}): source {:?} at z = {:.3} m; domain {} m across, {} m deep, then the PML\n",
+        r.config,
+        geometry_name(r.geometry),
+        r.source,
+        r.source_z_m,
+        r.domain_half_width_m,
+        r.domain_depth_m
+    );
+    out += &format!(
+        "{:>9} {:>8} {:>9} {:>6} {:>8} {:>7} {:>8}\n",
+        "f (Hz)", "h (m)", "DOFs", "fact.", "residual", "quad.", "time (s)"
+    );
+    for f in &r.frequencies {
+        out += &format!(
+            "{:>9.3} {:>8.3} {:>9} {:>6} {:>8.1e} {:>7.1e} {:>8.1}{}\n",
+            f.frequency_hz,
+            f.element_m,
+            f.dofs,
+            f.factorisations,
+            f.reduced_model_residual,
+            f.quadrature_error,
+            f.wall_s,
+            if f.quadrature_converged {
+                ""
+            } else {
+                "  (quadrature not converged)"
+            }
+        );
+    }
+    let _ = file;
+    out += &format!("total {:.1} s\n", r.wall_s);
+    out
+}
