@@ -293,11 +293,15 @@ impl System {
         })
     }
 
-    /// Bytes the factorisation is expected to need: the factor of the real equivalent
-    /// (its symbolic size, known before factoring), plus the system's own arrays.
+    /// Bytes a frequency is expected to need: the factor of the real equivalent (its
+    /// symbolic size, known before factoring) and as much again for faer's workspace,
+    /// the system's own arrays, and a reduced basis of 40 vectors.
     pub fn memory_estimate_bytes(&self) -> f64 {
         let nnz = self.a0.len() as f64;
-        self.fill_estimate as f64 * 8.0 + nnz * (3.0 * 16.0 + 8.0) + 2.5 * nnz * 16.0
+        2.0 * self.fill_estimate as f64 * 8.0
+            + nnz * (3.0 * 16.0 + 8.0)
+            + 2.0 * nnz * (8.0 + 8.0 + 8.0)
+            + 40.0 * self.n as f64 * 16.0
     }
 
     /// The weights of a section point per component.
@@ -541,22 +545,53 @@ fn dot(a: &[C], b: &[C]) -> C {
 }
 
 /// The minimal-residual reduced model over ξ: an orthonormal basis V of snapshots
-/// A(ξ_k)⁻¹ F, and the Gram matrix of the products P_{k,i} = A_i v_k (A_0 = K0 − ω²M,
-/// A_1 = K1, A_2 = K2), so that y(ξ) = argmin ‖F − A(ξ) V y‖ and its residual cost
-/// O(m³) for any ξ.
+/// A(ξ_k)⁻¹ F, and the Gram matrix of the products A_i v_k (A_0 = K0 − ω²M, A_1 = K1,
+/// A_2 = K2), so that y(ξ) = argmin ‖F − A(ξ) V y‖ and its residual cost O(m³) for any
+/// ξ. Only V is stored: a Gram entry (A_i v_k)ᴴ(A_j v_l) is v_kᴴ (A_iᴴ A_j v_l), and
+/// A_iᴴ = conj(A_i) since A_i is complex symmetric.
 struct Reduced {
     f: Vec<C>,
     ff: f64,
     v: Vec<Vec<C>>,
-    p: Vec<Vec<C>>,
-    /// gram[q][q'] = P_qᴴ P_q' over q = 3 k + i; gf[q] = P_qᴴ F.
+    /// A_iᴴ F.
+    hf: [Vec<C>; 3],
+    /// gram[q][q'] over q = 3 k + i; gf[q] = (A_i v_k)ᴴ F.
     gram: Vec<Vec<C>>,
     gf: Vec<C>,
     /// The receivers' values of each basis vector.
     at_receivers: Vec<Vec<[C; 3]>>,
 }
 
+/// y = conj(A) x = Aᴴ x for a complex symmetric A on the system's pattern.
+fn matvec_conj(sys: &System, vals: &[C], x: &[C], y: &mut [C]) {
+    let (cp, ri) = (sys.pattern.col_ptr(), sys.pattern.row_idx());
+    y.iter_mut().for_each(|v| *v = C::new(0.0, 0.0));
+    for (c, &xc) in x.iter().enumerate() {
+        for k in cp[c]..cp[c + 1] {
+            y[ri[k]] += vals[k].conj() * xc;
+        }
+    }
+}
+
 impl Reduced {
+    fn new(sys: &System, f: Vec<C>) -> Self {
+        let ff = dot(&f, &f).re;
+        let mut hf: [Vec<C>; 3] = Default::default();
+        for (h, vals) in hf.iter_mut().zip([&sys.a0, &sys.k1, &sys.k2]) {
+            *h = vec![C::new(0.0, 0.0); sys.n];
+            matvec_conj(sys, vals, &f, h);
+        }
+        Reduced {
+            f,
+            ff,
+            v: vec![],
+            hf,
+            gram: vec![],
+            gf: vec![],
+            at_receivers: vec![],
+        }
+    }
+
     /// Add a snapshot to the basis (orthonormalised twice); false if it adds nothing.
     fn add(&mut self, sys: &System, u: &[C], recv: &[PointWeights]) -> bool {
         let mut w = u.to_vec();
@@ -572,22 +607,43 @@ impl Reduced {
             return false;
         }
         w.iter_mut().for_each(|a| *a /= norm);
-        let mut new_p = vec![];
-        for vals in [&sys.a0, &sys.k1, &sys.k2] {
-            let mut y = vec![C::new(0.0, 0.0); sys.n];
-            matvec(sys, vals, &w, &mut y);
-            new_p.push(y);
-        }
-        let q0 = self.p.len();
-        for (i, pn) in new_p.into_iter().enumerate() {
-            self.gf.push(dot(&pn, &self.f));
-            self.p.push(pn);
-            let q = q0 + i;
-            let row: Vec<C> = (0..=q).map(|r| dot(&self.p[q], &self.p[r])).collect();
-            for (r, g) in row.iter().enumerate().take(q) {
-                self.gram[r].push(g.conj());
+        let mats = [&sys.a0, &sys.k1, &sys.k2];
+        let aw: Vec<Vec<C>> = mats
+            .iter()
+            .map(|vals| {
+                let mut y = vec![C::new(0.0, 0.0); sys.n];
+                matvec(sys, vals, &w, &mut y);
+                y
+            })
+            .collect();
+        let m = self.v.len();
+        self.v.push(w);
+        // new columns q' = 3 m + j: entries (3 k + i, 3 m + j) = v_kᴴ A_iᴴ (A_j w)
+        let mut cols = vec![vec![C::new(0.0, 0.0); 3 * (m + 1)]; 3];
+        let mut t = vec![C::new(0.0, 0.0); sys.n];
+        for (j, awj) in aw.iter().enumerate() {
+            for (i, vals) in mats.iter().enumerate() {
+                matvec_conj(sys, vals, awj, &mut t);
+                for (k, vk) in self.v.iter().enumerate() {
+                    cols[j][3 * k + i] = dot(vk, &t);
+                }
             }
-            self.gram.push(row);
+        }
+        for row in self.gram.iter_mut() {
+            row.extend([C::new(0.0, 0.0); 3]);
+        }
+        for _ in 0..3 {
+            self.gram.push(vec![C::new(0.0, 0.0); 3 * (m + 1)]);
+        }
+        for (j, col) in cols.iter().enumerate() {
+            for (q, g) in col.iter().enumerate() {
+                self.gram[q][3 * m + j] = *g;
+                self.gram[3 * m + j][q] = g.conj();
+            }
+        }
+        let vm = &self.v[m];
+        for h in &self.hf {
+            self.gf.push(dot(vm, h));
         }
         self.at_receivers.push(
             recv.iter()
@@ -595,15 +651,30 @@ impl Reduced {
                     let mut out = [C::new(0.0, 0.0); 3];
                     for (c, o) in out.iter_mut().enumerate() {
                         for &(r, x) in &pw.entries[c] {
-                            *o += w[r as usize] * x;
+                            *o += vm[r as usize] * x;
                         }
                     }
                     out
                 })
                 .collect(),
         );
-        self.v.push(w);
         true
+    }
+
+    /// ‖F − A(ξ) V y‖ / ‖F‖, computed explicitly.
+    fn explicit_residual(&self, sys: &System, xi: f64) -> f64 {
+        let (y, _) = self.solve(xi);
+        let mut u = vec![C::new(0.0, 0.0); sys.n];
+        for (yk, vk) in y.iter().zip(&self.v) {
+            u.iter_mut().zip(vk).for_each(|(a, b)| *a += yk * b);
+        }
+        let mut r = self.f.clone();
+        let mut t = vec![C::new(0.0, 0.0); sys.n];
+        for (ci, vals) in [1.0, xi, xi * xi].iter().zip([&sys.a0, &sys.k1, &sys.k2]) {
+            matvec(sys, vals, &u, &mut t);
+            r.iter_mut().zip(&t).for_each(|(a, b)| *a -= b * ci);
+        }
+        (dot(&r, &r).re / self.ff).sqrt()
     }
 
     /// The reduced solution at ξ and its relative residual.
@@ -635,22 +706,6 @@ impl Reduced {
         (y.iter().copied().collect(), (r2 / self.ff).sqrt())
     }
 
-    /// ‖F − A(ξ) V y‖ / ‖F‖ from the stored products.
-    fn explicit_residual(&self, xi: f64) -> f64 {
-        let (y, _) = self.solve(xi);
-        let c = [1.0, xi, xi * xi];
-        let mut r = self.f.clone();
-        for (k, yk) in y.iter().enumerate() {
-            for (i, ci) in c.iter().enumerate() {
-                let a = yk * ci;
-                for (rv, pv) in r.iter_mut().zip(&self.p[3 * k + i]) {
-                    *rv -= a * pv;
-                }
-            }
-        }
-        (dot(&r, &r).re / self.ff).sqrt()
-    }
-
     fn receivers(&self, y: &[C]) -> Vec<[C; 3]> {
         let nr = self.at_receivers.first().map_or(0, |v| v.len());
         let mut out = vec![[C::new(0.0, 0.0); 3]; nr];
@@ -678,7 +733,7 @@ pub fn frequency_response(
     max_memory_bytes: f64,
 ) -> Result<FrequencyResponse, GroundSolveError> {
     let omega = 2.0 * std::f64::consts::PI * frequency_hz;
-    let mut sys = System::assemble(mesh, omega)?;
+    let sys = System::assemble(mesh, omega)?;
     let need = sys.memory_estimate_bytes();
     if need > max_memory_bytes {
         return Err(GroundSolveError::Memory {
@@ -687,6 +742,21 @@ pub fn frequency_response(
             limit_gib: max_memory_bytes / 2f64.powi(30),
         });
     }
+    respond(sys, mesh, frequency_hz, source, receivers, xi_max, opts)
+}
+
+/// Solve one frequency on its assembled system (`System::assemble`): the reduced
+/// model over ξ, then the inverse transform at the receivers.
+pub fn respond(
+    mut sys: System,
+    mesh: &GroundMesh,
+    frequency_hz: f64,
+    source: &SectionSource,
+    receivers: &[SectionReceiver],
+    xi_max: f64,
+    opts: &XiOptions,
+) -> Result<FrequencyResponse, GroundSolveError> {
+    let need = sys.memory_estimate_bytes();
     let src = sys.point_weights(mesh, source.point, "the source")?;
     let share = if source.point[0] == 0.0 { 0.5 } else { 1.0 };
     let recv: Vec<PointWeights> = receivers
@@ -698,16 +768,7 @@ pub fn frequency_response(
     for &(r, w) in &src.entries[1] {
         f[r as usize] += C::from(w * share * source.force_n);
     }
-    let ff = dot(&f, &f).re;
-    let mut red = Reduced {
-        f: f.clone(),
-        ff,
-        v: vec![],
-        p: vec![],
-        gram: vec![],
-        gf: vec![],
-        at_receivers: vec![],
-    };
+    let mut red = Reduced::new(&sys, f.clone());
     let mut snapshots = vec![];
     // A snapshot is one factorisation: the solution and its first two derivatives in ξ
     // (A u' = −A' u, A u'' = −2 A' u' − A'' u, with A' = K1 + 2ξK2, A'' = 2K2), which
@@ -771,7 +832,7 @@ pub fn frequency_response(
                 at = xi;
             }
         }
-        max_residual = red.explicit_residual(at);
+        max_residual = red.explicit_residual(&sys, at);
         if max_residual < opts.residual_tolerance || snapshots.len() >= opts.max_snapshots {
             break;
         }

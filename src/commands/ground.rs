@@ -15,7 +15,7 @@ use serde::Serialize;
 use super::calibrate::{available_bytes, bar};
 use super::irregularity::CommandError;
 use crate::analysis::ground::{
-    frequency_response, FrequencyResponse, SectionReceiver, SectionSource, XiOptions,
+    respond, FrequencyResponse, SectionReceiver, SectionSource, System, XiOptions,
 };
 use crate::assess::bands::Band;
 use crate::ground::section::{build, sizing, Domain, Geometry, GroundMesh};
@@ -134,32 +134,11 @@ fn geometry_name(g: GeometryKey) -> &'static str {
     }
 }
 
-/// The domain: the farthest receiver plus the margin across; the deepest of the
-/// receivers, the source and the tunnel plus `depth_below_m` down.
 fn domain(file: &GroundFile) -> Domain {
-    let m = &file.mesh;
-    let far = file
-        .receivers
-        .iter()
-        .map(|r| r.across_m.abs())
-        .fold(0.0, f64::max)
-        .max(file.source.rail_offset_m);
-    let deepest = file
-        .receivers
-        .iter()
-        .map(|r| r.depth_m.abs())
-        .fold(0.0, f64::max);
-    let t = &file.tunnel;
-    let (w_min, d_tunnel) = match file.model.geometry {
-        GeometryKey::Tunnel => (
-            t.lining_outer_radius_m + t.near_field_m + m.margin_m,
-            t.cover_m + 2.0 * t.lining_outer_radius_m + t.near_field_m,
-        ),
-        _ => (0.0, 0.0),
-    };
+    let (half_width_m, depth_m) = file.domain();
     Domain {
-        half_width_m: (far + m.margin_m).max(w_min).max(m.margin_m.max(1.0)),
-        depth_m: deepest.max(d_tunnel) + m.depth_below_m,
+        half_width_m,
+        depth_m,
     }
 }
 
@@ -169,6 +148,57 @@ fn line_offsets(file: &GroundFile) -> Vec<f64> {
     let dx = file.output.line_source_spacing_m.min(half);
     let n = (half / dx).round().max(1.0) as usize;
     (0..=n).map(|k| half * k as f64 / n as f64).collect()
+}
+
+/// The memory the frequencies solved at once may take together: a frequency waits
+/// until its estimate fits beside the others', and one that cannot fit alone is refused.
+pub struct Budget {
+    limit_bytes: f64,
+    used: std::sync::Mutex<f64>,
+    freed: std::sync::Condvar,
+}
+
+/// A reservation, returned when dropped.
+pub struct Held<'a> {
+    budget: &'a Budget,
+    bytes: f64,
+}
+
+impl Drop for Held<'_> {
+    fn drop(&mut self) {
+        let mut u = self.budget.used.lock().unwrap_or_else(|e| e.into_inner());
+        *u -= self.bytes;
+        self.budget.freed.notify_all();
+    }
+}
+
+impl Budget {
+    pub fn new(limit_bytes: f64) -> Self {
+        Budget {
+            limit_bytes,
+            used: std::sync::Mutex::new(0.0),
+            freed: std::sync::Condvar::new(),
+        }
+    }
+
+    fn reserve(&self, f_hz: f64, bytes: f64) -> Result<Held<'_>, CommandError> {
+        if bytes > self.limit_bytes {
+            return Err(invalid(format!(
+                "the model at {f_hz:.3} Hz needs about {:.2} GiB, more than the {:.2} GiB allowed (output.max_memory_gib, or the memory available); use fewer mesh.elements_per_wavelength, a lower frequencies.highest_band_hz or a smaller domain",
+                bytes / 2f64.powi(30),
+                self.limit_bytes / 2f64.powi(30)
+            )));
+        }
+        let mut u = self.used.lock().unwrap_or_else(|e| e.into_inner());
+        while *u + bytes > self.limit_bytes {
+            u = self.freed.wait(u).unwrap_or_else(|e| e.into_inner());
+        }
+        *u += bytes;
+        Ok(Held {
+            budget: self,
+            bytes,
+        })
+    }
 }
 
 /// What one frequency gives: its report and the responses (receiver × offset).
@@ -183,7 +213,7 @@ fn solve_frequency(
     f_hz: f64,
     dom: Domain,
     offsets: &[f64],
-    max_bytes: f64,
+    budget: &Budget,
 ) -> Result<Solved, CommandError> {
     let t0 = std::time::Instant::now();
     let ground = file.ground();
@@ -240,7 +270,10 @@ fn solve_frequency(
             1.0
         },
     };
-    let r = frequency_response(&mesh, f_hz, &src, &receivers, xi_max, &opts, max_bytes)
+    let sys = System::assemble(&mesh, omega).map_err(|e| invalid(e.to_string()))?;
+    let need = sys.memory_estimate_bytes();
+    let _held = budget.reserve(f_hz, need)?;
+    let r = respond(sys, &mesh, f_hz, &src, &receivers, xi_max, &opts)
         .map_err(|e| invalid(e.to_string()))?;
     let band = Band::at(crate::units::FrequencyHz(f_hz))
         .ok()
@@ -309,7 +342,6 @@ pub fn transfer(
     let freqs = file.frequencies_hz();
     let dom = domain(file);
     let offsets = line_offsets(file);
-    let threads = rayon::current_num_threads().max(1) as f64;
     let limit = file
         .output
         .max_memory_gib
@@ -324,10 +356,11 @@ pub fn transfer(
     // the highest frequencies cost most: start them first
     let mut order: Vec<usize> = (0..freqs.len()).collect();
     order.sort_by(|&a, &b| freqs[b].total_cmp(&freqs[a]));
+    let budget = Budget::new(limit);
     let solved: Vec<(usize, Result<Solved, CommandError>)> = order
         .par_iter()
         .map(|&i| {
-            let r = solve_frequency(file, freqs[i], dom, &offsets, limit / threads);
+            let r = solve_frequency(file, freqs[i], dom, &offsets, &budget);
             pb.inc(1);
             (i, r)
         })

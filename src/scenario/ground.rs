@@ -344,6 +344,17 @@ pub struct MeshKeys {
     /// receivers.
     #[schemars(transform = positive)]
     pub depth_below_m: f64,
+    /// The physical domain's half-width (from the centreline to the PML) instead of the
+    /// farthest receiver plus the margin; every receiver must lie within it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    #[schemars(transform = positive, example = 50.0)]
+    pub half_width_m: Option<f64>,
+    /// The physical domain's depth (from the surface to the PML; for the full space,
+    /// from the source each way) instead of the one above; every receiver must lie
+    /// within it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    #[schemars(transform = positive, example = 40.0)]
+    pub depth_m: Option<f64>,
 }
 impl Default for MeshKeys {
     fn default() -> Self {
@@ -352,6 +363,8 @@ impl Default for MeshKeys {
             max_element_m: 2.0,
             margin_m: 2.0,
             depth_below_m: 6.0,
+            half_width_m: None,
+            depth_m: None,
         }
     }
 }
@@ -483,6 +496,39 @@ impl GroundFile {
         super::schema::check_ranges(schema(), self)
     }
 
+    /// The physical domain (half-width, depth) before the PML: the keys', or the
+    /// farthest receiver plus the margin across, and the deepest of the receivers, the
+    /// source and the tunnel plus `depth_below_m` down.
+    pub fn domain(&self) -> (f64, f64) {
+        let m = &self.mesh;
+        let far = self
+            .receivers
+            .iter()
+            .map(|r| r.across_m.abs())
+            .filter(|v| v.is_finite())
+            .fold(0.0, f64::max)
+            .max(self.source.rail_offset_m);
+        let deepest = self
+            .receivers
+            .iter()
+            .map(|r| r.depth_m.abs())
+            .filter(|v| v.is_finite())
+            .fold(0.0, f64::max);
+        let t = &self.tunnel;
+        let (w_min, d_tunnel) = match self.model.geometry {
+            GeometryKey::Tunnel => (
+                t.lining_outer_radius_m + t.near_field_m + m.margin_m,
+                t.cover_m + 2.0 * t.lining_outer_radius_m + t.near_field_m,
+            ),
+            _ => (0.0, 0.0),
+        };
+        (
+            m.half_width_m
+                .unwrap_or_else(|| (far + m.margin_m).max(w_min).max(m.margin_m.max(1.0))),
+            m.depth_m.unwrap_or(deepest.max(d_tunnel) + m.depth_below_m),
+        )
+    }
+
     /// The frequencies to solve, Hz.
     pub fn frequencies_hz(&self) -> Vec<f64> {
         if self.frequencies.list_hz.is_empty() {
@@ -583,6 +629,30 @@ impl GroundFile {
                 "name at least one receiver ([[receivers]] with name, across_m, depth_m)".into(),
             ));
         }
+        let g = self.model.geometry;
+        let fits = match self.source.at {
+            SourceAt::SlabCentre | SourceAt::RailSeats | SourceAt::Invert => {
+                g == GeometryKey::Tunnel
+            }
+            SourceAt::Surface => g != GeometryKey::FullSpace,
+            SourceAt::Origin => g == GeometryKey::FullSpace,
+        };
+        if !fits {
+            let allowed = match g {
+                GeometryKey::Tunnel => "\"slab-centre\", \"rail-seats\", \"invert\" or \"surface\"",
+                GeometryKey::HalfSpace => "\"surface\"",
+                GeometryKey::FullSpace => "\"origin\"",
+            };
+            out.push(err(
+                "source.at".into(),
+                serde_json::to_value(self.source.at).map_or(String::new(), |v| v.to_string()),
+                format!(
+                    "with model.geometry = {} the source is {allowed}",
+                    serde_json::to_value(g).map_or(String::new(), |v| v.to_string())
+                ),
+            ));
+        }
+        let (w, d) = self.domain();
         let mut names = std::collections::HashSet::new();
         let full = self.model.geometry == GeometryKey::FullSpace;
         let t = &self.tunnel;
@@ -623,6 +693,16 @@ impl GroundFile {
                 ));
                 continue;
             }
+            if r.across_m.abs() > w + 1e-9 || r.depth_m.abs() > d + 1e-9 {
+                out.push(err(
+                    key(if r.across_m.abs() > w + 1e-9 { "across_m" } else { "depth_m" }),
+                    if r.across_m.abs() > w + 1e-9 { r.across_m.to_string() } else { r.depth_m.to_string() },
+                    format!(
+                        "puts the receiver in the absorbing layer (PML): the physical domain reaches {w} m across and {d} m down (mesh.half_width_m, mesh.depth_m)"
+                    ),
+                ));
+                continue;
+            }
             if tunnel {
                 let d = (r.across_m.powi(2) + (r.depth_m - yc).powi(2)).sqrt();
                 if d > ri + 1e-9 && d < ro - 1e-9 {
@@ -634,15 +714,23 @@ impl GroundFile {
                         ),
                     ));
                 } else if d < ri - 1e-9 {
-                    out.push(err(
-                        key("depth_m"),
-                        r.depth_m.to_string(),
-                        format!(
-                            "puts the receiver in the tunnel's air ({d:.3} m from its centre, inside the lining's inner radius {ri:.3} m); the lining's inner surface is at depth {:.3} m (invert) and {:.3} m (crown)",
-                            yc + ri,
-                            yc - ri
-                        ),
-                    ));
+                    // inside: solid in the fill (below its flat top) and in the mat and
+                    // slab on it (within the slab's half-width); air elsewhere
+                    let fill_top = yc + ri - t.fill_thickness_m;
+                    let slab_top = fill_top - t.mat_thickness_m - t.slab_thickness_m;
+                    let solid = r.depth_m >= fill_top - 1e-9
+                        || (r.across_m.abs() <= t.slab_half_width_m + 1e-9
+                            && r.depth_m >= slab_top - 1e-9);
+                    if !solid {
+                        out.push(err(
+                            key("depth_m"),
+                            r.depth_m.to_string(),
+                            format!(
+                                "puts the receiver in the tunnel's air ({d:.3} m from its centre, inside the lining's inner radius {ri:.3} m, above the slab and the fill); the slab's top is at depth {slab_top:.3} m, the lining's inner crown at {:.3} m",
+                                yc - ri
+                            ),
+                        ));
+                    }
                 }
             }
         }

@@ -1,0 +1,119 @@
+//! `trackdyn ground transfer` end to end: its files and their units on the half-space
+//! benchmark, and every bad ground file of tests/bad_grounds/ refused with exit 2, its
+//! message (key and value), and nothing written.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+const BIN: &str = env!("CARGO_BIN_EXE_trackdyn");
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("trackdyn-ground-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+#[test]
+fn every_bad_ground_file_is_refused_with_its_message_and_nothing_written() {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/bad_grounds");
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    files.sort();
+    assert!(files.len() >= 15, "only {} bad files", files.len());
+    let mut failures = vec![];
+    for f in &files {
+        let expected = std::fs::read_to_string(f.with_extension("expected")).unwrap();
+        let extra: Vec<String> = std::fs::read_to_string(f.with_extension("args"))
+            .map(|t| t.lines().map(str::to_string).collect())
+            .unwrap_or_default();
+        let out = tmp(&f.file_stem().unwrap().to_string_lossy());
+        let o = Command::new(BIN)
+            .args(["ground", "transfer"])
+            .arg(f)
+            .args(&extra)
+            .arg("--out")
+            .arg(&out)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        let name = f.file_name().unwrap().to_string_lossy();
+        if o.status.code() != Some(2) {
+            failures.push(format!("{name}: exit {:?}: {err}", o.status.code()));
+        } else if !err.contains(expected.trim()) {
+            failures.push(format!("{name}: stderr lacks {:?}: {err}", expected.trim()));
+        } else if err.contains("panicked") {
+            failures.push(format!("{name}: panic: {err}"));
+        } else if out.exists() {
+            failures.push(format!("{name}: left {}", out.display()));
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+#[test]
+fn the_half_space_benchmark_writes_its_transfer_functions_and_mobilities() {
+    // Two frequencies of the shipped half-space benchmark: the CSV columns of the issue,
+    // the point mobility 20 log10(ω |u_z|) of the same row, the line-source mobility
+    // above the point mobility (a line of sources gives more than one), and
+    // transfer.json complete and written last.
+    let cfg = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenarios/ground/half-space.toml");
+    let out = tmp("half-space");
+    let o = Command::new(BIN)
+        .args(["ground", "transfer"])
+        .arg(&cfg)
+        .args([
+            "--set",
+            "frequencies.list_hz=[5.0, 10.0]",
+            "--no-plots",
+            "--out",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let t = std::fs::read_to_string(out.join("transfer.csv")).unwrap();
+    let mut lines = t.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        "frequency_hz,receiver,x_m,y_m,z_m,ux_re,ux_im,uy_re,uy_im,uz_re,uz_im"
+    );
+    let rows: Vec<Vec<String>> = lines
+        .map(|l| l.split(',').map(String::from).collect())
+        .collect();
+    let m = std::fs::read_to_string(out.join("mobility.csv")).unwrap();
+    let mrows: Vec<Vec<String>> = m
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(String::from).collect())
+        .collect();
+    assert_eq!(rows.len(), mrows.len());
+    for (r, mr) in rows.iter().zip(&mrows) {
+        let f: f64 = r[0].parse().unwrap();
+        let (re, im): (f64, f64) = (r[9].parse().unwrap(), r[10].parse().unwrap());
+        let db = 20.0 * (2.0 * std::f64::consts::PI * f * re.hypot(im)).log10();
+        let point: f64 = mr[3].parse().unwrap();
+        let line: f64 = mr[4].parse().unwrap();
+        assert!((db - point).abs() < 1e-2, "{r:?}: {db} against {point}");
+        assert!(line > point, "{mr:?}");
+    }
+    let j: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("transfer.json")).unwrap()).unwrap();
+    assert_eq!(j["status"], "complete");
+    assert_eq!(j["frequencies"].as_array().unwrap().len(), 2);
+    for f in j["frequencies"].as_array().unwrap() {
+        assert_eq!(f["quadrature_converged"], true, "{f}");
+    }
+    // a second run into the same directory is refused without --force
+    let o = Command::new(BIN)
+        .args(["ground", "transfer"])
+        .arg(&cfg)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let _ = std::fs::remove_dir_all(&out);
+}
