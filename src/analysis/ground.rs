@@ -529,6 +529,9 @@ pub fn inverse_transform(samples: &[(f64, Vec<[C; 3]>)], receiver: usize, x: f64
     out
 }
 
+/// The derivatives in ξ each snapshot adds to the reduced basis beside the solution.
+const DERIVATIVES: usize = 4;
+
 /// y = A x for a matrix on the system's pattern (full columns).
 fn matvec(sys: &System, vals: &[C], x: &[C], y: &mut [C]) {
     let (cp, ri) = (sys.pattern.col_ptr(), sys.pattern.row_idx());
@@ -770,46 +773,58 @@ pub fn respond(
     }
     let mut red = Reduced::new(&sys, f.clone());
     let mut snapshots = vec![];
-    // A snapshot is one factorisation: the solution and its first two derivatives in ξ
-    // (A u' = −A' u, A u'' = −2 A' u' − A'' u, with A' = K1 + 2ξK2, A'' = 2K2), which
-    // cost a solve each.
+    // A snapshot is one factorisation: the solution and its first DERIVATIVES
+    // derivatives in ξ (A u' = −A' u, A u'' = −2 A' u' − A'' u, ..., with A' = K1 + 2ξK2,
+    // A'' = 2K2), which cost a solve each.
     let snapshot = |red: &mut Reduced,
                     snapshots: &mut Vec<f64>,
                     xi: f64,
                     sys: &mut System|
      -> Result<(), GroundSolveError> {
+        let t0 = std::time::Instant::now();
         let fac = sys.factor(xi);
+        let t_factor = t0.elapsed();
         let n = sys.n;
         let mut rhs = faer::Mat::<C>::zeros(n, 1);
         for (i, v) in f.iter().enumerate() {
             rhs[(i, 0)] = *v;
         }
         sys.solve_factored(&fac, &mut rhs);
-        let u: Vec<C> = (0..n).map(|i| rhs[(i, 0)]).collect();
+        let mut us: Vec<Vec<C>> = vec![(0..n).map(|i| rhs[(i, 0)]).collect()];
         let d1: Vec<C> = sys
-            .a0
+            .k1
             .iter()
-            .zip(&sys.k1)
             .zip(&sys.k2)
-            .map(|((_, k1), k2)| k1 + 2.0 * xi * k2)
+            .map(|(k1, k2)| k1 + 2.0 * xi * k2)
             .collect();
-        let mut t = vec![C::new(0.0, 0.0); n];
-        matvec(sys, &d1, &u, &mut t);
-        for i in 0..n {
-            rhs[(i, 0)] = -t[i];
+        let (mut t, mut t2) = (vec![C::new(0.0, 0.0); n], vec![C::new(0.0, 0.0); n]);
+        for k in 1..=DERIVATIVES {
+            // A u⁽ᵏ⁾ = −k A' u⁽ᵏ⁻¹⁾ − C(k, 2) A'' u⁽ᵏ⁻²⁾, A'' = 2 K2
+            matvec(sys, &d1, &us[k - 1], &mut t);
+            let c2 = (k * (k - 1) / 2) as f64;
+            if k >= 2 {
+                matvec(sys, &sys.k2, &us[k - 2], &mut t2);
+            }
+            for i in 0..n {
+                let mut v = -(k as f64) * t[i];
+                if k >= 2 {
+                    v -= 2.0 * c2 * t2[i];
+                }
+                rhs[(i, 0)] = v;
+            }
+            sys.solve_factored(&fac, &mut rhs);
+            us.push((0..n).map(|i| rhs[(i, 0)]).collect());
         }
-        sys.solve_factored(&fac, &mut rhs);
-        let du: Vec<C> = (0..n).map(|i| rhs[(i, 0)]).collect();
-        let mut t2 = vec![C::new(0.0, 0.0); n];
-        matvec(sys, &d1, &du, &mut t);
-        matvec(sys, &sys.k2, &u, &mut t2);
-        for i in 0..n {
-            rhs[(i, 0)] = -2.0 * t[i] - 2.0 * t2[i];
-        }
-        sys.solve_factored(&fac, &mut rhs);
-        let ddu: Vec<C> = (0..n).map(|i| rhs[(i, 0)]).collect();
-        for v in [&u, &du, &ddu] {
+        let t1 = std::time::Instant::now();
+        for v in &us {
             red.add(sys, v, &recv);
+        }
+        if std::env::var("TRACKDYN_GROUND_TIMING").is_ok() {
+            eprintln!(
+                "{frequency_hz} Hz snapshot {xi:.4}: factor {t_factor:?}, solves {:?}, basis {:?}",
+                t1 - t0 - t_factor,
+                t1.elapsed()
+            );
         }
         snapshots.push(xi);
         Ok(())
