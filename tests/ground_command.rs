@@ -1,5 +1,5 @@
 //! `trackdyn ground transfer` end to end: its files and their units on the half-space
-//! benchmark, and every bad ground file of tests/bad_grounds/ refused with exit 2, its
+//! benchmark (and the field as VTK), and every bad ground file of tests/bad_grounds/ refused with exit 2, its
 //! message (key and value), and nothing written.
 
 use std::path::PathBuf;
@@ -64,12 +64,9 @@ fn the_half_space_benchmark_writes_its_transfer_functions_and_mobilities() {
     let o = Command::new(BIN)
         .args(["ground", "transfer"])
         .arg(&cfg)
-        .args([
-            "--set",
-            "frequencies.list_hz=[5.0, 10.0]",
-            "--no-plots",
-            "--out",
-        ])
+        .args(["--set", "frequencies.list_hz=[5.0, 10.0]"])
+        .args(["--set", "output.vtk_frequencies_hz=[5.0]"])
+        .args(["--no-plots", "--out"])
         .arg(&out)
         .output()
         .unwrap();
@@ -106,6 +103,15 @@ fn the_half_space_benchmark_writes_its_transfer_functions_and_mobilities() {
     for f in j["frequencies"].as_array().unwrap() {
         assert_eq!(f["quadrature_converged"], true, "{f}");
     }
+    // the field at 5 Hz for ParaView, and none at 10 Hz
+    let listing: Vec<String> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().to_string())
+        .collect();
+    let vtu = std::fs::read_to_string(out.join("ground-field-5Hz.vtu"))
+        .unwrap_or_else(|e| panic!("{e}: {listing:?}"));
+    assert!(vtu.contains("displacement_re_m_per_n") && vtu.contains("UnstructuredGrid"));
+    assert!(!out.join("ground-field-10Hz.vtu").exists());
     // a second run into the same directory is refused without --force
     let o = Command::new(BIN)
         .args(["ground", "transfer"])

@@ -486,6 +486,9 @@ pub struct FrequencyResponse {
     pub memory_estimate_bytes: f64,
     /// The samples: ξ and each receiver's Û (across, vertical, W along).
     pub samples: Samples,
+    /// The field at every node, per distance along the track asked for (`respond`'s
+    /// `field_along_m`): (across, vertical, along), m/N.
+    pub field: Vec<Vec<[C; 3]>>,
 }
 
 /// Weights of ∫_a^b f(ξ) cos(ξx) dξ and ∫ f sin(ξx) dξ for f linear between f(a) and
@@ -745,11 +748,21 @@ pub fn frequency_response(
             limit_gib: max_memory_bytes / 2f64.powi(30),
         });
     }
-    respond(sys, mesh, frequency_hz, source, receivers, xi_max, opts)
+    respond(
+        sys,
+        mesh,
+        frequency_hz,
+        source,
+        receivers,
+        xi_max,
+        opts,
+        &[],
+    )
 }
 
 /// Solve one frequency on its assembled system (`System::assemble`): the reduced
 /// model over ξ, then the inverse transform at the receivers.
+#[allow(clippy::too_many_arguments)]
 pub fn respond(
     mut sys: System,
     mesh: &GroundMesh,
@@ -758,6 +771,7 @@ pub fn respond(
     receivers: &[SectionReceiver],
     xi_max: f64,
     opts: &XiOptions,
+    field_along_m: &[f64],
 ) -> Result<FrequencyResponse, GroundSolveError> {
     let need = sys.memory_estimate_bytes();
     let src = sys.point_weights(mesh, source.point, "the source")?;
@@ -881,8 +895,44 @@ pub fn respond(
         dofs: sys.n,
         elements: mesh.elements.len(),
         memory_estimate_bytes: need,
+        field: field_along_m
+            .iter()
+            .map(|&x| field_at(&red, &sys, &pts, x, mesh.nodes.len()))
+            .collect(),
         samples: pts,
     })
+}
+
+/// The displacement (across, vertical, along) at every node of the mesh, distance `x`
+/// along the track from the source: the reduced solutions at the quadrature's samples,
+/// weighted by Filon's rule and expanded in the basis (zero where fixed).
+fn field_at(red: &Reduced, sys: &System, pts: &Samples, x: f64, nodes: usize) -> Vec<[C; 3]> {
+    let m = red.v.len();
+    let (mut yc, mut ys) = (vec![C::new(0.0, 0.0); m], vec![C::new(0.0, 0.0); m]);
+    let ys_at: Vec<Vec<C>> = pts.iter().map(|p| red.solve(p.0).0).collect();
+    for k in 0..pts.len().saturating_sub(1) {
+        let ((ca, cb), (sa, sb)) = filon(pts[k].0, pts[k + 1].0, x);
+        for j in 0..m {
+            yc[j] += ys_at[k][j] * ca + ys_at[k + 1][j] * cb;
+            ys[j] += ys_at[k][j] * sa + ys_at[k + 1][j] * sb;
+        }
+    }
+    let mut out = vec![[C::new(0.0, 0.0); 3]; nodes];
+    for (node, o) in out.iter_mut().enumerate() {
+        for (c, v) in o.iter_mut().enumerate() {
+            let e = sys.eq[node][c];
+            if e == u32::MAX {
+                continue;
+            }
+            let w = if c == 2 { &ys } else { &yc };
+            let mut acc = C::new(0.0, 0.0);
+            for (j, vj) in red.v.iter().enumerate() {
+                acc += vj[e as usize] * w[j];
+            }
+            *v = acc / std::f64::consts::PI;
+        }
+    }
+    out
 }
 
 /// Adaptive quadrature of the inverse transform: intervals [a, b] with their midpoint;

@@ -205,6 +205,8 @@ impl Budget {
 struct Solved {
     report: FrequencyReport,
     source: [f64; 2],
+    /// The mesh, kept when its field is written as VTK.
+    mesh: Option<GroundMesh>,
     response: FrequencyResponse,
 }
 
@@ -273,7 +275,17 @@ fn solve_frequency(
     let sys = System::assemble(&mesh, omega).map_err(|e| invalid(e.to_string()))?;
     let need = sys.memory_estimate_bytes();
     let _held = budget.reserve(f_hz, need)?;
-    let r = respond(sys, &mesh, f_hz, &src, &receivers, xi_max, &opts)
+    let vtk = file
+        .output
+        .vtk_frequencies_hz
+        .iter()
+        .any(|&v| (v / f_hz - 1.0).abs() < 0.02);
+    let along: &[f64] = if vtk {
+        std::slice::from_ref(&file.output.vtk_along_m)
+    } else {
+        &[]
+    };
+    let r = respond(sys, &mesh, f_hz, &src, &receivers, xi_max, &opts, along)
         .map_err(|e| invalid(e.to_string()))?;
     let band = Band::at(crate::units::FrequencyHz(f_hz))
         .ok()
@@ -295,6 +307,7 @@ fn solve_frequency(
             quadrature_converged: r.converged,
             wall_s: t0.elapsed().as_secs_f64(),
         },
+        mesh: vtk.then_some(mesh),
         response: r,
         source: sp,
     })
@@ -398,6 +411,21 @@ pub fn transfer(
         }
     }
     write_atomic(&opts.out, "transfer.csv", tcsv.as_bytes()).map_err(io)?;
+    for (_, s) in &solved {
+        if let (Some(mesh), Some(field)) = (&s.mesh, s.response.field.first()) {
+            let name = format!(
+                "ground-field-{}Hz.vtu",
+                format_hz(s.report.band_hz.unwrap_or(s.report.frequency_hz))
+            );
+            write_vtu(
+                mesh,
+                field,
+                s.report.frequency_hz,
+                file.output.vtk_along_m,
+                &opts.out.join(name),
+            )?;
+        }
+    }
     write_atomic(&opts.out, "mobility.csv", mcsv.as_bytes()).map_err(io)?;
     if opts.plots {
         let chart = |title: &str, y: &str, data: &[Vec<(f64, f64)>]| plot::Chart {
@@ -507,4 +535,98 @@ pub fn terminal_table(file: &GroundFile, r: &TransferReport) -> String {
     let _ = file;
     out += &format!("total {:.1} s\n", r.wall_s);
     out
+}
+
+/// A frequency in a file name: 31.5, 80, 2.512.
+fn format_hz(f: f64) -> String {
+    let t = format!("{f:.3}");
+    t.trim_end_matches('0').trim_end_matches('.').to_string()
+}
+
+/// The field at one frequency as a VTK unstructured grid of the half section: points
+/// (x across, y up, 0), the four bilinear quarters of every nine-node element, the
+/// displacement's real and imaginary parts and its amplitude (across, vertical, along
+/// in the grid's x, y, z), the medium and whether the cell is in the PML.
+fn write_vtu(
+    mesh: &GroundMesh,
+    field: &[[C; 3]],
+    f_hz: f64,
+    along_m: f64,
+    path: &std::path::Path,
+) -> Result<(), CommandError> {
+    use vtkio::model::*;
+    let mut points = Vec::with_capacity(3 * mesh.nodes.len());
+    let (mut re, mut im, mut amp) = (vec![], vec![], vec![]);
+    for (p, u) in mesh.nodes.iter().zip(field) {
+        points.extend_from_slice(&[p[0], p[1], 0.0]);
+        re.extend(u.iter().map(|v| v.re));
+        im.extend(u.iter().map(|v| v.im));
+        amp.push(u[1].norm());
+    }
+    const QUARTERS: [[usize; 4]; 4] = [[0, 1, 4, 3], [1, 2, 5, 4], [3, 4, 7, 6], [4, 5, 8, 7]];
+    let (mut conn, mut offsets, mut medium, mut pml) = (vec![], vec![], vec![], vec![]);
+    for e in &mesh.elements {
+        let c = mesh.nodes[e.nodes[4]];
+        for q in QUARTERS {
+            conn.extend(q.iter().map(|&a| e.nodes[a] as u64));
+            offsets.push(conn.len() as u64);
+            medium.push(e.medium as i32);
+            pml.push(i32::from(mesh.pml.contains(c[0], c[1])));
+        }
+    }
+    let ncells = offsets.len();
+    let scalar = |name: String, data: IOBuffer| {
+        Attribute::DataArray(DataArrayBase {
+            name,
+            elem: ElementType::Scalars {
+                num_comp: 1,
+                lookup_table: None,
+            },
+            data,
+        })
+    };
+    let vector = |name: &str, data: Vec<f64>| {
+        Attribute::DataArray(DataArrayBase {
+            name: name.into(),
+            elem: ElementType::Vectors,
+            data: IOBuffer::F64(data),
+        })
+    };
+    let vtk = Vtk {
+        version: Version::new_xml(1, 0),
+        title: format!(
+            "trackdyn 2.5D ground model, {f_hz} Hz, {along_m} m along the track from the unit force (m/N)"
+        ),
+        byte_order: ByteOrder::LittleEndian,
+        file_path: None,
+        data: DataSet::inline(UnstructuredGridPiece {
+            points: IOBuffer::F64(points),
+            cells: Cells {
+                cell_verts: VertexNumbers::XML {
+                    connectivity: conn,
+                    offsets,
+                },
+                types: vec![CellType::Quad; ncells],
+            },
+            data: Attributes {
+                point: vec![
+                    vector("displacement_re_m_per_n", re),
+                    vector("displacement_im_m_per_n", im),
+                    scalar("vertical_amplitude_m_per_n".into(), IOBuffer::F64(amp)),
+                ],
+                cell: vec![
+                    scalar(
+                        format!("medium ({})", mesh.media_names.iter().enumerate().map(|(i, n)| format!("{i} {n}")).collect::<Vec<_>>().join(", ")),
+                        IOBuffer::I32(medium),
+                    ),
+                    scalar("pml".into(), IOBuffer::I32(pml)),
+                ],
+            },
+        }),
+    };
+    let tmp = path.with_extension("tmp.vtu");
+    vtk.export(&tmp)
+        .map_err(|e| io(format!("{}: {e}", path.display())))?;
+    std::fs::rename(&tmp, path).map_err(|e| io(format!("{}: {e}", path.display())))?;
+    Ok(())
 }

@@ -429,7 +429,14 @@ pub struct OutputKeys {
     /// The spacing of the point sources along it.
     #[schemars(transform = positive)]
     pub line_source_spacing_m: f64,
-    /// The largest factorisation allowed, GiB; omitted: the memory available.
+    /// Frequencies whose displacement field is written as VTK for ParaView
+    /// (ground-field-<f>Hz.vtu): each must be one of those solved (a band's nominal or
+    /// exact centre, or a listed frequency).
+    pub vtk_frequencies_hz: Vec<f64>,
+    /// The field's distance along the track from the source.
+    pub vtk_along_m: f64,
+    /// The memory the frequencies solved at once may take together, GiB; omitted: the
+    /// memory available.
     #[serde(skip_serializing_if = "Option::is_none")]
     #[schemars(transform = positive, example = 8.0)]
     pub max_memory_gib: Option<f64>,
@@ -439,6 +446,8 @@ impl Default for OutputKeys {
         OutputKeys {
             line_source_length_m: 100.0,
             line_source_spacing_m: 2.0,
+            vtk_frequencies_hz: vec![],
+            vtk_along_m: 0.0,
             max_memory_gib: None,
         }
     }
@@ -447,6 +456,10 @@ impl Default for OutputKeys {
 /// The exact one-third-octave band centres (base 10, 1000 Hz · 10^(x/10)) from the
 /// band of `lo` to the band of `hi`.
 pub fn band_centres(lo: f64, hi: f64) -> Vec<f64> {
+    let ok = |f: f64| f.is_finite() && f > 0.0;
+    if !(ok(lo) && ok(hi)) || hi > 1e6 {
+        return vec![];
+    }
     let idx = |f: f64| (10.0 * (f / 1000.0).log10()).round() as i32;
     (idx(lo)..=idx(hi))
         .map(|x| crate::assess::bands::Band::new(x).centre.0)
@@ -527,6 +540,13 @@ impl GroundFile {
                 .unwrap_or_else(|| (far + m.margin_m).max(w_min).max(m.margin_m.max(1.0))),
             m.depth_m.unwrap_or(deepest.max(d_tunnel) + m.depth_below_m),
         )
+    }
+
+    /// The index of the solved frequency a VTK frequency names (within 2 %).
+    pub fn vtk_index(&self, f_hz: f64) -> Option<usize> {
+        self.frequencies_hz()
+            .iter()
+            .position(|&g| f_hz.is_finite() && (f_hz / g - 1.0).abs() < 0.02)
     }
 
     /// The frequencies to solve, Hz.
@@ -627,6 +647,30 @@ impl GroundFile {
                 "receivers".into(),
                 "[]".into(),
                 "name at least one receiver ([[receivers]] with name, across_m, depth_m)".into(),
+            ));
+        }
+        let solved = self.frequencies_hz();
+        for (i, &v) in self.output.vtk_frequencies_hz.iter().enumerate() {
+            if self.vtk_index(v).is_none() {
+                out.push(err(
+                    format!("output.vtk_frequencies_hz[{i}]"),
+                    v.to_string(),
+                    format!(
+                        "must be one of the frequencies solved (within 2 %): {}",
+                        solved
+                            .iter()
+                            .map(|f| format!("{f:.4}"))
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
+                ));
+            }
+        }
+        if !self.output.vtk_along_m.is_finite() {
+            out.push(err(
+                "output.vtk_along_m".into(),
+                self.output.vtk_along_m.to_string(),
+                "must be a distance in metres".into(),
             ));
         }
         let g = self.model.geometry;
