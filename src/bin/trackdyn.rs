@@ -758,6 +758,36 @@ fn cmd_schema(kind: SchemaKind, format: SchemaFormat, out: Option<&Path>, force:
     }
 }
 
+/// `--init FILE`: write a default file with every key described (refused over an
+/// existing file without --force).
+fn write_init(path: &Path, text: &str, force: bool) -> ExitCode {
+    if path.exists() && !force {
+        return fail(
+            2,
+            &format!("{} exists; pass --force to overwrite", path.display()),
+        );
+    }
+    match std::fs::write(path, text) {
+        Ok(()) => {
+            println!("wrote {}", path.display());
+            ExitCode::SUCCESS
+        }
+        Err(e) => fail(1, &format!("cannot write {}: {e}", path.display())),
+    }
+}
+
+/// A model file's text and the name its messages give it: the file, or the default
+/// (the paper's tunnel) when none is named.
+fn read_config(config: Option<&Path>, default: &str) -> Result<(String, String), ExitCode> {
+    match config {
+        None => Ok((default.to_string(), "paper tunnel (default)".to_string())),
+        Some(p) => match std::fs::read_to_string(p) {
+            Ok(t) => Ok((t, p.display().to_string())),
+            Err(e) => Err(fail(2, &format!("cannot read {}: {e}", p.display()))),
+        },
+    }
+}
+
 fn cmd_ground_transfer(
     config: Option<&Path>,
     init: Option<&Path>,
@@ -770,29 +800,11 @@ fn cmd_ground_transfer(
     use trackdyn::commands::irregularity::CommandError;
     use trackdyn::scenario::ground;
     if let Some(path) = init {
-        if path.exists() && !force {
-            return fail(
-                2,
-                &format!("{} exists; pass --force to overwrite", path.display()),
-            );
-        }
-        return match std::fs::write(path, ground::template()) {
-            Ok(()) => {
-                println!("wrote {}", path.display());
-                ExitCode::SUCCESS
-            }
-            Err(e) => fail(1, &format!("cannot write {}: {e}", path.display())),
-        };
+        return write_init(path, &ground::template(), force);
     }
-    let (text, origin) = match config {
-        None => (
-            ground::TEMPLATE.to_string(),
-            "paper tunnel (default)".to_string(),
-        ),
-        Some(p) => match std::fs::read_to_string(p) {
-            Ok(t) => (t, p.display().to_string()),
-            Err(e) => return fail(2, &format!("cannot read {}: {e}", p.display())),
-        },
+    let (text, origin) = match read_config(config, ground::TEMPLATE) {
+        Ok(x) => x,
+        Err(code) => return code,
     };
     let file = match ground::parse(&text, &origin, sets) {
         Ok(f) => f,
@@ -832,19 +844,7 @@ fn cmd_calibrate(
     use trackdyn::commands::irregularity::CommandError;
     use trackdyn::scenario::foundation3d;
     if let Some(path) = init {
-        if path.exists() && !force {
-            return fail(
-                2,
-                &format!("{} exists; pass --force to overwrite", path.display()),
-            );
-        }
-        return match std::fs::write(path, foundation3d::template()) {
-            Ok(()) => {
-                println!("wrote {}", path.display());
-                ExitCode::SUCCESS
-            }
-            Err(e) => fail(1, &format!("cannot write {}: {e}", path.display())),
-        };
+        return write_init(path, &foundation3d::template(), force);
     }
     let (src, sc) = match read_scenario(scenario, &[]) {
         Ok(x) => x,
@@ -854,15 +854,9 @@ fn cmd_calibrate(
     if !errors.is_empty() {
         return fail(2, &render_all(&errors));
     }
-    let (text, origin) = match config {
-        None => (
-            foundation3d::TEMPLATE.to_string(),
-            "paper tunnel (default)".to_string(),
-        ),
-        Some(p) => match std::fs::read_to_string(p) {
-            Ok(t) => (t, p.display().to_string()),
-            Err(e) => return fail(2, &format!("cannot read {}: {e}", p.display())),
-        },
+    let (text, origin) = match read_config(config, foundation3d::TEMPLATE) {
+        Ok(x) => x,
+        Err(code) => return code,
     };
     let file = match foundation3d::parse(&text, &origin, sets) {
         Ok(f) => f,

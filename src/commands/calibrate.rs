@@ -540,6 +540,12 @@ pub fn write_vtu(a: &Analysis, path: &Path, spacing_m: f64) -> Result<(), Comman
             },
         }),
     };
+    export_vtu(vtk, path)
+}
+
+/// Export a VTK file through a temporary name, so an interrupted export leaves no file
+/// that looks complete.
+pub(crate) fn export_vtu(vtk: vtkio::Vtk, path: &Path) -> Result<(), CommandError> {
     let tmp = path.with_extension("tmp.vtu");
     vtk.export(&tmp)
         .map_err(|e| io(format!("{}: {e}", path.display())))?;

@@ -12,7 +12,7 @@ use num_complex::Complex64 as C;
 use rayon::prelude::*;
 use serde::Serialize;
 
-use super::calibrate::{available_bytes, bar};
+use super::calibrate::{available_bytes, bar, export_vtu};
 use super::irregularity::CommandError;
 use crate::analysis::ground::{
     respond, FrequencyResponse, SectionReceiver, SectionSource, System, XiOptions,
@@ -401,7 +401,16 @@ pub fn transfer(
             let (ux, uy, uz) = (u[0][2] * along_sign, u[0][0] * sign, u[0][1]);
             tcsv += &format!(
                 "{f},{},{},{},{},{:e},{:e},{:e},{:e},{:e},{:e}\n",
-                r.name, r.along_m, r.across_m, -r.depth_m, ux.re, ux.im, uy.re, uy.im, uz.re, uz.im
+                r.name,
+                r.along_m,
+                r.across_m,
+                0.0 - r.depth_m,
+                ux.re,
+                ux.im,
+                uy.re,
+                uy.im,
+                uz.re,
+                uz.im
             );
             let (p, l) = mobilities(f, &u[0], &u[1..], &offsets);
             let band = s.report.band_hz.map_or(String::new(), |b| b.to_string());
@@ -485,7 +494,7 @@ pub fn transfer(
                 name: r.name.clone(),
                 x_m: r.along_m,
                 y_m: r.across_m,
-                z_m: -r.depth_m,
+                z_m: 0.0 - r.depth_m,
             })
             .collect(),
         domain_half_width_m: dom.half_width_m,
@@ -624,9 +633,5 @@ fn write_vtu(
             },
         }),
     };
-    let tmp = path.with_extension("tmp.vtu");
-    vtk.export(&tmp)
-        .map_err(|e| io(format!("{}: {e}", path.display())))?;
-    std::fs::rename(&tmp, path).map_err(|e| io(format!("{}: {e}", path.display())))?;
-    Ok(())
+    export_vtu(vtk, path)
 }

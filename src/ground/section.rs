@@ -299,6 +299,24 @@ impl Builder {
     }
 }
 
+/// The fixed components: u_x on the centreline plane (the loads' symmetry), every
+/// component on the PML's outer edges (the far side, the base, the top of the full
+/// space).
+fn boundary(nodes: &[[f64; 2]], x_end: f64, y_bottom: f64, y_top: Option<f64>) -> Vec<(usize, u8)> {
+    let mut fixed = vec![];
+    for (i, p) in nodes.iter().enumerate() {
+        if p[0] == 0.0 {
+            fixed.push((i, 0u8));
+        }
+        if p[0] == x_end || p[1] == y_bottom || y_top == Some(p[1]) {
+            fixed.extend([(i, 0u8), (i, 1), (i, 2)]);
+        }
+    }
+    fixed.sort_unstable();
+    fixed.dedup();
+    fixed
+}
+
 /// The mesh of the ground (and tunnel) for one frequency's sizes.
 pub fn build(
     geometry: &Geometry,
@@ -352,146 +370,28 @@ pub fn build(
             b.add(&grid(&cols, &rows), &medium_soil);
         }
         Geometry::Tunnel(t) => {
-            let ro = t.lining_outer_radius_m;
-            let ri = ro - t.lining_thickness_m;
-            let m = t.near_field_m;
-            let wb = ro + m;
-            // The O-grid's corner spacing is about 2 wb dφ; its rays at most
-            // (√2 wb − ro) long.
-            let angular = ((std::f64::consts::PI * 2.0 * wb / h).ceil() as usize).max(24);
-            let radial = count(std::f64::consts::SQRT_2 * wb - ro, h);
-            let mat = |s: &Solid| Material {
-                youngs_modulus_pa: s.youngs_modulus_pa,
-                poisson_ratio: s.poisson_ratio,
-            };
-            let centre_soil = media[soil_at(0.0, -(t.cover_m + ro))];
-            let sec = TunnelSection {
-                lining_outer_radius_m: ro,
-                lining_thickness_m: t.lining_thickness_m,
-                lining: mat(&t.lining),
-                fill_thickness_m: t.fill_thickness_m,
-                fill: mat(&t.fill),
-                mat_thickness_m: t.mat_thickness_m,
-                mat: mat(&t.mat),
-                slab_half_width_m: t.slab_half_width_m,
-                slab_thickness_m: t.slab_thickness_m,
-                slab: mat(&t.slab),
-                soil: mat(&centre_soil),
-                cover_m: m,
-                block_half_width_m: wb,
-                depth_below_invert_m: m,
-                mesh: MeshControls {
-                    angular,
-                    lining: 1,
-                    soil_radial: radial,
-                    soil_growth: 1.0,
-                    fill_layers: count(t.fill_thickness_m, h).max(2),
-                    slab_across: count(t.slab_half_width_m, h).max(4),
-                    slab_layers: 1,
-                    mat_layers: 1,
-                    refinement: 1,
-                },
-            };
-            let tm = cmesh::generate(&sec)?;
-            // the tunnel's centre at y = -(cover + ro): shift so the surface is y = 0
-            let yc = -(t.cover_m + ro);
-            let shifted: Vec<[f64; 2]> = tm.mesh.nodes.iter().map(|p| [p[0], p[1] + yc]).collect();
-            let base_of = |r: Region| match r {
-                Region::Lining => 0,
-                Region::Fill => 1,
-                Region::Mat => 2,
-                Region::Slab => 3,
-                Region::Soil => 4,
-            };
-            let first_tunnel = media.len();
-            media.extend([t.lining, t.fill, t.mat, t.slab]);
-            names.extend(["lining", "fill", "mat", "slab"].map(String::from));
-            for e in &tm.mesh.elements {
-                let mut nodes = [0; 9];
-                for (a, &n) in e.nodes.iter().enumerate() {
-                    nodes[a] = b.mb.node(shifted[n]);
-                }
-                let c = shifted[e.nodes[4]];
-                let medium = match base_of(e.region) {
-                    4 => soil_at(c[0], c[1]),
-                    k => first_tunnel + k,
-                };
-                b.elements.push(GroundElement { nodes, medium });
-            }
-            let (x_box, y_top, y_base) = (wb, yc + ro + m, yc - ro - m);
-            let on = |pred: &dyn Fn([f64; 2]) -> bool, by: usize| {
-                let mut v: Vec<[f64; 2]> = shifted.iter().copied().filter(|p| pred(*p)).collect();
-                v.sort_by(|a, b| a[by].total_cmp(&b[by]));
-                v.dedup();
-                v
-            };
-            let side = on(&|p| p[0] == x_box, 1);
-            let top = on(&|p| p[1] == y_top, 0);
-            let base = on(&|p| p[1] == y_base, 0);
-            let side_y: Vec<f64> = side.iter().map(|p| p[1]).collect();
-            let top_x: Vec<f64> = top.iter().map(|p| p[0]).collect();
-            let base_x: Vec<f64> = base.iter().map(|p| p[0]).collect();
-            if -y_top <= 0.0 || y_base <= y_low {
-                return Err(cmesh::MeshError::Geometry {
-                    key: "tunnel.near_field_m",
-                    value: m,
-                    why: format!(
-                        "the box around the lining ({} m beyond it) must lie below the surface and above the domain's base at {} m depth",
-                        m, domain.depth_m
-                    ),
-                });
-            }
-            let above = steps(y_top, 0.0, count(-y_top, h));
-            let below = {
-                let mut r = pml_low.clone();
-                extend(&mut r, &steps(y_low, y_base, count(y_base - y_low, h)));
-                r
-            };
-            // above and below the box
-            b.add(&grid(&top_x, &above), &medium_soil);
-            b.add(&grid(&base_x, &below), &medium_soil);
-            // the strip beside, full height
-            let mut r = below.clone();
-            extend(&mut r, &side_y);
-            extend(&mut r, &above);
-            let mut c = steps(x_box, w_far, count(w_far - x_box, h));
-            extend(&mut c, &pml_cols);
-            if w_far <= x_box {
-                return Err(cmesh::MeshError::Geometry {
-                    key: "domain.half_width_m",
-                    value: w_far,
-                    why: format!("must exceed the box around the lining, {x_box} m"),
-                });
-            }
-            b.add(&grid(&c, &r), &medium_soil);
-            landmarks = Some(Landmarks {
-                slab_top_y_m: tm.slab_top_y_m + yc,
-                lining_inner_invert_y_m: yc - ri,
-                lining_inner_crown_y_m: yc + ri,
-                tunnel_centre_y_m: yc,
-                lining_outer_radius_m: ro,
-                lining_inner_radius_m: ri,
-            });
+            let (c, r, lm) = tunnel_regions(
+                &mut b,
+                t,
+                ground,
+                &mut media,
+                &mut names,
+                domain,
+                &z,
+                (&pml_cols, &pml_low),
+            )?;
+            landmarks = Some(lm);
             cols = c;
             rows = r;
         }
     }
     let nodes = b.mb.finish().nodes;
-    let x_end = *cols.last().unwrap();
-    let y_bottom = rows[0];
-    let y_top_end = *rows.last().unwrap();
-    let mut fixed = vec![];
-    for (i, p) in nodes.iter().enumerate() {
-        if p[0] == 0.0 {
-            fixed.push((i, 0u8));
-        }
-        let outer = p[0] == x_end || p[1] == y_bottom || (full && p[1] == y_top_end);
-        if outer {
-            fixed.extend([(i, 0u8), (i, 1), (i, 2)]);
-        }
-    }
-    fixed.sort_unstable();
-    fixed.dedup();
+    let fixed = boundary(
+        &nodes,
+        *cols.last().unwrap(),
+        rows[0],
+        full.then(|| *rows.last().unwrap()),
+    );
     Ok(GroundMesh {
         nodes,
         elements: b.elements,
@@ -508,4 +408,148 @@ pub fn build(
         sizing: z,
         landmarks,
     })
+}
+
+/// The tunnel's regions: the generator's O-grid box (lining, fill, mat, slab, soil),
+/// the structured soil above and below it and the strip beside it to the far side and
+/// the PML. Returns the strip's columns and rows (the mesh's outer lines) and where
+/// the tunnel's points are.
+#[allow(clippy::too_many_arguments)]
+fn tunnel_regions(
+    b: &mut Builder,
+    t: &Tunnel,
+    ground: &Ground,
+    media: &mut Vec<Solid>,
+    names: &mut Vec<String>,
+    domain: Domain,
+    z: &Sizing,
+    pml: (&[f64], &[f64]),
+) -> Result<(Vec<f64>, Vec<f64>, Landmarks), cmesh::MeshError> {
+    let h = z.element_m;
+    let (pml_cols, pml_low) = pml;
+    let w_far = domain.half_width_m;
+    let y_low = -domain.depth_m;
+    let soil_at = |_x: f64, y: f64| ground.medium_at_depth(-y);
+    let medium_soil = soil_at;
+    let ro = t.lining_outer_radius_m;
+    let ri = ro - t.lining_thickness_m;
+    let m = t.near_field_m;
+    let wb = ro + m;
+    // The O-grid's corner spacing is about 2 wb dφ; its rays at most
+    // (√2 wb − ro) long.
+    let angular = ((std::f64::consts::PI * 2.0 * wb / h).ceil() as usize).max(24);
+    let radial = count(std::f64::consts::SQRT_2 * wb - ro, h);
+    let mat = |s: &Solid| Material {
+        youngs_modulus_pa: s.youngs_modulus_pa,
+        poisson_ratio: s.poisson_ratio,
+    };
+    let centre_soil = media[soil_at(0.0, -(t.cover_m + ro))];
+    let sec = TunnelSection {
+        lining_outer_radius_m: ro,
+        lining_thickness_m: t.lining_thickness_m,
+        lining: mat(&t.lining),
+        fill_thickness_m: t.fill_thickness_m,
+        fill: mat(&t.fill),
+        mat_thickness_m: t.mat_thickness_m,
+        mat: mat(&t.mat),
+        slab_half_width_m: t.slab_half_width_m,
+        slab_thickness_m: t.slab_thickness_m,
+        slab: mat(&t.slab),
+        soil: mat(&centre_soil),
+        cover_m: m,
+        block_half_width_m: wb,
+        depth_below_invert_m: m,
+        mesh: MeshControls {
+            angular,
+            lining: 1,
+            soil_radial: radial,
+            soil_growth: 1.0,
+            fill_layers: count(t.fill_thickness_m, h).max(2),
+            slab_across: count(t.slab_half_width_m, h).max(4),
+            slab_layers: 1,
+            mat_layers: 1,
+            refinement: 1,
+        },
+    };
+    let tm = cmesh::generate(&sec)?;
+    // the tunnel's centre at y = -(cover + ro): shift so the surface is y = 0
+    let yc = -(t.cover_m + ro);
+    let shifted: Vec<[f64; 2]> = tm.mesh.nodes.iter().map(|p| [p[0], p[1] + yc]).collect();
+    let base_of = |r: Region| match r {
+        Region::Lining => 0,
+        Region::Fill => 1,
+        Region::Mat => 2,
+        Region::Slab => 3,
+        Region::Soil => 4,
+    };
+    let first_tunnel = media.len();
+    media.extend([t.lining, t.fill, t.mat, t.slab]);
+    names.extend(["lining", "fill", "mat", "slab"].map(String::from));
+    for e in &tm.mesh.elements {
+        let mut nodes = [0; 9];
+        for (a, &n) in e.nodes.iter().enumerate() {
+            nodes[a] = b.mb.node(shifted[n]);
+        }
+        let c = shifted[e.nodes[4]];
+        let medium = match base_of(e.region) {
+            4 => soil_at(c[0], c[1]),
+            k => first_tunnel + k,
+        };
+        b.elements.push(GroundElement { nodes, medium });
+    }
+    let (x_box, y_top, y_base) = (wb, yc + ro + m, yc - ro - m);
+    let on = |pred: &dyn Fn([f64; 2]) -> bool, by: usize| {
+        let mut v: Vec<[f64; 2]> = shifted.iter().copied().filter(|p| pred(*p)).collect();
+        v.sort_by(|a, b| a[by].total_cmp(&b[by]));
+        v.dedup();
+        v
+    };
+    let side = on(&|p| p[0] == x_box, 1);
+    let top = on(&|p| p[1] == y_top, 0);
+    let base = on(&|p| p[1] == y_base, 0);
+    let side_y: Vec<f64> = side.iter().map(|p| p[1]).collect();
+    let top_x: Vec<f64> = top.iter().map(|p| p[0]).collect();
+    let base_x: Vec<f64> = base.iter().map(|p| p[0]).collect();
+    if -y_top <= 0.0 || y_base <= y_low {
+        return Err(cmesh::MeshError::Geometry {
+            key: "tunnel.near_field_m",
+            value: m,
+            why: format!(
+                "the box around the lining ({} m beyond it) must lie below the surface and above the domain's base at {} m depth",
+                m, domain.depth_m
+            ),
+        });
+    }
+    let above = steps(y_top, 0.0, count(-y_top, h));
+    let below = {
+        let mut r = pml_low.to_vec();
+        extend(&mut r, &steps(y_low, y_base, count(y_base - y_low, h)));
+        r
+    };
+    // above and below the box
+    b.add(&grid(&top_x, &above), &medium_soil);
+    b.add(&grid(&base_x, &below), &medium_soil);
+    // the strip beside, full height
+    let mut r = below.clone();
+    extend(&mut r, &side_y);
+    extend(&mut r, &above);
+    let mut c = steps(x_box, w_far, count(w_far - x_box, h));
+    extend(&mut c, pml_cols);
+    if w_far <= x_box {
+        return Err(cmesh::MeshError::Geometry {
+            key: "domain.half_width_m",
+            value: w_far,
+            why: format!("must exceed the box around the lining, {x_box} m"),
+        });
+    }
+    b.add(&grid(&c, &r), &medium_soil);
+    let landmarks = Landmarks {
+        slab_top_y_m: tm.slab_top_y_m + yc,
+        lining_inner_invert_y_m: yc - ri,
+        lining_inner_crown_y_m: yc + ri,
+        tunnel_centre_y_m: yc,
+        lining_outer_radius_m: ro,
+        lining_inner_radius_m: ri,
+    };
+    Ok((c, r, landmarks))
 }
