@@ -71,6 +71,16 @@ fn the_templates_are_generated_from_the_declarations() {
             "trackdyn schema foundation --format template --out scenarios/foundation/tunnel-3d.toml --force"
         )
     );
+    let ground_text =
+        std::fs::read_to_string(root().join("scenarios/ground/paper-tunnel.toml")).unwrap();
+    assert!(
+        ground_text == trackdyn::scenario::ground::template(),
+        "{}",
+        regenerate_hint(
+            "scenarios/ground/paper-tunnel.toml",
+            "trackdyn schema ground --format template --out scenarios/ground/paper-tunnel.toml --force"
+        )
+    );
     // And each reads back as the defaults it documents.
     assert_eq!(
         foundation3d::parse(&text, "t", &[]).unwrap(),
@@ -283,6 +293,7 @@ fn every_shipped_file_validates_against_its_schema() {
     let scen = validator(Scenario::schema());
     let study = validator(StudySpec::schema());
     let found = validator(foundation3d::schema());
+    let ground = validator(trackdyn::scenario::ground::schema());
     let fit = validator(trackdyn::fit::FitSpec::schema());
     let design = validator(trackdyn::fit::DesignSpec::schema());
     for (name, text) in embedded::ALL {
@@ -305,6 +316,8 @@ fn every_shipped_file_validates_against_its_schema() {
             &design
         } else if p.starts_with(root().join("scenarios/foundation")) {
             &found
+        } else if p.starts_with(root().join("scenarios/ground")) {
+            &ground
         } else {
             &scen
         };

@@ -822,7 +822,7 @@ fn cmd_ground_transfer(
     };
     match gr::transfer(&file, &origin, &opts) {
         Ok(r) => {
-            print!("{}", gr::terminal_table(&file, &r));
+            print!("{}", gr::terminal_table(&r));
             println!("wrote {}", out.display());
             ExitCode::SUCCESS
         }

@@ -510,7 +510,7 @@ pub fn transfer(
 }
 
 /// The terminal's summary: each frequency's cost and each receiver's point mobility.
-pub fn terminal_table(file: &GroundFile, r: &TransferReport) -> String {
+pub fn terminal_table(r: &TransferReport) -> String {
     let mut out = format!(
         "2.5D ground model ({}, {}): source {:?} at z = {:.3} m; domain {} m across, {} m deep, then the PML\n",
         r.config,
@@ -541,7 +541,6 @@ pub fn terminal_table(file: &GroundFile, r: &TransferReport) -> String {
             }
         );
     }
-    let _ = file;
     out += &format!("total {:.1} s\n", r.wall_s);
     out
 }

@@ -20,6 +20,10 @@ pub const TEMPLATE: &str = include_str!("../../scenarios/ground/paper-tunnel.tom
 /// layer cannot absorb the longest waves without reflecting (docs/ground.md).
 pub const MIN_PML_WAVELENGTHS: f64 = 0.25;
 
+/// The most elements a frequency's mesh may have (the paper's tunnel at 80 Hz has
+/// 37 000 and needs 6.6 GiB; a million would need some 150 GiB).
+pub const MAX_ELEMENTS: f64 = 1e6;
+
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 /// The 2.5D tunnel-ground model of `trackdyn ground transfer`: the tunnel and the
@@ -697,6 +701,38 @@ impl GroundFile {
             ));
         }
         let (w, d) = self.domain();
+        // the finest mesh, at the highest frequency: refused before it is built when
+        // it could not be solved (80 Hz, the default, has 37 000 elements)
+        let f_max = self.frequencies_hz().into_iter().fold(0.0, f64::max);
+        let c_s = self.ground().slowest_shear_speed();
+        if f_max > 0.0 && c_s.is_finite() && c_s > 0.0 && self.mesh.elements_per_wavelength > 0.0 {
+            let h = (c_s / f_max / self.mesh.elements_per_wavelength).min(self.mesh.max_element_m);
+            let extent = |l: f64| l + self.pml.thickness_wavelengths * c_s / f_max;
+            let height = if g == GeometryKey::FullSpace {
+                2.0 * extent(d)
+            } else {
+                extent(d)
+            };
+            let elements = extent(w) / h * height / h;
+            if elements > MAX_ELEMENTS {
+                let (key, value) = if self.frequencies.list_hz.is_empty() {
+                    (
+                        "frequencies.highest_band_hz".to_string(),
+                        self.frequencies.highest_band_hz,
+                    )
+                } else {
+                    ("frequencies.list_hz".to_string(), f_max)
+                };
+                out.push(err(
+                    key,
+                    value.to_string(),
+                    format!(
+                        "needs about {elements:.2e} elements at {f_max:.1} Hz ({h:.3} m over {:.0} m x {height:.0} m), more than {MAX_ELEMENTS:.0e}: lower the frequency, mesh.elements_per_wavelength or the domain",
+                        extent(w)
+                    ),
+                ));
+            }
+        }
         let mut names = std::collections::HashSet::new();
         let full = self.model.geometry == GeometryKey::FullSpace;
         let t = &self.tunnel;
