@@ -616,6 +616,14 @@ impl GroundFile {
 
     /// What the ranges cannot say: the frequencies, the PML, the receivers' places.
     pub fn check_consistency(&self) -> Vec<Finding> {
+        let mut out = self.check_frequencies();
+        out.extend(self.check_source_and_mesh());
+        out.extend(self.check_receivers());
+        out
+    }
+
+    /// The frequencies, the PML's thickness, that there are receivers, the VTK frequencies.
+    fn check_frequencies(&self) -> Vec<Finding> {
         let mut out = vec![];
         let f = &self.frequencies;
         for (i, &v) in f.list_hz.iter().enumerate() {
@@ -677,6 +685,12 @@ impl GroundFile {
                 "must be a distance in metres".into(),
             ));
         }
+        out
+    }
+
+    /// The source for the geometry, and the finest mesh's size.
+    fn check_source_and_mesh(&self) -> Vec<Finding> {
+        let mut out = vec![];
         let g = self.model.geometry;
         let fits = match self.source.at {
             SourceAt::SlabCentre | SourceAt::RailSeats | SourceAt::Invert => {
@@ -733,6 +747,14 @@ impl GroundFile {
                 ));
             }
         }
+        out
+    }
+
+    /// Each receiver: its name, its numbers, inside the physical domain, not in the
+    /// lining or the tunnel's air.
+    fn check_receivers(&self) -> Vec<Finding> {
+        let mut out = vec![];
+        let (w, d) = self.domain();
         let mut names = std::collections::HashSet::new();
         let full = self.model.geometry == GeometryKey::FullSpace;
         let t = &self.tunnel;
