@@ -123,3 +123,128 @@ fn the_half_space_benchmark_writes_its_transfer_functions_and_mobilities() {
     assert_eq!(o.status.code(), Some(2));
     let _ = std::fs::remove_dir_all(&out);
 }
+
+/// A cheap paper-tunnel impedance run: one receiver close by (a small domain), one
+/// band frequency and one low frequency.
+fn impedance_args(out: &std::path::Path) -> Vec<String> {
+    let mut a: Vec<String> = [
+        "ground",
+        "impedance",
+        "--set",
+        "receivers=[{name = \"r\", across_m = 10.0, depth_m = 0.0}]",
+        "--set",
+        "frequencies.list_hz=[10.0]",
+        "--set",
+        "impedance.static_limit_hz=[0.2]",
+        "--set",
+        "impedance.wavenumbers_rad_m=[0.0, 0.05]",
+        "--set",
+        "impedance.fit_lowest_hz=10",
+        "--set",
+        "impedance.fit_highest_hz=10",
+        "--no-plots",
+        "--out",
+    ]
+    .map(String::from)
+    .to_vec();
+    a.push(out.display().to_string());
+    a
+}
+
+#[test]
+fn the_tunnel_impedance_writes_its_tables_fit_and_scenario_lines() {
+    // Its CSVs and impedance.json agree; the fit over one frequency is that frequency's
+    // equivalent foundation; the scenario lines carry the fit; the ring's impedance has
+    // positive damping (radiation) and grows with the wavenumber; the static
+    // calibration is read and compared when named.
+    let out = tmp("impedance");
+    let cal = tmp("impedance-cal.json");
+    std::fs::write(&cal, r#"{"stiffness_n_per_m2": 2.6e7}"#).unwrap();
+    let mut args = impedance_args(&out);
+    args.extend([
+        "--set".into(),
+        format!("impedance.calibration_json=\"{}\"", cal.display()),
+    ]);
+    let o = Command::new(BIN).args(&args).output().unwrap();
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let j: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("impedance.json")).unwrap())
+            .unwrap();
+    assert_eq!(j["status"], "complete");
+    let fr = j["frequencies"].as_array().unwrap();
+    assert_eq!(fr.len(), 2);
+    assert_eq!(fr[0]["static_limit"], true);
+    assert_eq!(j["static_limit_hz"], 0.2);
+    let k10 = fr[1]["equivalent_stiffness_n_per_m2"].as_f64().unwrap();
+    let c10 = fr[1]["equivalent_damping_n_s_per_m2"].as_f64().unwrap();
+    let fit = &j["fit"];
+    assert!((fit["stiffness_n_per_m2"].as_f64().unwrap() / k10 - 1.0).abs() < 1e-12);
+    assert!((fit["damping_n_s_per_m2"].as_f64().unwrap() / c10 - 1.0).abs() < 1e-12);
+    let line = fit["scenario_lines"][0].as_str().unwrap();
+    assert!(
+        line.starts_with("track.foundation.stiffness_n_per_m2 = "),
+        "{line}"
+    );
+    let v: f64 = line.rsplit(' ').next().unwrap().parse().unwrap();
+    assert!((v / k10 - 1.0).abs() < 1e-6, "{line}");
+    assert!(stdout.contains(line), "{stdout}");
+    assert_eq!(j["calibration_stiffness_n_per_m2"], 2.6e7);
+    assert!(stdout.contains("static 3D calibration"), "{stdout}");
+    for f in fr {
+        let ring = f["ring_n_per_m2"].as_array().unwrap();
+        let (r0, r1) = (ring[0][0].as_f64().unwrap(), ring[1][0].as_f64().unwrap());
+        assert!(ring[0][1].as_f64().unwrap() > 0.0 && r1 > r0, "{f}");
+    }
+    let icsv = std::fs::read_to_string(out.join("impedance.csv")).unwrap();
+    let mut rows = icsv.lines();
+    assert_eq!(
+        rows.next().unwrap(),
+        "frequency_hz,wavenumber_rad_m,ring_re_n_per_m2,ring_im_n_per_m2,invert_re_n_per_m2,invert_im_n_per_m2"
+    );
+    assert_eq!(rows.count(), 4);
+    let w = std::fs::read_to_string(out.join("winkler.csv")).unwrap();
+    assert!(w.lines().nth(2).unwrap().starts_with("10,10,"), "{w}");
+    let _ = std::fs::remove_dir_all(&out);
+    let _ = std::fs::remove_file(&cal);
+}
+
+#[test]
+fn the_impedance_refuses_what_it_cannot_do_and_writes_nothing() {
+    let half = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenarios/ground/half-space.toml");
+    let cases: [(&[&str], &str); 3] = [
+        (
+            &[
+                "--set",
+                "impedance.fit_lowest_hz=100",
+                "--set",
+                "impedance.fit_highest_hz=200",
+            ],
+            "impedance.fit_lowest_hz = 100",
+        ),
+        (
+            &[
+                "--set",
+                "impedance.calibration_json=\"no/such/calibration.json\"",
+            ],
+            "impedance.calibration_json = \"no/such/calibration.json\"",
+        ),
+        (&["HALF"], "model.geometry = \"half-space\""),
+    ];
+    for (extra, expected) in cases {
+        let out = tmp("impedance-bad");
+        let mut args = impedance_args(&out);
+        for e in extra {
+            if *e == "HALF" {
+                args.insert(2, half.display().to_string());
+            } else {
+                args.push(e.to_string());
+            }
+        }
+        let o = Command::new(BIN).args(&args).output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{extra:?}: {err}");
+        assert!(err.contains(expected), "{extra:?}: {err}");
+        assert!(!out.exists(), "{extra:?} left {}", out.display());
+    }
+}

@@ -6,11 +6,13 @@
 //!   Stokes' solution, and the power it puts in against the closed-form radiated power;
 //! - the half-space's surface load: the Boussinesq limit as f → 0, the Rayleigh wave's
 //!   speed and its 1/√r decay;
-//! - the PML moved out by a wavelength; reciprocity of source and receiver.
+//! - the PML moved out by a wavelength; reciprocity of source and receiver;
+//! - the soil's impedance to a rigid ring in the full space against the rigid cylinder's
+//!   closed form.
 
 use num_complex::Complex64 as C;
 use trackdyn::analysis::ground::{
-    frequency_response, wavenumber_response, SectionReceiver, SectionSource, XiOptions,
+    frequency_response, wavenumber_response, SectionReceiver, SectionSource, System, XiOptions,
 };
 use trackdyn::ground::fundamental::{line_load, rayleigh_speed, stokes, Solid};
 use trackdyn::ground::section::{build, sizing, Domain, Geometry, Ground, GroundMesh, Tunnel};
@@ -512,5 +514,55 @@ fn convergence_table_of_the_line_load_in_elements_per_wavelength() {
             );
         }
         eprintln!("{row}");
+    }
+}
+
+#[test]
+fn the_rigid_ring_in_a_full_space_is_the_rigid_cylinder() {
+    // The soil's impedance to the tunnel moving as a rigid ring (the lining's outer
+    // surface bonded to it), ξ = 0, against the closed form of a rigid cylinder in the
+    // full space (potentials in Hankel functions, fundamental.rs). The half model's
+    // impedance is half the whole cylinder's. 1 %: they agree to 0.03 % at the default
+    // mesh; a wrong tie, PML or modulus would show by far more (a factor 2 of the half
+    // model, reflections of a few per cent).
+    use trackdyn::analysis::ground_impedance::{impedance, Load};
+    use trackdyn::ground::fundamental::rigid_cylinder_impedance;
+    use trackdyn::ground::section::rigid_ring;
+    let s = soil(0.05);
+    let g = homogeneous(s);
+    let t = Tunnel {
+        cover_m: 8.0,
+        ..paper_tunnel()
+    };
+    for f in [2.0, 10.0, 40.0] {
+        let m = mesh(
+            &Geometry::TunnelFullSpace(t.clone()),
+            &g,
+            f,
+            Domain {
+                half_width_m: 16.0,
+                depth_m: 30.0,
+            },
+            6.0,
+        );
+        let ring = rigid_ring(&m).unwrap();
+        let sys = System::assemble(&ring, TAU * f).unwrap();
+        let z = impedance(
+            sys,
+            &ring,
+            f,
+            Load::RigidRing,
+            &[0.0],
+            None,
+            &XiOptions::default(),
+        )
+        .unwrap();
+        let exact = rigid_cylinder_impedance(&s, TAU * f, t.lining_outer_radius_m).unwrap();
+        let fe = 2.0 * z.z[0];
+        eprintln!(
+            "{f} Hz: FE {fe:.4e}, closed form {exact:.4e}, {:.3} %",
+            100.0 * rel(fe, exact)
+        );
+        assert!(rel(fe, exact) < 0.01, "{f} Hz: {fe} against {exact}");
     }
 }

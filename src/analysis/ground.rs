@@ -67,6 +67,8 @@ pub struct System {
     real_symbolic: faer::sparse::linalg::cholesky::SymbolicCholesky<usize>,
     /// Nonzeros of L of a symmetric (AMD) ordering of the pattern: the fill estimate.
     pub fill_estimate: usize,
+    /// The equation of the tied vertical components (`GroundMesh::tied`), if any.
+    pub tied_equation: Option<u32>,
 }
 
 /// Where a section point is: the equations and shape-function weights of its element's
@@ -133,14 +135,26 @@ impl System {
         for &(node, c) in &mesh.fixed {
             eq[node][c as usize] = u32::MAX;
         }
+        // the tied vertical components share the last equation
+        const TIED: u32 = u32::MAX - 1;
+        for &node in &mesh.tied {
+            eq[node][1] = TIED;
+        }
         let mut n = 0u32;
         for e in eq.iter_mut() {
             for c in e.iter_mut() {
-                if *c != u32::MAX {
+                if *c != u32::MAX && *c != TIED {
                     *c = n;
                     n += 1;
                 }
             }
+        }
+        let tied_eq = (!mesh.tied.is_empty()).then_some(n);
+        if let Some(t) = tied_eq {
+            for &node in &mesh.tied {
+                eq[node][1] = t;
+            }
+            n += 1;
         }
         let n = n as usize;
         // node adjacency
@@ -160,11 +174,9 @@ impl System {
         let mut col_ptr = Vec::with_capacity(n + 1);
         let mut row_idx = Vec::new();
         col_ptr.push(0);
-        for (node, e) in eq.iter().enumerate() {
-            for &c in e.iter() {
-                if c == u32::MAX {
-                    continue;
-                }
+        let column = |nodes: &mut dyn Iterator<Item = usize>, row_idx: &mut Vec<usize>| {
+            let start = row_idx.len();
+            for node in nodes {
                 for &m in &adj[node] {
                     for &r in &eq[m as usize] {
                         if r != u32::MAX {
@@ -172,10 +184,29 @@ impl System {
                         }
                     }
                 }
-                let start = *col_ptr.last().unwrap();
-                row_idx[start..].sort_unstable();
+            }
+            row_idx[start..].sort_unstable();
+            let mut w = start;
+            for k in start..row_idx.len() {
+                if k == start || row_idx[k] != row_idx[w - 1] {
+                    row_idx[w] = row_idx[k];
+                    w += 1;
+                }
+            }
+            row_idx.truncate(w);
+        };
+        for (node, e) in eq.iter().enumerate() {
+            for &c in e.iter() {
+                if c == u32::MAX || Some(c) == tied_eq {
+                    continue;
+                }
+                column(&mut std::iter::once(node), &mut row_idx);
                 col_ptr.push(row_idx.len());
             }
+        }
+        if tied_eq.is_some() {
+            column(&mut mesh.tied.iter().copied(), &mut row_idx);
+            col_ptr.push(row_idx.len());
         }
         drop(adj);
         let nnz = row_idx.len();
@@ -290,6 +321,7 @@ impl System {
             k1,
             k2,
             fill_estimate,
+            tied_equation: tied_eq,
         })
     }
 
@@ -555,7 +587,7 @@ fn dot(a: &[C], b: &[C]) -> C {
 /// A_2 = K2), so that y(ξ) = argmin ‖F − A(ξ) V y‖ and its residual cost O(m³) for any
 /// ξ. Only V is stored: a Gram entry (A_i v_k)ᴴ(A_j v_l) is v_kᴴ (A_iᴴ A_j v_l), and
 /// A_iᴴ = conj(A_i) since A_i is complex symmetric.
-struct Reduced {
+pub(crate) struct Reduced {
     f: Vec<C>,
     ff: f64,
     v: Vec<Vec<C>>,
@@ -726,6 +758,123 @@ impl Reduced {
     }
 }
 
+/// The reduced model over ξ being built: its snapshots (one factorisation each) and the
+/// force and receivers it was built for.
+pub(crate) struct ReducedModel<'a> {
+    pub(crate) red: Reduced,
+    pub(crate) snapshots: Vec<f64>,
+    f: Vec<C>,
+    recv: &'a [PointWeights],
+}
+
+impl<'a> ReducedModel<'a> {
+    pub(crate) fn new(sys: &System, f: Vec<C>, recv: &'a [PointWeights]) -> Self {
+        ReducedModel {
+            red: Reduced::new(sys, f.clone()),
+            snapshots: vec![],
+            f,
+            recv,
+        }
+    }
+
+    /// A snapshot is one factorisation: the solution and its first DERIVATIVES
+    /// derivatives in ξ (A u' = −A' u, A u'' = −2 A' u' − A'' u, ..., with
+    /// A' = K1 + 2ξK2, A'' = 2K2), which cost a solve each.
+    pub(crate) fn snapshot(
+        &mut self,
+        sys: &mut System,
+        xi: f64,
+        frequency_hz: f64,
+    ) -> Result<(), GroundSolveError> {
+        let t0 = std::time::Instant::now();
+        let fac = sys.factor(xi);
+        let t_factor = t0.elapsed();
+        let n = sys.n;
+        let mut rhs = faer::Mat::<C>::zeros(n, 1);
+        for (i, v) in self.f.iter().enumerate() {
+            rhs[(i, 0)] = *v;
+        }
+        sys.solve_factored(&fac, &mut rhs);
+        let mut us: Vec<Vec<C>> = vec![(0..n).map(|i| rhs[(i, 0)]).collect()];
+        let d1: Vec<C> = sys
+            .k1
+            .iter()
+            .zip(&sys.k2)
+            .map(|(k1, k2)| k1 + 2.0 * xi * k2)
+            .collect();
+        let (mut t, mut t2) = (vec![C::new(0.0, 0.0); n], vec![C::new(0.0, 0.0); n]);
+        for k in 1..=DERIVATIVES {
+            // A u⁽ᵏ⁾ = −k A' u⁽ᵏ⁻¹⁾ − C(k, 2) A'' u⁽ᵏ⁻²⁾, A'' = 2 K2
+            matvec(sys, &d1, &us[k - 1], &mut t);
+            let c2 = (k * (k - 1) / 2) as f64;
+            if k >= 2 {
+                matvec(sys, &sys.k2, &us[k - 2], &mut t2);
+            }
+            for i in 0..n {
+                let mut v = -(k as f64) * t[i];
+                if k >= 2 {
+                    v -= 2.0 * c2 * t2[i];
+                }
+                rhs[(i, 0)] = v;
+            }
+            sys.solve_factored(&fac, &mut rhs);
+            us.push((0..n).map(|i| rhs[(i, 0)]).collect());
+        }
+        let t1 = std::time::Instant::now();
+        for v in &us {
+            self.red.add(sys, v, self.recv);
+        }
+        if std::env::var("TRACKDYN_GROUND_TIMING").is_ok() {
+            eprintln!(
+                "{frequency_hz} Hz snapshot {xi:.4}: factor {t_factor:?}, solves {:?}, basis {:?}",
+                t1 - t0 - t_factor,
+                t1.elapsed()
+            );
+        }
+        self.snapshots.push(xi);
+        Ok(())
+    }
+
+    /// Greedy over [0, ξ_max]: the candidate of the largest estimated residual gets the
+    /// next snapshot, until the residual there, computed explicitly (the Gram estimate
+    /// loses half the digits), is below the tolerance. Returns that residual.
+    pub(crate) fn refine(
+        &mut self,
+        sys: &mut System,
+        xi_max: f64,
+        opts: &XiOptions,
+        frequency_hz: f64,
+    ) -> Result<f64, GroundSolveError> {
+        let nc = opts.candidates.max(8);
+        loop {
+            let (mut worst, mut at) = (-1.0f64, 0.0);
+            for i in 0..=nc {
+                let xi = xi_max * i as f64 / nc as f64;
+                let (_, r) = self.red.solve(xi);
+                if r > worst {
+                    worst = r;
+                    at = xi;
+                }
+            }
+            let max_residual = self.red.explicit_residual(sys, at);
+            if max_residual < opts.residual_tolerance || self.snapshots.len() >= opts.max_snapshots
+            {
+                return Ok(max_residual);
+            }
+            let before = self.red.v.len();
+            self.snapshot(sys, at, frequency_hz)?;
+            if self.red.v.len() == before {
+                return Ok(max_residual);
+            }
+        }
+    }
+
+    /// The receivers' response at ξ.
+    pub(crate) fn at(&self, xi: f64) -> Vec<[C; 3]> {
+        self.red.receivers(&self.red.solve(xi).0)
+    }
+}
+
 /// Solve one frequency: the response at the receivers to a unit vertical point force.
 /// `xi_max` bounds the wavenumbers; `max_memory_bytes` refuses a factorisation
 /// expected to need more.
@@ -785,92 +934,12 @@ pub fn respond(
     for &(r, w) in &src.entries[1] {
         f[r as usize] += C::from(w * share * source.force_n);
     }
-    let mut red = Reduced::new(&sys, f.clone());
-    let mut snapshots = vec![];
-    // A snapshot is one factorisation: the solution and its first DERIVATIVES
-    // derivatives in ξ (A u' = −A' u, A u'' = −2 A' u' − A'' u, ..., with A' = K1 + 2ξK2,
-    // A'' = 2K2), which cost a solve each.
-    let snapshot = |red: &mut Reduced,
-                    snapshots: &mut Vec<f64>,
-                    xi: f64,
-                    sys: &mut System|
-     -> Result<(), GroundSolveError> {
-        let t0 = std::time::Instant::now();
-        let fac = sys.factor(xi);
-        let t_factor = t0.elapsed();
-        let n = sys.n;
-        let mut rhs = faer::Mat::<C>::zeros(n, 1);
-        for (i, v) in f.iter().enumerate() {
-            rhs[(i, 0)] = *v;
-        }
-        sys.solve_factored(&fac, &mut rhs);
-        let mut us: Vec<Vec<C>> = vec![(0..n).map(|i| rhs[(i, 0)]).collect()];
-        let d1: Vec<C> = sys
-            .k1
-            .iter()
-            .zip(&sys.k2)
-            .map(|(k1, k2)| k1 + 2.0 * xi * k2)
-            .collect();
-        let (mut t, mut t2) = (vec![C::new(0.0, 0.0); n], vec![C::new(0.0, 0.0); n]);
-        for k in 1..=DERIVATIVES {
-            // A u⁽ᵏ⁾ = −k A' u⁽ᵏ⁻¹⁾ − C(k, 2) A'' u⁽ᵏ⁻²⁾, A'' = 2 K2
-            matvec(sys, &d1, &us[k - 1], &mut t);
-            let c2 = (k * (k - 1) / 2) as f64;
-            if k >= 2 {
-                matvec(sys, &sys.k2, &us[k - 2], &mut t2);
-            }
-            for i in 0..n {
-                let mut v = -(k as f64) * t[i];
-                if k >= 2 {
-                    v -= 2.0 * c2 * t2[i];
-                }
-                rhs[(i, 0)] = v;
-            }
-            sys.solve_factored(&fac, &mut rhs);
-            us.push((0..n).map(|i| rhs[(i, 0)]).collect());
-        }
-        let t1 = std::time::Instant::now();
-        for v in &us {
-            red.add(sys, v, &recv);
-        }
-        if std::env::var("TRACKDYN_GROUND_TIMING").is_ok() {
-            eprintln!(
-                "{frequency_hz} Hz snapshot {xi:.4}: factor {t_factor:?}, solves {:?}, basis {:?}",
-                t1 - t0 - t_factor,
-                t1.elapsed()
-            );
-        }
-        snapshots.push(xi);
-        Ok(())
-    };
+    let mut rm = ReducedModel::new(&sys, f, &recv);
     for xi in [0.0, 0.5 * xi_max, xi_max] {
-        snapshot(&mut red, &mut snapshots, xi, &mut sys)?;
+        rm.snapshot(&mut sys, xi, frequency_hz)?;
     }
-    // Greedy: the candidate of the largest estimated residual gets the next snapshot,
-    // until the residual there, computed explicitly (the Gram estimate loses half the
-    // digits), is below the tolerance.
-    let nc = opts.candidates.max(8);
-    let mut max_residual;
-    loop {
-        let (mut worst, mut at) = (-1.0f64, 0.0);
-        for i in 0..=nc {
-            let xi = xi_max * i as f64 / nc as f64;
-            let (_, r) = red.solve(xi);
-            if r > worst {
-                worst = r;
-                at = xi;
-            }
-        }
-        max_residual = red.explicit_residual(&sys, at);
-        if max_residual < opts.residual_tolerance || snapshots.len() >= opts.max_snapshots {
-            break;
-        }
-        let before = red.v.len();
-        snapshot(&mut red, &mut snapshots, at, &mut sys)?;
-        if red.v.len() == before {
-            break;
-        }
-    }
+    let max_residual = rm.refine(&mut sys, xi_max, opts, frequency_hz)?;
+    let ReducedModel { red, snapshots, .. } = rm;
     let eval = |xi: f64| red.receivers(&red.solve(xi).0);
     let (pts, estimated_error, converged) = quadrature(&eval, receivers, xi_max, opts);
     let u = receivers

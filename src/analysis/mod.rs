@@ -14,6 +14,7 @@ pub mod band;
 pub mod coupled;
 pub mod foundation;
 pub mod ground;
+pub mod ground_impedance;
 pub mod harmonic;
 pub(crate) mod lanes;
 pub mod mass_damping;

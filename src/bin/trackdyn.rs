@@ -94,6 +94,30 @@ enum GroundCmd {
         #[arg(long)]
         no_plots: bool,
     },
+    /// The tunnel's dynamic impedance per unit length (the ring as a rigid body, the
+    /// invert) against frequency and wavenumber, the equivalent Winkler foundation of the
+    /// 2D model's tunnel beam, and the spring and dashpot fitted over a band as scenario
+    /// lines: impedance.csv, winkler.csv, plots, impedance.json.
+    Impedance {
+        /// The ground model's file (TOML; default: the paper's tunnel in the paper's
+        /// soil, `--init` writes it; its `[impedance]` table).
+        config: Option<PathBuf>,
+        /// Write the default file, with a comment on every key, and stop.
+        #[arg(long, value_name = "FILE")]
+        init: Option<PathBuf>,
+        /// Override a key, e.g. --set impedance.fit_lowest_hz=20 (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
+        /// Output directory.
+        #[arg(long, default_value = "impedance")]
+        out: PathBuf,
+        /// Overwrite results already in the output directory (or the --init file).
+        #[arg(long)]
+        force: bool,
+        /// Skip the plots.
+        #[arg(long)]
+        no_plots: bool,
+    },
 }
 
 /// `schema KIND`: the input file kinds.
@@ -502,13 +526,31 @@ fn main() -> ExitCode {
                     force,
                     no_plots,
                 },
-        } => cmd_ground_transfer(
+        } => cmd_ground(
+            GroundWhat::Transfer,
             config.as_deref(),
             init.as_deref(),
             &sets,
             out,
-            force,
-            no_plots,
+            (force, no_plots),
+        ),
+        Cmd::Ground {
+            what:
+                GroundCmd::Impedance {
+                    config,
+                    init,
+                    sets,
+                    out,
+                    force,
+                    no_plots,
+                },
+        } => cmd_ground(
+            GroundWhat::Impedance,
+            config.as_deref(),
+            init.as_deref(),
+            &sets,
+            out,
+            (force, no_plots),
         ),
         Cmd::CalibrateFoundation {
             config,
@@ -788,15 +830,22 @@ fn read_config(config: Option<&Path>, default: &str) -> Result<(String, String),
     }
 }
 
-fn cmd_ground_transfer(
+#[derive(Clone, Copy)]
+enum GroundWhat {
+    Transfer,
+    Impedance,
+}
+
+fn cmd_ground(
+    what: GroundWhat,
     config: Option<&Path>,
     init: Option<&Path>,
     sets: &[String],
     out: PathBuf,
-    force: bool,
-    no_plots: bool,
+    (force, no_plots): (bool, bool),
 ) -> ExitCode {
     use trackdyn::commands::ground as gr;
+    use trackdyn::commands::ground_impedance as gi;
     use trackdyn::commands::irregularity::CommandError;
     use trackdyn::scenario::ground;
     if let Some(path) = init {
@@ -810,19 +859,26 @@ fn cmd_ground_transfer(
         Ok(f) => f,
         Err(d) => return fail(2, &render_all(&d)),
     };
-    if let Err(code) = refuse_existing(&out, "transfer.json", force) {
+    let marker = match what {
+        GroundWhat::Transfer => "transfer.json",
+        GroundWhat::Impedance => "impedance.json",
+    };
+    if let Err(code) = refuse_existing(&out, marker, force) {
         return code;
     }
-    let _ = std::fs::remove_file(out.join("transfer.json"));
     let opts = gr::Options {
         out: out.clone(),
         force: true,
         progress: std::io::stderr().is_terminal(),
         plots: !no_plots,
     };
-    match gr::transfer(&file, &origin, &opts) {
-        Ok(r) => {
-            print!("{}", gr::terminal_table(&r));
+    let result = match what {
+        GroundWhat::Transfer => gr::transfer(&file, &origin, &opts).map(|r| gr::terminal_table(&r)),
+        GroundWhat::Impedance => gi::run(&file, &origin, &opts).map(|r| gi::terminal_table(&r)),
+    };
+    match result {
+        Ok(table) => {
+            print!("{table}");
             println!("wrote {}", out.display());
             ExitCode::SUCCESS
         }

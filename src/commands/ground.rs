@@ -18,7 +18,7 @@ use crate::analysis::ground::{
     respond, FrequencyResponse, SectionReceiver, SectionSource, System, XiOptions,
 };
 use crate::assess::bands::Band;
-use crate::ground::section::{build, sizing, Domain, Geometry, GroundMesh};
+use crate::ground::section::{build, sizing, Domain, Geometry, GroundMesh, Sizing};
 use crate::output::write_atomic;
 use crate::plot;
 use crate::scenario::ground::{GeometryKey, GroundFile, SourceAt};
@@ -79,11 +79,11 @@ pub struct TransferReport {
     pub units: &'static str,
 }
 
-fn io(e: impl std::fmt::Display) -> CommandError {
+pub(crate) fn io(e: impl std::fmt::Display) -> CommandError {
     CommandError::Io(format!("error: {e}"))
 }
 
-fn invalid(s: String) -> CommandError {
+pub(crate) fn invalid(s: String) -> CommandError {
     CommandError::Invalid(format!("error: {s}"))
 }
 
@@ -126,7 +126,7 @@ fn source_point(file: &GroundFile, mesh: &GroundMesh) -> Result<[f64; 2], Comman
     })
 }
 
-fn geometry_name(g: GeometryKey) -> &'static str {
+pub(crate) fn geometry_name(g: GeometryKey) -> &'static str {
     match g {
         GeometryKey::Tunnel => "tunnel",
         GeometryKey::HalfSpace => "half-space",
@@ -134,7 +134,7 @@ fn geometry_name(g: GeometryKey) -> &'static str {
     }
 }
 
-fn domain(file: &GroundFile) -> Domain {
+pub(crate) fn domain(file: &GroundFile) -> Domain {
     let (half_width_m, depth_m) = file.domain();
     Domain {
         half_width_m,
@@ -181,7 +181,7 @@ impl Budget {
         }
     }
 
-    fn reserve(&self, f_hz: f64, bytes: f64) -> Result<Held<'_>, CommandError> {
+    pub(crate) fn reserve(&self, f_hz: f64, bytes: f64) -> Result<Held<'_>, CommandError> {
         if bytes > self.limit_bytes {
             return Err(invalid(format!(
                 "the model at {f_hz:.3} Hz needs about {:.2} GiB, more than the {:.2} GiB allowed (output.max_memory_gib, or the memory available); use fewer mesh.elements_per_wavelength, a lower frequencies.highest_band_hz or a smaller domain",
@@ -210,14 +210,12 @@ struct Solved {
     response: FrequencyResponse,
 }
 
-fn solve_frequency(
+/// The mesh of one frequency and its sizes.
+pub(crate) fn frequency_mesh(
     file: &GroundFile,
     f_hz: f64,
     dom: Domain,
-    offsets: &[f64],
-    budget: &Budget,
-) -> Result<Solved, CommandError> {
-    let t0 = std::time::Instant::now();
+) -> Result<(GroundMesh, Sizing), CommandError> {
     let ground = file.ground();
     let z = sizing(
         &ground,
@@ -233,6 +231,19 @@ fn solve_frequency(
         GeometryKey::FullSpace => Geometry::FullSpace,
     };
     let mesh = build(&geometry, &ground, dom, z).map_err(|e| invalid(e.to_string()))?;
+    Ok((mesh, z))
+}
+
+fn solve_frequency(
+    file: &GroundFile,
+    f_hz: f64,
+    dom: Domain,
+    offsets: &[f64],
+    budget: &Budget,
+) -> Result<Solved, CommandError> {
+    let t0 = std::time::Instant::now();
+    let ground = file.ground();
+    let (mesh, z) = frequency_mesh(file, f_hz, dom)?;
     let sp = source_point(file, &mesh)?;
     let receivers: Vec<SectionReceiver> = file
         .receivers
@@ -546,7 +557,7 @@ pub fn terminal_table(r: &TransferReport) -> String {
 }
 
 /// A frequency in a file name: 31.5, 80, 2.512.
-fn format_hz(f: f64) -> String {
+pub(crate) fn format_hz(f: f64) -> String {
     let t = format!("{f:.3}");
     t.trim_end_matches('0').trim_end_matches('.').to_string()
 }

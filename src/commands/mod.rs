@@ -3,5 +3,6 @@
 //! arguments and maps errors to exit codes.
 pub mod calibrate;
 pub mod ground;
+pub mod ground_impedance;
 pub mod irregularity;
 pub mod receptance;

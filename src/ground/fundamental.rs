@@ -18,8 +18,8 @@
 //! - `stokes_wavenumber`: the point load transformed along the track axis, the form a
 //!   2.5D model works in, whose inverse transform is `stokes`.
 //! - `rayleigh_speed`: the root of the Rayleigh equation below the shear speed.
-//!
-//! Not wired into a command yet: the 2.5D model that uses them is still to be built.
+//! - `rigid_cylinder_impedance`: a rigid cylinder bonded in the full space, translating
+//!   across its axis (plane strain), the reference of the rigid ring's impedance.
 
 use complex_bessel::hankel2;
 use num_complex::Complex64 as C;
@@ -219,6 +219,49 @@ pub fn stokes_wavenumber(
     Ok(out)
 }
 
+/// The impedance of a rigid circular cylinder of radius `radius_m` bonded in the full
+/// space, translating across its axis, plane strain (ξ = 0): the force per unit length
+/// per unit displacement, N/m², at `omega_rad_s` > 0 (the cylinder's own mass not
+/// included).
+///
+/// Displacement potentials φ = A H₁(hr) cos θ and ψ = B H₁(kr) sin θ (H = H^{(2)},
+/// h = ω/α, k = ω/β), u_r = ∂φ/∂r + ψ_θ/r, u_θ = φ_θ/r − ∂ψ/∂r; the bonded surface moves
+/// with the cylinder, u_r = U cos θ and u_θ = −U sin θ at r = a, which fixes A and B;
+/// the force is −∮ (σ_rr cos θ − σ_rθ sin θ) a dθ over the stresses of the field. Its
+/// high-frequency limit is the dashpot iω π a ρ (α + β) (the P wave radiated from the
+/// faces ahead and behind, the S wave from the sides).
+pub fn rigid_cylinder_impedance(
+    s: &Solid,
+    omega_rad_s: f64,
+    radius_m: f64,
+) -> Result<C, BesselError> {
+    let a = radius_m;
+    let (h, k) = (
+        omega_rad_s / s.compression_speed(),
+        omega_rad_s / s.shear_speed(),
+    );
+    let (mu, lambda) = (s.mu(), s.lambda());
+    // H₁ and its derivatives: H₁' = H₀ − H₁/z, H₁'' = −H₁'/z − (1 − 1/z²) H₁
+    let d = |z: C| -> Result<(C, C, C), BesselError> {
+        let (h0, h1) = (h2(0.0, z)?, h2(1.0, z)?);
+        let d1 = h0 - h1 / z;
+        let d2 = -d1 / z - (1.0 - 1.0 / (z * z)) * h1;
+        Ok((h1, d1, d2))
+    };
+    let (hp, hp1, hp2) = d(h * a)?;
+    let (hs, hs1, hs2) = d(k * a)?;
+    // [h H₁'(ha), H₁(ka)/a; H₁(ha)/a, k H₁'(ka)] (A, B) = (1, 1), U = 1
+    let (m11, m12, m21, m22) = (h * hp1, hs / a, hp / a, k * hs1);
+    let det = m11 * m22 - m12 * m21;
+    let (ca, cb) = ((m22 - m12) / det, (m11 - m21) / det);
+    let dr = ca * h * h * hp2 + cb * (k * hs1 / a - hs / (a * a));
+    let sigma_rr = -lambda * h * h * ca * hp + 2.0 * mu * dr;
+    // σ_rθ = μ (u_r,θ / r + u_θ,r − u_θ / r) = μ Θ' at r = a, where u_r = U, u_θ = −U
+    let dtheta = -ca * (h * hp1 / a - hp / (a * a)) - cb * k * k * hs2;
+    let sigma_rt = mu * dtheta;
+    Ok(-std::f64::consts::PI * a * (sigma_rr - sigma_rt))
+}
+
 /// The Rayleigh wave's speed on the surface of an undamped half-space of Poisson
 /// ratio `nu`, as a fraction of the shear speed: the root in (0, 1) of
 /// (2 − c²)² − 4 sqrt(1 − c² κ²) sqrt(1 − c²) = 0, κ = β/α (c in units of β), by
@@ -245,4 +288,31 @@ pub fn rayleigh_speed(nu: f64) -> f64 {
         }
     }
     0.5 * (lo + hi)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The rigid cylinder's impedance tends to the dashpot iωπaρ(α + β) as ka grows:
+    /// the first correction is O(1/ka), so at ka = 400 it is within 0.5 %; at low ka
+    /// its real part is a positive stiffness and its imaginary part a positive damping.
+    #[test]
+    fn the_rigid_cylinder_tends_to_its_plane_wave_dashpot() {
+        let s = Solid {
+            youngs_modulus_pa: 60e6,
+            poisson_ratio: 0.35,
+            density_kg_m3: 1900.0,
+            loss_factor: 0.0,
+        };
+        let (alpha, beta) = (s.compression_speed().re, s.shear_speed().re);
+        let a = 2.0;
+        let omega = 400.0 * beta / a;
+        let z = rigid_cylinder_impedance(&s, omega, a).unwrap();
+        let dashpot = omega * std::f64::consts::PI * a * s.density_kg_m3 * (alpha + beta);
+        assert!((z.im / dashpot - 1.0).abs() < 5e-3, "{z} against {dashpot}");
+        assert!(z.re.abs() < 0.05 * dashpot, "{z}");
+        let low = rigid_cylinder_impedance(&s, 0.5 * beta / a, a).unwrap();
+        assert!(low.re > 0.0 && low.im > 0.0, "{low}");
+    }
 }

@@ -102,6 +102,25 @@ pub enum Geometry {
     HalfSpace,
     /// The ground with the tunnel.
     Tunnel(Tunnel),
+    /// The tunnel in the ground's half-space everywhere, no surface: `cover_m` of soil
+    /// above the crown and then the PML (the benchmark of the ring's impedance against
+    /// the closed form of a rigid cylinder in a full space).
+    TunnelFullSpace(Tunnel),
+}
+
+impl Geometry {
+    /// The tunnel, if the geometry has one.
+    pub fn tunnel(&self) -> Option<&Tunnel> {
+        match self {
+            Geometry::Tunnel(t) | Geometry::TunnelFullSpace(t) => Some(t),
+            _ => None,
+        }
+    }
+
+    /// Whether the ground has no surface (PML above as well as below).
+    pub fn full_space(&self) -> bool {
+        matches!(self, Geometry::FullSpace | Geometry::TunnelFullSpace(_))
+    }
 }
 
 /// The PML: stretched coordinates x̃ = ∫ s dx with s = 1 − i α t², t the depth into the
@@ -186,6 +205,8 @@ pub struct Landmarks {
     pub tunnel_centre_y_m: f64,
     pub lining_outer_radius_m: f64,
     pub lining_inner_radius_m: f64,
+    /// The first of the tunnel's media (lining, fill, mat, slab) in `GroundMesh::media`.
+    pub first_tunnel_medium: usize,
 }
 
 /// The mesh of one frequency.
@@ -199,6 +220,9 @@ pub struct GroundMesh {
     pub pml: Pml,
     /// Components held at zero: (node, component 0 = x, 1 = y, 2 = z).
     pub fixed: Vec<(usize, u8)>,
+    /// Nodes whose vertical components are one shared unknown (the rigid ring of
+    /// [`rigid_ring`]); empty otherwise.
+    pub tied: Vec<usize>,
     pub sizing: Sizing,
     pub landmarks: Option<Landmarks>,
 }
@@ -242,6 +266,50 @@ fn steps(a: f64, b: f64, n: usize) -> Vec<f64> {
             }
         })
         .collect()
+}
+
+/// The PML's element ends from `a` (the physical domain's edge) to `b`, with their mid
+/// points: `n` equal elements, unless they would be more than twice the soil's
+/// element `h`; then elements graded geometrically from `h` at `a` (growth at most
+/// 1.3, at least `n` of them), so that the slowly decaying near fields of low
+/// frequencies (which reach some 1/ξ into the layer) are resolved where they are.
+fn pml_steps(a: f64, b: f64, n: usize, h: f64) -> Vec<f64> {
+    let len = (b - a).abs();
+    if len / n as f64 <= 2.0 * h {
+        return steps(a, b, n);
+    }
+    // the fewest elements m >= n whose growth r solving h (r^m − 1)/(r − 1) = len is <= 1.3
+    let sum = |r: f64, m: usize| h * (r.powi(m as i32) - 1.0) / (r - 1.0);
+    let mut m = n;
+    while sum(1.3, m) < len {
+        m += 1;
+    }
+    let (mut lo, mut hi) = (1.0 + 1e-12, 1.3);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if sum(mid, m) < len {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    let r = 0.5 * (lo + hi);
+    let dir = (b - a).signum();
+    let mut ends = vec![0.0];
+    let mut size = h;
+    for _ in 0..m {
+        let last = *ends.last().unwrap();
+        ends.push(last + size);
+        size *= r;
+    }
+    let scale = len / ends[m];
+    let mut out = Vec::with_capacity(2 * m + 1);
+    for i in 0..m {
+        out.push(a + dir * ends[i] * scale);
+        out.push(a + dir * 0.5 * (ends[i] + ends[i + 1]) * scale);
+    }
+    out.push(b);
+    out
 }
 
 /// Append `more` to `v`, whose last value is `more`'s first.
@@ -334,11 +402,11 @@ pub fn build(
         .chain(std::iter::once("half-space".to_string()))
         .collect();
     let soil_at = |_x: f64, y: f64| ground.medium_at_depth(-y);
-    let full = matches!(geometry, Geometry::FullSpace);
-    let (y_low, y_high) = if full {
-        (-domain.depth_m, Some(domain.depth_m))
-    } else {
-        (-domain.depth_m, None)
+    let full = geometry.full_space();
+    let (y_low, y_high) = match geometry {
+        Geometry::FullSpace => (-domain.depth_m, Some(domain.depth_m)),
+        Geometry::TunnelFullSpace(_) => (-domain.depth_m, Some(0.0)),
+        _ => (-domain.depth_m, None),
     };
     let halfspace = ground.layers.len();
     let medium_soil = |x: f64, y: f64| if full { halfspace } else { soil_at(x, y) };
@@ -347,8 +415,9 @@ pub fn build(
         elements: vec![],
     };
     // columns beyond the far side, rows below the base and above the top: the PML
-    let pml_cols = steps(w_far, w_far + lp, np);
-    let pml_low = steps(y_low - lp, y_low, np);
+    let pml_cols = pml_steps(w_far, w_far + lp, np, h);
+    let mut pml_low = pml_steps(y_low, y_low - lp, np, h);
+    pml_low.reverse();
     let mut landmarks = None;
     let (cols, rows);
     match geometry {
@@ -361,7 +430,7 @@ pub fn build(
                 extend(&mut r, &steps(y_low, 0.0, count(-y_low, h)));
                 let top = y_high.unwrap();
                 extend(&mut r, &steps(0.0, top, count(top, h)));
-                extend(&mut r, &steps(top, top + lp, np));
+                extend(&mut r, &pml_steps(top, top + lp, np, h));
             } else {
                 extend(&mut r, &steps(y_low, 0.0, count(-y_low, h)));
             }
@@ -369,7 +438,8 @@ pub fn build(
             rows = r;
             b.add(&grid(&cols, &rows), &medium_soil);
         }
-        Geometry::Tunnel(t) => {
+        Geometry::Tunnel(t) | Geometry::TunnelFullSpace(t) => {
+            let pml_high = full.then(|| pml_steps(0.0, lp, np, h));
             let (c, r, lm) = tunnel_regions(
                 &mut b,
                 t,
@@ -378,7 +448,7 @@ pub fn build(
                 &mut names,
                 domain,
                 &z,
-                (&pml_cols, &pml_low),
+                (&pml_cols, &pml_low, pml_high.as_deref()),
             )?;
             landmarks = Some(lm);
             cols = c;
@@ -405,8 +475,57 @@ pub fn build(
             alpha: z.pml_alpha,
         },
         fixed,
+        tied: vec![],
         sizing: z,
         landmarks,
+    })
+}
+
+/// The soil alone around a rigid ring: the mesh of a tunnel with the tunnel's bodies
+/// (lining, fill, mat, slab) taken out, and the soil's nodes on the lining's outer
+/// surface moving together vertically (one shared unknown, `tied`), with no across or
+/// along-track motion (a rigid cross-section, bonded to the soil). The force on that
+/// unknown per its displacement is the soil's impedance to the tunnel moving as a rigid
+/// body, what the 2D model's foundation spring and dashpot stand for. None without a
+/// tunnel.
+pub fn rigid_ring(mesh: &GroundMesh) -> Option<GroundMesh> {
+    let first = mesh.landmarks?.first_tunnel_medium;
+    let mut used_soil = vec![false; mesh.nodes.len()];
+    let mut used_tunnel = vec![false; mesh.nodes.len()];
+    for el in &mesh.elements {
+        let used = if el.medium >= first {
+            &mut used_tunnel
+        } else {
+            &mut used_soil
+        };
+        for &n in &el.nodes {
+            used[n] = true;
+        }
+    }
+    let mut fixed = mesh.fixed.clone();
+    let mut tied = vec![];
+    for n in 0..mesh.nodes.len() {
+        match (used_soil[n], used_tunnel[n]) {
+            (false, _) => fixed.extend([(n, 0u8), (n, 1), (n, 2)]),
+            (true, true) => {
+                fixed.extend([(n, 0u8), (n, 2)]);
+                tied.push(n);
+            }
+            _ => {}
+        }
+    }
+    fixed.sort_unstable();
+    fixed.dedup();
+    Some(GroundMesh {
+        elements: mesh
+            .elements
+            .iter()
+            .filter(|e| e.medium < first)
+            .copied()
+            .collect(),
+        fixed,
+        tied,
+        ..mesh.clone()
     })
 }
 
@@ -423,10 +542,10 @@ fn tunnel_regions(
     names: &mut Vec<String>,
     domain: Domain,
     z: &Sizing,
-    pml: (&[f64], &[f64]),
+    pml: (&[f64], &[f64], Option<&[f64]>),
 ) -> Result<(Vec<f64>, Vec<f64>, Landmarks), cmesh::MeshError> {
     let h = z.element_m;
-    let (pml_cols, pml_low) = pml;
+    let (pml_cols, pml_low, pml_high) = pml;
     let w_far = domain.half_width_m;
     let y_low = -domain.depth_m;
     let soil_at = |_x: f64, y: f64| ground.medium_at_depth(-y);
@@ -497,7 +616,13 @@ fn tunnel_regions(
         };
         b.elements.push(GroundElement { nodes, medium });
     }
-    let (x_box, y_top, y_base) = (wb, yc + ro + m, yc - ro - m);
+    // the box's edges as the shifted nodes have them (yc + (ro + m) need not round to
+    // the same double as the generator's edge shifted by yc)
+    let (x_box, y_top, y_base) = shifted
+        .iter()
+        .fold((f64::MIN, f64::MIN, f64::MAX), |(x, t, b), p| {
+            (x.max(p[0]), t.max(p[1]), b.min(p[1]))
+        });
     let on = |pred: &dyn Fn([f64; 2]) -> bool, by: usize| {
         let mut v: Vec<[f64; 2]> = shifted.iter().copied().filter(|p| pred(*p)).collect();
         v.sort_by(|a, b| a[by].total_cmp(&b[by]));
@@ -520,7 +645,10 @@ fn tunnel_regions(
             ),
         });
     }
-    let above = steps(y_top, 0.0, count(-y_top, h));
+    let mut above = steps(y_top, 0.0, count(-y_top, h));
+    if let Some(p) = pml_high {
+        extend(&mut above, p);
+    }
     let below = {
         let mut r = pml_low.to_vec();
         extend(&mut r, &steps(y_low, y_base, count(y_base - y_low, h)));
@@ -550,6 +678,7 @@ fn tunnel_regions(
         tunnel_centre_y_m: yc,
         lining_outer_radius_m: ro,
         lining_inner_radius_m: ri,
+        first_tunnel_medium: first_tunnel,
     };
     Ok((c, r, landmarks))
 }

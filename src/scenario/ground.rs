@@ -43,6 +43,7 @@ pub struct GroundFile {
     pub pml: PmlKeys,
     pub wavenumbers: WavenumberKeys,
     pub output: OutputKeys,
+    pub impedance: ImpedanceKeys,
 }
 
 impl Default for GroundFile {
@@ -70,6 +71,7 @@ impl Default for GroundFile {
             pml: PmlKeys::default(),
             wavenumbers: WavenumberKeys::default(),
             output: OutputKeys::default(),
+            impedance: ImpedanceKeys::default(),
         }
     }
 }
@@ -457,6 +459,46 @@ impl Default for OutputKeys {
     }
 }
 
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields, default)]
+/// The tunnel's impedance (`trackdyn ground impedance`): the soil's force per unit
+/// length per displacement of the tunnel as a rigid ring and of the invert, against
+/// frequency and wavenumber, and the spring and dashpot of the 2D model's foundation
+/// that they give (docs/ground.md). Solved at `[frequencies]` and at the low frequencies
+/// below.
+pub struct ImpedanceKeys {
+    /// Wavenumbers along the track at which the impedances are tabulated (the tunnel
+    /// beam of the 2D model bends over some 30 m: 0.05 rad/m).
+    pub wavenumbers_rad_m: Vec<f64>,
+    /// The band over which the spring and dashpot are fitted (default: the bands that
+    /// carry the 2D model's tunnel acceleration, within 12 dB of its peak band in paper
+    /// case 3, docs/ground.md): its lowest frequency.
+    #[schemars(transform = positive)]
+    pub fit_lowest_hz: f64,
+    /// The fit band's highest frequency.
+    #[schemars(transform = positive)]
+    pub fit_highest_hz: f64,
+    /// Low frequencies solved besides `[frequencies]`, to show the limit ω → 0 (the
+    /// PML needs ω > 0).
+    pub static_limit_hz: Vec<f64>,
+    /// A calibration.json of `trackdyn calibrate-foundation` whose static stiffness the
+    /// limit is compared with (relative to this file); omitted: no comparison.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    #[schemars(example = "calibration/calibration.json")]
+    pub calibration_json: Option<String>,
+}
+impl Default for ImpedanceKeys {
+    fn default() -> Self {
+        ImpedanceKeys {
+            wavenumbers_rad_m: vec![0.0, 0.01, 0.02, 0.05, 0.1, 0.2, 0.5, 1.0],
+            fit_lowest_hz: 25.0,
+            fit_highest_hz: 80.0,
+            static_limit_hz: vec![0.02, 0.05, 0.1],
+            calibration_json: None,
+        }
+    }
+}
+
 /// The exact one-third-octave band centres (base 10, 1000 Hz · 10^(x/10)) from the
 /// band of `lo` to the band of `hi`.
 pub fn band_centres(lo: f64, hi: f64) -> Vec<f64> {
@@ -619,6 +661,49 @@ impl GroundFile {
         let mut out = self.check_frequencies();
         out.extend(self.check_source_and_mesh());
         out.extend(self.check_receivers());
+        out.extend(self.check_impedance());
+        out
+    }
+
+    /// The impedance's wavenumbers, its fit band and its low frequencies.
+    fn check_impedance(&self) -> Vec<Finding> {
+        let mut out = vec![];
+        let i = &self.impedance;
+        if i.wavenumbers_rad_m.is_empty() {
+            out.push(err(
+                "impedance.wavenumbers_rad_m".into(),
+                "[]".into(),
+                "name at least one wavenumber (0: the plane-strain section)".into(),
+            ));
+        }
+        for (k, &v) in i.wavenumbers_rad_m.iter().enumerate() {
+            if !(v.is_finite() && v >= 0.0) {
+                out.push(err(
+                    format!("impedance.wavenumbers_rad_m[{k}]"),
+                    v.to_string(),
+                    "must be a wavenumber >= 0 rad/m".into(),
+                ));
+            }
+        }
+        for (k, &v) in i.static_limit_hz.iter().enumerate() {
+            if !(v.is_finite() && v > 0.0) {
+                out.push(err(
+                    format!("impedance.static_limit_hz[{k}]"),
+                    v.to_string(),
+                    "must be a frequency > 0 Hz (the PML needs it)".into(),
+                ));
+            }
+        }
+        if i.fit_highest_hz < i.fit_lowest_hz {
+            out.push(err(
+                "impedance.fit_highest_hz".into(),
+                i.fit_highest_hz.to_string(),
+                format!(
+                    "must be at least impedance.fit_lowest_hz = {}",
+                    i.fit_lowest_hz
+                ),
+            ));
+        }
         out
     }
 

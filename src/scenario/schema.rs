@@ -68,6 +68,7 @@ pub fn unit_of(key: &str) -> Option<&'static str> {
         ("_n_per_m", "N/m"),
         ("_kg_m2", "kg m^2"),
         ("_kg_m3", "kg/m^3"),
+        ("_rad_m", "rad/m"),
         ("_km_h", "km/h"),
         ("_mrad", "mrad"),
         ("_gpa", "GPa"),
