@@ -247,4 +247,18 @@ fn the_impedance_refuses_what_it_cannot_do_and_writes_nothing() {
         assert!(err.contains(expected), "{extra:?}: {err}");
         assert!(!out.exists(), "{extra:?} left {}", out.display());
     }
+    // a mesh too large for the memory allowed is refused before it is assembled, and
+    // leaves no impedance.json
+    let out = tmp("impedance-memory");
+    let mut args = impedance_args(&out);
+    args.extend(["--set".into(), "output.max_memory_gib=0.001".into()]);
+    let o = Command::new(BIN).args(&args).output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("elements) needs about") && err.contains("output.max_memory_gib"),
+        "{err}"
+    );
+    assert!(!out.join("impedance.json").exists());
+    let _ = std::fs::remove_dir_all(&out);
 }

@@ -181,6 +181,23 @@ impl Budget {
         }
     }
 
+    /// Refuse a mesh before it is assembled when its size alone says it cannot fit:
+    /// about 220 kB an element (the paper's tunnel: 6.6 GiB estimated for the 37 000
+    /// elements at 80 Hz, 10.7 GiB for 58 000 at 100 Hz, 186 and 193 kB each), so that a
+    /// frequency far too high is refused in a second, not after assembling for minutes.
+    pub(crate) fn refuse_mesh(&self, f_hz: f64, mesh: &GroundMesh) -> Result<(), CommandError> {
+        let bytes = 2.2e5 * mesh.elements.len() as f64;
+        if bytes > self.limit_bytes {
+            return Err(invalid(format!(
+                "the model at {f_hz:.3} Hz ({} elements) needs about {:.1} GiB, more than the {:.2} GiB allowed (output.max_memory_gib, or the memory available); use fewer mesh.elements_per_wavelength, a lower frequency or a smaller domain",
+                mesh.elements.len(),
+                bytes / 2f64.powi(30),
+                self.limit_bytes / 2f64.powi(30)
+            )));
+        }
+        Ok(())
+    }
+
     pub(crate) fn reserve(&self, f_hz: f64, bytes: f64) -> Result<Held<'_>, CommandError> {
         if bytes > self.limit_bytes {
             return Err(invalid(format!(
@@ -283,6 +300,7 @@ fn solve_frequency(
             1.0
         },
     };
+    budget.refuse_mesh(f_hz, &mesh)?;
     let sys = System::assemble(&mesh, omega).map_err(|e| invalid(e.to_string()))?;
     let need = sys.memory_estimate_bytes();
     let _held = budget.reserve(f_hz, need)?;

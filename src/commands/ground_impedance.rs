@@ -118,6 +118,7 @@ fn solve_frequency(
 ) -> Result<Solved, CommandError> {
     let t0 = std::time::Instant::now();
     let (mesh, _) = frequency_mesh(file, f_hz, domain(file))?;
+    budget.refuse_mesh(f_hz, &mesh)?;
     let ring = rigid_ring(&mesh).ok_or_else(|| invalid("the rigid ring needs a tunnel".into()))?;
     let omega = 2.0 * std::f64::consts::PI * f_hz;
     let w = &file.wavenumbers;
@@ -426,7 +427,31 @@ pub fn run(
                 ..Default::default()
             },
         ];
-        plot::save(&opts.out.join("impedance"), &charts, 1000, 900).map_err(io)?;
+        // the ring's impedance against frequency, a line per tabulated wavenumber
+        let per_xi = |part: usize| -> Vec<plot::Line> {
+            xis.iter()
+                .enumerate()
+                .map(|(k, xi)| plot::Line {
+                    label: format!("xi = {xi} rad/m"),
+                    points: series(&|r| r.ring_n_per_m2[k][part]),
+                    color: k,
+                    markers: false,
+                })
+                .collect()
+        };
+        let ring_chart = |part: usize, what: &str| plot::Chart {
+            title: format!("Rigid ring's impedance, {what} part (half model)"),
+            x_label: "frequency (Hz)".into(),
+            y_label: "N/m^2".into(),
+            x_log: true,
+            lines: per_xi(part),
+            legend_lower_left: true,
+            ..Default::default()
+        };
+        let mut charts = charts.to_vec();
+        charts.push(ring_chart(0, "real"));
+        charts.push(ring_chart(1, "imaginary"));
+        plot::save(&opts.out.join("impedance"), &charts, 1000, 700).map_err(io)?;
     }
     let report = ImpedanceReport {
         status: "complete",
