@@ -218,6 +218,43 @@ impl Budget {
     }
 }
 
+/// Solve every frequency, two at a time (rayon), the highest first (they cost most),
+/// within the file's memory budget (`output.max_memory_gib`, or what is available),
+/// with a progress bar; the results in the frequencies' order, or the first error.
+pub(crate) fn solve_in_parallel<T: Send>(
+    file: &GroundFile,
+    freqs: &[f64],
+    progress: bool,
+    what: &str,
+    solve: impl Fn(usize, &Budget) -> Result<T, CommandError> + Sync,
+) -> Result<Vec<T>, CommandError> {
+    let limit = file
+        .output
+        .max_memory_gib
+        .map(|g| g * 2f64.powi(30))
+        .or_else(|| available_bytes().map(|b| b as f64))
+        .unwrap_or(f64::INFINITY);
+    let pb = bar(
+        progress,
+        freqs.len() as u64,
+        &format!("{what}: frequencies"),
+    );
+    let mut order: Vec<usize> = (0..freqs.len()).collect();
+    order.sort_by(|&a, &b| freqs[b].total_cmp(&freqs[a]));
+    let budget = Budget::new(limit);
+    let mut solved: Vec<(usize, Result<T, CommandError>)> = order
+        .par_iter()
+        .map(|&i| {
+            let r = solve(i, &budget);
+            pb.inc(1);
+            (i, r)
+        })
+        .collect();
+    pb.finish_and_clear();
+    solved.sort_by_key(|s| s.0);
+    solved.into_iter().map(|(_, r)| r).collect()
+}
+
 /// What one frequency gives: its report and the responses (receiver × offset).
 struct Solved {
     report: FrequencyReport,
@@ -384,35 +421,14 @@ pub fn transfer(
     let freqs = file.frequencies_hz();
     let dom = domain(file);
     let offsets = line_offsets(file);
-    let limit = file
-        .output
-        .max_memory_gib
-        .map(|g| g * 2f64.powi(30))
-        .or_else(|| available_bytes().map(|b| b as f64))
-        .unwrap_or(f64::INFINITY);
-    let pb = bar(
+    let solved = solve_in_parallel(
+        file,
+        &freqs,
         opts.progress,
-        freqs.len() as u64,
-        "ground transfer: frequencies",
-    );
-    // the highest frequencies cost most: start them first
-    let mut order: Vec<usize> = (0..freqs.len()).collect();
-    order.sort_by(|&a, &b| freqs[b].total_cmp(&freqs[a]));
-    let budget = Budget::new(limit);
-    let solved: Vec<(usize, Result<Solved, CommandError>)> = order
-        .par_iter()
-        .map(|&i| {
-            let r = solve_frequency(file, freqs[i], dom, &offsets, &budget);
-            pb.inc(1);
-            (i, r)
-        })
-        .collect();
-    pb.finish_and_clear();
-    let mut solved: Vec<(usize, Solved)> = solved
-        .into_iter()
-        .map(|(i, r)| r.map(|s| (i, s)))
-        .collect::<Result<_, _>>()?;
-    solved.sort_by_key(|s| s.0);
+        "ground transfer",
+        |i, budget| solve_frequency(file, freqs[i], dom, &offsets, budget),
+    )?;
+    let solved: Vec<(usize, Solved)> = solved.into_iter().enumerate().collect();
     // transfer.csv and mobility.csv
     let mut tcsv =
         String::from("frequency_hz,receiver,x_m,y_m,z_m,ux_re,ux_im,uy_re,uy_im,uz_re,uz_im\n");

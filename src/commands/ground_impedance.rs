@@ -9,11 +9,9 @@
 //! written until all are solved; `impedance.json` is written last.
 
 use num_complex::Complex64 as C;
-use rayon::prelude::*;
 use serde::Serialize;
 
-use super::calibrate::{available_bytes, bar};
-use super::ground::{domain, frequency_mesh, invalid, io, Budget, Options};
+use super::ground::{domain, frequency_mesh, invalid, io, solve_in_parallel, Budget, Options};
 use super::irregularity::CommandError;
 use crate::analysis::ground::{System, XiOptions};
 use crate::analysis::ground_impedance::{fit_spring_dashpot, impedance, Beam, Load};
@@ -197,14 +195,9 @@ fn calibration_stiffness(path: &std::path::Path, key_value: &str) -> Result<f64,
         })
 }
 
-/// Run the impedance of a ground file (`origin` its path, or a name for the default)
-/// and write it into `opts.out`.
-pub fn run(
-    file: &GroundFile,
-    origin: &str,
-    opts: &Options,
-) -> Result<ImpedanceReport, CommandError> {
-    let t0 = std::time::Instant::now();
+/// What the run needs before it solves anything: the geometry is a tunnel, the fit
+/// band holds a frequency (returned: those in it), the calibration can be read.
+fn check(file: &GroundFile, origin: &str) -> Result<(Vec<f64>, Option<f64>), CommandError> {
     if file.model.geometry != GeometryKey::Tunnel {
         return Err(invalid(format!(
             "model.geometry = \"{}\": the impedance is the tunnel's; use \"tunnel\"",
@@ -238,109 +231,74 @@ pub fn run(
         }
         None => None,
     };
-    if opts.out.join("impedance.json").exists() && !opts.force {
-        return Err(invalid(format!(
-            "{} holds results already; pass --force to overwrite",
-            opts.out.display()
-        )));
-    }
-    std::fs::create_dir_all(&opts.out).map_err(|e| io(format!("{}: {e}", opts.out.display())))?;
-    for f in [
-        "impedance.json",
-        "impedance.csv",
-        "winkler.csv",
-        "impedance.png",
-        "impedance.svg",
-    ] {
-        let _ = std::fs::remove_file(opts.out.join(f));
-    }
-    let mut all: Vec<(f64, bool)> = imp.static_limit_hz.iter().map(|&f| (f, true)).collect();
-    all.extend(freqs.iter().map(|&f| (f, false)));
-    let limit = file
-        .output
-        .max_memory_gib
-        .map(|g| g * 2f64.powi(30))
-        .or_else(|| available_bytes().map(|b| b as f64))
-        .unwrap_or(f64::INFINITY);
-    let budget = Budget::new(limit);
-    let pb = bar(
-        opts.progress,
-        all.len() as u64,
-        "ground impedance: frequencies",
-    );
-    let mut order: Vec<usize> = (0..all.len()).collect();
-    order.sort_by(|&a, &b| all[b].0.total_cmp(&all[a].0));
-    let solved: Vec<(usize, Result<Solved, CommandError>)> = order
-        .par_iter()
-        .map(|&i| {
-            let r = solve_frequency(file, all[i].0, all[i].1, &budget);
-            pb.inc(1);
-            (i, r)
-        })
-        .collect();
-    pb.finish_and_clear();
-    let mut solved: Vec<(usize, Solved)> = solved
-        .into_iter()
-        .map(|(i, r)| r.map(|s| (i, s)))
-        .collect::<Result<_, _>>()?;
-    solved.sort_by(|a, b| all[a.0].0.total_cmp(&all[b.0].0));
-    let b = beam(file);
-    // the fit over the band
+    Ok((in_band, calibration))
+}
+
+/// The spring and dashpot over the band's frequencies, their spread and scenario lines.
+fn fit(file: &GroundFile, solved: &[Solved], in_band: &[f64]) -> Fit {
     let pts: Vec<(f64, C)> = solved
         .iter()
-        .filter(|(i, _)| !all[*i].1 && in_band.contains(&all[*i].0))
-        .map(|(_, s)| {
+        .filter(|s| !s.report.static_limit && in_band.contains(&s.report.frequency_hz))
+        .map(|s| {
             (
                 2.0 * std::f64::consts::PI * s.report.frequency_hz,
                 s.equivalent,
             )
         })
         .collect();
-    let (k_fit, c_fit) = fit_spring_dashpot(&pts).expect("the band holds a frequency");
+    let (k, c) = fit_spring_dashpot(&pts).expect("the band holds a frequency");
     let spread = |g: &dyn Fn(&(f64, C)) -> f64| {
         (pts.iter().map(|p| g(p).powi(2)).sum::<f64>() / pts.len() as f64).sqrt()
     };
-    let fit = Fit {
-        stiffness_spread_n_per_m2: spread(&|p| p.1.re - k_fit),
-        damping_spread_n_s_per_m2: spread(&|p| p.1.im / p.0 - c_fit),
-        lowest_hz: imp.fit_lowest_hz,
-        highest_hz: imp.fit_highest_hz,
-        frequencies_hz: in_band.clone(),
-        stiffness_n_per_m2: k_fit,
-        damping_n_s_per_m2: c_fit,
+    Fit {
+        lowest_hz: file.impedance.fit_lowest_hz,
+        highest_hz: file.impedance.fit_highest_hz,
+        frequencies_hz: in_band.to_vec(),
+        stiffness_n_per_m2: k,
+        damping_n_s_per_m2: c,
+        stiffness_spread_n_per_m2: spread(&|p| p.1.re - k),
+        damping_spread_n_s_per_m2: spread(&|p| p.1.im / p.0 - c),
         scenario_lines: [
-            format!("track.foundation.stiffness_n_per_m2 = {k_fit:.6e}"),
-            format!("track.foundation.damping_n_s_per_m2 = {c_fit:.4e}"),
+            format!("track.foundation.stiffness_n_per_m2 = {k:.6e}"),
+            format!("track.foundation.damping_n_s_per_m2 = {c:.4e}"),
         ],
-    };
+    }
+}
+
+/// The radiation damping estimate of `calibrate-foundation` for the soil at the
+/// tunnel's centre (Lysmer's analogue, half model).
+fn lysmer(file: &GroundFile) -> f64 {
     let t = &file.tunnel;
-    let soil = file
-        .ground()
+    let ground = file.ground();
+    let soil = ground
         .solids()
-        .nth(
-            file.ground()
-                .medium_at_depth(t.cover_m + t.lining_outer_radius_m),
-        )
+        .nth(ground.medium_at_depth(t.cover_m + t.lining_outer_radius_m))
         .copied()
         .expect("the ground has its half-space");
-    let lysmer = 0.5
-        * crate::analysis::foundation::radiation_damping_n_s_per_m2(
-            &crate::continuum::Material {
-                youngs_modulus_pa: soil.youngs_modulus_pa,
-                poisson_ratio: soil.poisson_ratio,
-            },
-            soil.density_kg_m3,
-            2.0 * t.lining_outer_radius_m,
-        );
-    // impedance.csv and winkler.csv
-    let xis = &imp.wavenumbers_rad_m;
+    0.5 * crate::analysis::foundation::radiation_damping_n_s_per_m2(
+        &crate::continuum::Material {
+            youngs_modulus_pa: soil.youngs_modulus_pa,
+            poisson_ratio: soil.poisson_ratio,
+        },
+        soil.density_kg_m3,
+        2.0 * t.lining_outer_radius_m,
+    )
+}
+
+/// impedance.csv and winkler.csv.
+fn write_tables(
+    out: &std::path::Path,
+    xis: &[f64],
+    solved: &[Solved],
+    in_band: &[f64],
+) -> Result<(), CommandError> {
     let mut icsv = String::from(
         "frequency_hz,wavenumber_rad_m,ring_re_n_per_m2,ring_im_n_per_m2,invert_re_n_per_m2,invert_im_n_per_m2\n",
     );
     let mut wcsv = String::from(
         "frequency_hz,band_hz,equivalent_stiffness_n_per_m2,equivalent_damping_n_s_per_m2,in_fit_band,static_limit\n",
     );
-    for (i, s) in &solved {
+    for s in solved {
         let r = &s.report;
         for (k, xi) in xis.iter().enumerate() {
             icsv += &format!(
@@ -358,110 +316,171 @@ pub fn run(
             r.band_hz.map_or(String::new(), |b| b.to_string()),
             r.equivalent_stiffness_n_per_m2,
             r.equivalent_damping_n_s_per_m2,
-            !all[*i].1 && in_band.contains(&r.frequency_hz),
+            !r.static_limit && in_band.contains(&r.frequency_hz),
             r.static_limit
         );
     }
-    write_atomic(&opts.out, "impedance.csv", icsv.as_bytes()).map_err(io)?;
-    write_atomic(&opts.out, "winkler.csv", wcsv.as_bytes()).map_err(io)?;
-    let lowest = &solved[0].1.report;
-    if opts.plots {
-        let series = |f: &dyn Fn(&ImpedanceFrequency) -> f64| -> Vec<(f64, f64)> {
-            solved
-                .iter()
-                .map(|(_, s)| (s.report.frequency_hz, f(&s.report)))
-                .collect()
-        };
-        let band_line = |label: String, y: f64, color: usize| plot::Line {
-            label,
-            points: vec![(imp.fit_lowest_hz, y), (imp.fit_highest_hz, y)],
-            color,
-            markers: false,
-        };
-        let mut stiff_h = vec![];
-        if let Some(k) = calibration {
-            stiff_h.push(plot::HLine {
-                y: k,
-                label: format!("static 3D calibration {k:.3e}"),
-            });
-        }
-        let charts = [
-            plot::Chart {
-                title: "Equivalent Winkler stiffness of the tunnel beam on the ground (half model)"
-                    .into(),
-                x_label: "frequency (Hz)".into(),
-                y_label: "Re k* (N/m^2)".into(),
-                x_log: true,
-                lines: vec![
-                    plot::Line {
-                        label: "2.5D ground model".into(),
-                        points: series(&|r| r.equivalent_stiffness_n_per_m2),
-                        color: 0,
-                        markers: true,
-                    },
-                    band_line(format!("fit {k_fit:.3e}"), k_fit, 1),
-                ],
-                hlines: stiff_h,
-                legend_lower_left: true,
-                ..Default::default()
-            },
-            plot::Chart {
-                title: "Equivalent damping Im k*/omega (half model)".into(),
-                x_label: "frequency (Hz)".into(),
-                y_label: "N s/m^2".into(),
-                x_log: true,
-                lines: vec![
-                    plot::Line {
-                        label: "2.5D ground model".into(),
-                        points: series(&|r| r.equivalent_damping_n_s_per_m2),
-                        color: 0,
-                        markers: true,
-                    },
-                    band_line(format!("fit {c_fit:.3e}"), c_fit, 1),
-                ],
-                hlines: vec![plot::HLine {
-                    y: lysmer,
-                    label: format!("Lysmer's analogue {lysmer:.3e}"),
-                }],
-                legend_lower_left: true,
-                ..Default::default()
-            },
-        ];
-        // the ring's impedance against frequency, a line per tabulated wavenumber
-        let per_xi = |part: usize| -> Vec<plot::Line> {
-            xis.iter()
-                .enumerate()
-                .map(|(k, xi)| plot::Line {
-                    label: format!("xi = {xi} rad/m"),
-                    points: series(&|r| r.ring_n_per_m2[k][part]),
-                    color: k,
-                    markers: false,
-                })
-                .collect()
-        };
-        let ring_chart = |part: usize, what: &str| plot::Chart {
-            title: format!("Rigid ring's impedance, {what} part (half model)"),
+    write_atomic(out, "impedance.csv", icsv.as_bytes()).map_err(io)?;
+    write_atomic(out, "winkler.csv", wcsv.as_bytes()).map_err(io)
+}
+
+/// impedance.png/svg: k* and Im k*/ω with the fit, the calibration and Lysmer's
+/// estimate; the ring's impedance per tabulated wavenumber, real and imaginary.
+fn write_plots(
+    out: &std::path::Path,
+    file: &GroundFile,
+    solved: &[Solved],
+    fit: &Fit,
+    calibration: Option<f64>,
+    lysmer: f64,
+) -> Result<(), CommandError> {
+    let imp = &file.impedance;
+    let series = |f: &dyn Fn(&ImpedanceFrequency) -> f64| -> Vec<(f64, f64)> {
+        solved
+            .iter()
+            .map(|s| (s.report.frequency_hz, f(&s.report)))
+            .collect()
+    };
+    let chart = |title: &str, y_label: &str, lines: Vec<plot::Line>, hlines: Vec<plot::HLine>| {
+        plot::Chart {
+            title: title.into(),
             x_label: "frequency (Hz)".into(),
-            y_label: "N/m^2".into(),
+            y_label: y_label.into(),
             x_log: true,
-            lines: per_xi(part),
+            lines,
+            hlines,
             legend_lower_left: true,
             ..Default::default()
-        };
-        let mut charts = charts.to_vec();
-        charts.push(ring_chart(0, "real"));
-        charts.push(ring_chart(1, "imaginary"));
-        plot::save(&opts.out.join("impedance"), &charts, 1000, 700).map_err(io)?;
+        }
+    };
+    let model_and_fit = |values: Vec<(f64, f64)>, fitted: f64| {
+        vec![
+            plot::Line {
+                label: "2.5D ground model".into(),
+                points: values,
+                color: 0,
+                markers: true,
+            },
+            plot::Line {
+                label: format!("fit {fitted:.3e}"),
+                points: vec![(imp.fit_lowest_hz, fitted), (imp.fit_highest_hz, fitted)],
+                color: 1,
+                markers: false,
+            },
+        ]
+    };
+    let per_xi = |part: usize| -> Vec<plot::Line> {
+        imp.wavenumbers_rad_m
+            .iter()
+            .enumerate()
+            .map(|(k, xi)| plot::Line {
+                label: format!("xi = {xi} rad/m"),
+                points: series(&|r| r.ring_n_per_m2[k][part]),
+                color: k,
+                markers: false,
+            })
+            .collect()
+    };
+    let charts = [
+        chart(
+            "Equivalent Winkler stiffness of the tunnel beam on the ground (half model)",
+            "Re k* (N/m^2)",
+            model_and_fit(
+                series(&|r| r.equivalent_stiffness_n_per_m2),
+                fit.stiffness_n_per_m2,
+            ),
+            calibration
+                .map(|k| plot::HLine {
+                    y: k,
+                    label: format!("static 3D calibration {k:.3e}"),
+                })
+                .into_iter()
+                .collect(),
+        ),
+        chart(
+            "Equivalent damping Im k*/omega (half model)",
+            "N s/m^2",
+            model_and_fit(
+                series(&|r| r.equivalent_damping_n_s_per_m2),
+                fit.damping_n_s_per_m2,
+            ),
+            vec![plot::HLine {
+                y: lysmer,
+                label: format!("Lysmer's analogue {lysmer:.3e}"),
+            }],
+        ),
+        chart(
+            "Rigid ring's impedance, real part (half model)",
+            "N/m^2",
+            per_xi(0),
+            vec![],
+        ),
+        chart(
+            "Rigid ring's impedance, imaginary part (half model)",
+            "N/m^2",
+            per_xi(1),
+            vec![],
+        ),
+    ];
+    plot::save(&out.join("impedance"), &charts, 1000, 700).map_err(io)?;
+    Ok(())
+}
+
+/// Run the impedance of a ground file (`origin` its path, or a name for the default)
+/// and write it into `opts.out`.
+pub fn run(
+    file: &GroundFile,
+    origin: &str,
+    opts: &Options,
+) -> Result<ImpedanceReport, CommandError> {
+    let t0 = std::time::Instant::now();
+    let (in_band, calibration) = check(file, origin)?;
+    if opts.out.join("impedance.json").exists() && !opts.force {
+        return Err(invalid(format!(
+            "{} holds results already; pass --force to overwrite",
+            opts.out.display()
+        )));
     }
+    std::fs::create_dir_all(&opts.out).map_err(|e| io(format!("{}: {e}", opts.out.display())))?;
+    for f in [
+        "impedance.json",
+        "impedance.csv",
+        "winkler.csv",
+        "impedance.png",
+        "impedance.svg",
+    ] {
+        let _ = std::fs::remove_file(opts.out.join(f));
+    }
+    let imp = &file.impedance;
+    // the low frequencies of the limit, then the file's
+    let mut all: Vec<(f64, bool)> = imp.static_limit_hz.iter().map(|&f| (f, true)).collect();
+    all.extend(file.frequencies_hz().into_iter().map(|f| (f, false)));
+    let freqs: Vec<f64> = all.iter().map(|a| a.0).collect();
+    let mut solved = solve_in_parallel(
+        file,
+        &freqs,
+        opts.progress,
+        "ground impedance",
+        |i, budget| solve_frequency(file, all[i].0, all[i].1, budget),
+    )?;
+    solved.sort_by(|a, b| a.report.frequency_hz.total_cmp(&b.report.frequency_hz));
+    let fit = fit(file, &solved, &in_band);
+    let lysmer = lysmer(file);
+    write_tables(&opts.out, &imp.wavenumbers_rad_m, &solved, &in_band)?;
+    if opts.plots {
+        write_plots(&opts.out, file, &solved, &fit, calibration, lysmer)?;
+    }
+    let b = beam(file);
+    let lowest = &solved[0].report;
     let report = ImpedanceReport {
         status: "complete",
         config: origin.to_string(),
         beam_bending_stiffness_n_m2: b.bending_stiffness_n_m2,
         beam_mass_kg_per_m: b.mass_kg_per_m,
-        wavenumbers_rad_m: xis.clone(),
+        wavenumbers_rad_m: imp.wavenumbers_rad_m.clone(),
         static_limit_hz: lowest.frequency_hz,
         static_limit_stiffness_n_per_m2: lowest.equivalent_stiffness_n_per_m2,
-        frequencies: solved.iter().map(|(_, s)| s.report.clone()).collect(),
+        frequencies: solved.iter().map(|s| s.report.clone()).collect(),
         fit,
         calibration_json: imp.calibration_json.clone(),
         calibration_stiffness_n_per_m2: calibration,
