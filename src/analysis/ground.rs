@@ -127,6 +127,108 @@ pub fn locate(mesh: &GroundMesh, p: [f64; 2]) -> Option<(usize, f64, f64)> {
     None
 }
 
+/// The sparsity pattern (full columns, in equation order; the equations of a node are
+/// consecutive, the tied equation last, its column the union of its nodes' neighbours).
+fn pattern(
+    mesh: &GroundMesh,
+    eq: &[[u32; 3]],
+    n: usize,
+    tied_eq: Option<u32>,
+) -> (Vec<usize>, Vec<usize>) {
+    let nn = mesh.nodes.len();
+    // node adjacency
+    let mut adj: Vec<Vec<u32>> = vec![vec![]; nn];
+    for el in &mesh.elements {
+        for &a in &el.nodes {
+            for &b in &el.nodes {
+                adj[a].push(b as u32);
+            }
+        }
+    }
+    for v in adj.iter_mut() {
+        v.sort_unstable();
+        v.dedup();
+    }
+    // columns in equation order: equations of a node are consecutive
+    let mut col_ptr = Vec::with_capacity(n + 1);
+    let mut row_idx = Vec::new();
+    col_ptr.push(0);
+    let column = |nodes: &mut dyn Iterator<Item = usize>, row_idx: &mut Vec<usize>| {
+        let start = row_idx.len();
+        for node in nodes {
+            for &m in &adj[node] {
+                for &r in &eq[m as usize] {
+                    if r != u32::MAX {
+                        row_idx.push(r as usize);
+                    }
+                }
+            }
+        }
+        row_idx[start..].sort_unstable();
+        let mut w = start;
+        for k in start..row_idx.len() {
+            if k == start || row_idx[k] != row_idx[w - 1] {
+                row_idx[w] = row_idx[k];
+                w += 1;
+            }
+        }
+        row_idx.truncate(w);
+    };
+    for (node, e) in eq.iter().enumerate() {
+        for &c in e.iter() {
+            if c == u32::MAX || Some(c) == tied_eq {
+                continue;
+            }
+            column(&mut std::iter::once(node), &mut row_idx);
+            col_ptr.push(row_idx.len());
+        }
+    }
+    if tied_eq.is_some() {
+        column(&mut mesh.tied.iter().copied(), &mut row_idx);
+        col_ptr.push(row_idx.len());
+    }
+    (col_ptr, row_idx)
+}
+
+/// The pattern of the real symmetric equivalent [[Re A, Im A], [Im A, −Re A]] (per
+/// unknown), upper triangle, and where each of its entries comes from: (the complex
+/// entry, part 0 Re, 1 Im, 2 −Re).
+fn real_equivalent(
+    sym: &SymbolicSparseColMat<usize>,
+) -> (SymbolicSparseColMat<usize>, Vec<(u32, u8)>) {
+    // the real symmetric equivalent, upper triangle
+    let n = sym.nrows();
+    let (cp, ri) = (sym.col_ptr(), sym.row_idx());
+    let mut rcol = vec![0usize];
+    let mut rrow = vec![];
+    let mut real_map = vec![];
+    for c in 0..n {
+        for half in 0..2 {
+            for k in cp[c]..cp[c + 1] {
+                let r = ri[k];
+                if r > c {
+                    break;
+                }
+                // column 2c: rows 2r (Re), 2r+1 (Im); column 2c+1: 2r (Im), 2r+1 (−Re)
+                let parts: &[(usize, u8)] = match (half, r == c) {
+                    (0, false) => &[(0, 0), (1, 1)],
+                    (0, true) => &[(0, 0)],
+                    (_, _) => &[(0, 1), (1, 2)],
+                };
+                for &(off, part) in parts {
+                    rrow.push(2 * r + off);
+                    real_map.push((k as u32, part));
+                }
+            }
+            rcol.push(rrow.len());
+        }
+    }
+    (
+        SymbolicSparseColMat::new_checked(2 * n, 2 * n, rcol, None, rrow),
+        real_map,
+    )
+}
+
 impl System {
     /// Assemble the mesh's matrices at angular frequency `omega`.
     pub fn assemble(mesh: &GroundMesh, omega: f64) -> Result<Self, GroundSolveError> {
@@ -157,58 +259,7 @@ impl System {
             n += 1;
         }
         let n = n as usize;
-        // node adjacency
-        let mut adj: Vec<Vec<u32>> = vec![vec![]; nn];
-        for el in &mesh.elements {
-            for &a in &el.nodes {
-                for &b in &el.nodes {
-                    adj[a].push(b as u32);
-                }
-            }
-        }
-        for v in adj.iter_mut() {
-            v.sort_unstable();
-            v.dedup();
-        }
-        // columns in equation order: equations of a node are consecutive
-        let mut col_ptr = Vec::with_capacity(n + 1);
-        let mut row_idx = Vec::new();
-        col_ptr.push(0);
-        let column = |nodes: &mut dyn Iterator<Item = usize>, row_idx: &mut Vec<usize>| {
-            let start = row_idx.len();
-            for node in nodes {
-                for &m in &adj[node] {
-                    for &r in &eq[m as usize] {
-                        if r != u32::MAX {
-                            row_idx.push(r as usize);
-                        }
-                    }
-                }
-            }
-            row_idx[start..].sort_unstable();
-            let mut w = start;
-            for k in start..row_idx.len() {
-                if k == start || row_idx[k] != row_idx[w - 1] {
-                    row_idx[w] = row_idx[k];
-                    w += 1;
-                }
-            }
-            row_idx.truncate(w);
-        };
-        for (node, e) in eq.iter().enumerate() {
-            for &c in e.iter() {
-                if c == u32::MAX || Some(c) == tied_eq {
-                    continue;
-                }
-                column(&mut std::iter::once(node), &mut row_idx);
-                col_ptr.push(row_idx.len());
-            }
-        }
-        if tied_eq.is_some() {
-            column(&mut mesh.tied.iter().copied(), &mut row_idx);
-            col_ptr.push(row_idx.len());
-        }
-        drop(adj);
+        let (col_ptr, row_idx) = pattern(mesh, &eq, n, tied_eq);
         let nnz = row_idx.len();
         let z = C::new(0.0, 0.0);
         let (mut a0, mut k1, mut k2) = (vec![z; nnz], vec![z; nnz], vec![z; nnz]);
@@ -269,33 +320,7 @@ impl System {
             }
         }
         let sym = SymbolicSparseColMat::new_checked(n, n, col_ptr, None, row_idx);
-        // the real symmetric equivalent, upper triangle
-        let (cp, ri) = (sym.col_ptr(), sym.row_idx());
-        let mut rcol = vec![0usize];
-        let mut rrow = vec![];
-        let mut real_map = vec![];
-        for c in 0..n {
-            for half in 0..2 {
-                for k in cp[c]..cp[c + 1] {
-                    let r = ri[k];
-                    if r > c {
-                        break;
-                    }
-                    // column 2c: rows 2r (Re), 2r+1 (Im); column 2c+1: 2r (Im), 2r+1 (−Re)
-                    let parts: &[(usize, u8)] = match (half, r == c) {
-                        (0, false) => &[(0, 0), (1, 1)],
-                        (0, true) => &[(0, 0)],
-                        (_, _) => &[(0, 1), (1, 2)],
-                    };
-                    for &(off, part) in parts {
-                        rrow.push(2 * r + off);
-                        real_map.push((k as u32, part));
-                    }
-                }
-                rcol.push(rrow.len());
-            }
-        }
-        let rsym = SymbolicSparseColMat::new_checked(2 * n, 2 * n, rcol, None, rrow);
+        let (rsym, real_map) = real_equivalent(&sym);
         let real_symbolic = factorize_symbolic_cholesky(
             rsym.as_ref(),
             Side::Upper,
