@@ -156,15 +156,18 @@ fn the_tunnel_impedance_writes_its_tables_fit_and_scenario_lines() {
     // Its CSVs and impedance.json agree; the fit over one frequency is that frequency's
     // equivalent foundation; the scenario lines carry the fit; the ring's impedance has
     // positive damping (radiation) and grows with the wavenumber; the static
-    // calibration is read and compared when named.
+    // calibration is read and compared when named; --write-scenario writes a valid
+    // scenario with the fitted foundation.
     let out = tmp("impedance");
     let cal = tmp("impedance-cal.json");
     std::fs::write(&cal, r#"{"stiffness_n_per_m2": 2.6e7}"#).unwrap();
+    let written = tmp("impedance-scenario.toml");
     let mut args = impedance_args(&out);
     args.extend([
         "--set".into(),
         format!("impedance.calibration_json=\"{}\"", cal.display()),
     ]);
+    args.extend(["--write-scenario".into(), written.display().to_string()]);
     let o = Command::new(BIN).args(&args).output().unwrap();
     let stdout = String::from_utf8_lossy(&o.stdout);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -205,6 +208,18 @@ fn the_tunnel_impedance_writes_its_tables_fit_and_scenario_lines() {
     assert_eq!(rows.count(), 4);
     let w = std::fs::read_to_string(out.join("winkler.csv")).unwrap();
     assert!(w.lines().nth(2).unwrap().starts_with("10,10,"), "{w}");
+    // the written scenario (paper-case3 with the fitted foundation) is valid and has it
+    let o = Command::new(BIN)
+        .args(["run", "--check"])
+        .arg(&written)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let sc: toml::Value = toml::from_str(&std::fs::read_to_string(&written).unwrap()).unwrap();
+    let fnd = &sc["track"]["foundation"];
+    assert!((fnd["stiffness_n_per_m2"].as_float().unwrap() / k10 - 1.0).abs() < 1e-12);
+    assert!((fnd["damping_n_s_per_m2"].as_float().unwrap() / c10 - 1.0).abs() < 1e-12);
+    let _ = std::fs::remove_file(&written);
     let _ = std::fs::remove_dir_all(&out);
     let _ = std::fs::remove_file(&cal);
 }

@@ -111,6 +111,13 @@ enum GroundCmd {
         /// Output directory.
         #[arg(long, default_value = "impedance")]
         out: PathBuf,
+        /// Also write this scenario (a file or an embedded name; default: paper-case3)
+        /// with the fitted spring and dashpot as its tunnel foundation.
+        #[arg(long, value_name = "FILE")]
+        write_scenario: Option<PathBuf>,
+        /// The scenario --write-scenario starts from.
+        #[arg(long, requires = "write_scenario")]
+        scenario: Option<String>,
         /// Overwrite results already in the output directory (or the --init file).
         #[arg(long)]
         force: bool,
@@ -541,11 +548,16 @@ fn main() -> ExitCode {
                     init,
                     sets,
                     out,
+                    write_scenario,
+                    scenario,
                     force,
                     no_plots,
                 },
         } => cmd_ground(
-            GroundWhat::Impedance,
+            GroundWhat::Impedance {
+                write_scenario,
+                scenario,
+            },
             config.as_deref(),
             init.as_deref(),
             &sets,
@@ -830,10 +842,12 @@ fn read_config(config: Option<&Path>, default: &str) -> Result<(String, String),
     }
 }
 
-#[derive(Clone, Copy)]
 enum GroundWhat {
     Transfer,
-    Impedance,
+    Impedance {
+        write_scenario: Option<PathBuf>,
+        scenario: Option<String>,
+    },
 }
 
 fn cmd_ground(
@@ -861,7 +875,24 @@ fn cmd_ground(
     };
     let marker = match what {
         GroundWhat::Transfer => "transfer.json",
-        GroundWhat::Impedance => "impedance.json",
+        GroundWhat::Impedance { .. } => "impedance.json",
+    };
+    // the scenario to write is read and checked before the run
+    let start = match &what {
+        GroundWhat::Impedance {
+            write_scenario: Some(_),
+            scenario,
+        } => match read_scenario(scenario.as_deref(), &[]) {
+            Ok((src, sc)) => {
+                let (errors, _) = src.validate(&sc, &[]);
+                if !errors.is_empty() {
+                    return fail(2, &render_all(&errors));
+                }
+                Some((src, sc))
+            }
+            Err(code) => return code,
+        },
+        _ => None,
     };
     if let Err(code) = refuse_existing(&out, marker, force) {
         return code;
@@ -872,9 +903,29 @@ fn cmd_ground(
         progress: std::io::stderr().is_terminal(),
         plots: !no_plots,
     };
-    let result = match what {
+    let result = match &what {
         GroundWhat::Transfer => gr::transfer(&file, &origin, &opts).map(|r| gr::terminal_table(&r)),
-        GroundWhat::Impedance => gi::run(&file, &origin, &opts).map(|r| gi::terminal_table(&r)),
+        GroundWhat::Impedance { write_scenario, .. } => {
+            gi::run(&file, &origin, &opts).and_then(|r| {
+                let mut table = gi::terminal_table(&r);
+                if let (Some(path), Some((src, sc))) = (write_scenario, &start) {
+                    let mut sc2 = sc.clone();
+                    sc2.track.foundation.stiffness_n_per_m2 = r.fit.stiffness_n_per_m2;
+                    sc2.track.foundation.damping_n_s_per_m2 = r.fit.damping_n_s_per_m2;
+                    let header = format!(
+                        "# Written by trackdyn ground impedance: {} with the tunnel foundation\n# fitted over {}-{} Hz from the 2.5D ground model {origin}:\n# {}\n# {}\n",
+                        src.origin,
+                        r.fit.lowest_hz,
+                        r.fit.highest_hz,
+                        r.fit.scenario_lines[0],
+                        r.fit.scenario_lines[1]
+                    );
+                    trackdyn::commands::calibrate::write_scenario_file(path, &sc2, &header)?;
+                    table += &format!("scenario with this foundation in {}\n", path.display());
+                }
+                Ok(table)
+            })
+        }
     };
     match result {
         Ok(table) => {

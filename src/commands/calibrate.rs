@@ -554,6 +554,23 @@ pub(crate) fn export_vtu(vtk: vtkio::Vtk, path: &Path) -> Result<(), CommandErro
 }
 
 /// Run the command: analyse, then write the files (calibration.json last).
+/// Write a scenario to `path` (`--write-scenario`) after a header of comments, in one
+/// piece (a temporary name renamed when complete).
+pub fn write_scenario_file(path: &Path, sc: &Scenario, header: &str) -> Result<(), CommandError> {
+    let body = toml::to_string(sc).map_err(io)?;
+    let parent = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let name = path.file_name().and_then(|n| n.to_str()).ok_or_else(|| {
+        invalid(format!(
+            "--write-scenario {}: not a file name",
+            path.display()
+        ))
+    })?;
+    write_atomic(parent, name, format!("{header}{body}").as_bytes()).map_err(io)
+}
+
 pub fn run(
     sc: &Scenario,
     scenario_origin: &str,
@@ -624,22 +641,11 @@ pub fn run(
             sc2.track.foundation.damping_n_s_per_m2 = r.soil_damping_n_s_per_m2;
             lines += &format!("\n# {}", r.soil_damping_line);
         }
-        let body = toml::to_string(&sc2).map_err(io)?;
-        let text = format!(
-            "# Written by trackdyn calibrate-foundation: {scenario_origin} with\n# {lines}\n# (the 3D model {config_origin}, soil {} MPa, Poisson {}).\n{body}",
+        let header = format!(
+            "# Written by trackdyn calibrate-foundation: {scenario_origin} with\n# {lines}\n# (the 3D model {config_origin}, soil {} MPa, Poisson {}).\n",
             r.soil_youngs_modulus_mpa, r.soil_poisson_ratio
         );
-        let parent = path
-            .parent()
-            .filter(|p| !p.as_os_str().is_empty())
-            .unwrap_or(Path::new("."));
-        let name = path.file_name().and_then(|n| n.to_str()).ok_or_else(|| {
-            invalid(format!(
-                "--write-scenario {}: not a file name",
-                path.display()
-            ))
-        })?;
-        write_atomic(parent, name, text.as_bytes()).map_err(io)?;
+        write_scenario_file(path, &sc2, &header)?;
     }
     let json = serde_json::to_string_pretty(&a.report).map_err(io)?;
     write_atomic(dir, "calibration.json", json.as_bytes()).map_err(io)?;
