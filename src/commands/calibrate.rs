@@ -452,6 +452,58 @@ fn io(e: impl std::fmt::Display) -> CommandError {
 /// Write the mesh and the displacement field (planes every `spacing` along the track)
 /// as an unstructured grid of hexahedra: each nine-node quadrilateral drawn as its four
 /// bilinear quarters, extruded between planes.
+/// A VTK XML unstructured grid: points (x, y, z), the cells' connectivity and offsets
+/// (all of one type), and the point and cell data.
+pub(crate) fn unstructured_grid(
+    title: String,
+    (points, conn, offsets, cell_type): (Vec<f64>, Vec<u64>, Vec<u64>, vtkio::model::CellType),
+    point: Vec<vtkio::model::Attribute>,
+    cell: Vec<vtkio::model::Attribute>,
+) -> vtkio::model::Vtk {
+    use vtkio::model::*;
+    let ncells = offsets.len();
+    Vtk {
+        version: Version::new_xml(1, 0),
+        title,
+        byte_order: ByteOrder::LittleEndian,
+        file_path: None,
+        data: DataSet::inline(UnstructuredGridPiece {
+            points: IOBuffer::F64(points),
+            cells: Cells {
+                cell_verts: VertexNumbers::XML {
+                    connectivity: conn,
+                    offsets,
+                },
+                types: vec![cell_type; ncells],
+            },
+            data: Attributes { point, cell },
+        }),
+    }
+}
+
+/// A scalar data array of a VTK grid.
+pub(crate) fn vtk_scalar(name: String, data: vtkio::model::IOBuffer) -> vtkio::model::Attribute {
+    use vtkio::model::*;
+    Attribute::DataArray(DataArrayBase {
+        name,
+        elem: ElementType::Scalars {
+            num_comp: 1,
+            lookup_table: None,
+        },
+        data,
+    })
+}
+
+/// A vector data array (three components a point) of a VTK grid.
+pub(crate) fn vtk_vector(name: &str, data: Vec<f64>) -> vtkio::model::Attribute {
+    use vtkio::model::*;
+    Attribute::DataArray(DataArrayBase {
+        name: name.into(),
+        elem: ElementType::Vectors,
+        data: IOBuffer::F64(data),
+    })
+}
+
 pub fn write_vtu(a: &Analysis, path: &Path, spacing_m: f64) -> Result<(), CommandError> {
     use vtkio::model::*;
     let sv = &a.solved;
@@ -491,55 +543,23 @@ pub fn write_vtu(a: &Analysis, path: &Path, spacing_m: f64) -> Result<(), Comman
             }
         }
     }
-    let ncells = offsets.len();
-    let vtk = Vtk {
-        version: Version::new_xml(1, 0),
-        title: "trackdyn 3D slab track-tunnel-soil model, static train".into(),
-        byte_order: ByteOrder::LittleEndian,
-        file_path: None,
-        data: DataSet::inline(UnstructuredGridPiece {
-            points: IOBuffer::F64(points),
-            cells: Cells {
-                cell_verts: VertexNumbers::XML {
-                    connectivity: conn,
-                    offsets,
-                },
-                types: vec![CellType::Hexahedron; ncells],
-            },
-            data: Attributes {
-                point: vec![
-                    Attribute::DataArray(DataArrayBase {
-                        name: "displacement_m".into(),
-                        elem: ElementType::Vectors,
-                        data: IOBuffer::F64(disp),
-                    }),
-                    Attribute::DataArray(DataArrayBase {
-                        name: "settlement_mm".into(),
-                        elem: ElementType::Scalars {
-                            num_comp: 1,
-                            lookup_table: None,
-                        },
-                        data: IOBuffer::F64(settle),
-                    }),
-                ],
-                cell: vec![Attribute::DataArray(DataArrayBase {
-                    name: format!(
-                        "region ({})",
-                        Region::ALL
-                            .iter()
-                            .map(|r| format!("{} {}", r.id(), r.name()))
-                            .collect::<Vec<_>>()
-                            .join(", ")
-                    ),
-                    elem: ElementType::Scalars {
-                        num_comp: 1,
-                        lookup_table: None,
-                    },
-                    data: IOBuffer::I32(region),
-                })],
-            },
-        }),
-    };
+    let region_name = format!(
+        "region ({})",
+        Region::ALL
+            .iter()
+            .map(|r| format!("{} {}", r.id(), r.name()))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    let vtk = unstructured_grid(
+        "trackdyn 3D slab track-tunnel-soil model, static train".into(),
+        (points, conn, offsets, CellType::Hexahedron),
+        vec![
+            vtk_vector("displacement_m", disp),
+            vtk_scalar("settlement_mm".into(), IOBuffer::F64(settle)),
+        ],
+        vec![vtk_scalar(region_name, IOBuffer::I32(region))],
+    );
     export_vtu(vtk, path)
 }
 

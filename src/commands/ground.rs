@@ -12,7 +12,9 @@ use num_complex::Complex64 as C;
 use rayon::prelude::*;
 use serde::Serialize;
 
-use super::calibrate::{available_bytes, bar, export_vtu};
+use super::calibrate::{
+    available_bytes, bar, export_vtu, unstructured_grid, vtk_scalar, vtk_vector,
+};
 use super::irregularity::CommandError;
 use crate::analysis::ground::{
     respond, FrequencyResponse, SectionReceiver, SectionSource, System, XiOptions,
@@ -627,55 +629,27 @@ fn write_vtu(
             pml.push(i32::from(mesh.pml.contains(c[0], c[1])));
         }
     }
-    let ncells = offsets.len();
-    let scalar = |name: String, data: IOBuffer| {
-        Attribute::DataArray(DataArrayBase {
-            name,
-            elem: ElementType::Scalars {
-                num_comp: 1,
-                lookup_table: None,
-            },
-            data,
-        })
-    };
-    let vector = |name: &str, data: Vec<f64>| {
-        Attribute::DataArray(DataArrayBase {
-            name: name.into(),
-            elem: ElementType::Vectors,
-            data: IOBuffer::F64(data),
-        })
-    };
-    let vtk = Vtk {
-        version: Version::new_xml(1, 0),
-        title: format!(
+    let media = mesh
+        .media_names
+        .iter()
+        .enumerate()
+        .map(|(i, n)| format!("{i} {n}"))
+        .collect::<Vec<_>>()
+        .join(", ");
+    let vtk = unstructured_grid(
+        format!(
             "trackdyn 2.5D ground model, {f_hz} Hz, {along_m} m along the track from the unit force (m/N)"
         ),
-        byte_order: ByteOrder::LittleEndian,
-        file_path: None,
-        data: DataSet::inline(UnstructuredGridPiece {
-            points: IOBuffer::F64(points),
-            cells: Cells {
-                cell_verts: VertexNumbers::XML {
-                    connectivity: conn,
-                    offsets,
-                },
-                types: vec![CellType::Quad; ncells],
-            },
-            data: Attributes {
-                point: vec![
-                    vector("displacement_re_m_per_n", re),
-                    vector("displacement_im_m_per_n", im),
-                    scalar("vertical_amplitude_m_per_n".into(), IOBuffer::F64(amp)),
-                ],
-                cell: vec![
-                    scalar(
-                        format!("medium ({})", mesh.media_names.iter().enumerate().map(|(i, n)| format!("{i} {n}")).collect::<Vec<_>>().join(", ")),
-                        IOBuffer::I32(medium),
-                    ),
-                    scalar("pml".into(), IOBuffer::I32(pml)),
-                ],
-            },
-        }),
-    };
+        (points, conn, offsets, CellType::Quad),
+        vec![
+            vtk_vector("displacement_re_m_per_n", re),
+            vtk_vector("displacement_im_m_per_n", im),
+            vtk_scalar("vertical_amplitude_m_per_n".into(), IOBuffer::F64(amp)),
+        ],
+        vec![
+            vtk_scalar(format!("medium ({media})"), IOBuffer::I32(medium)),
+            vtk_scalar("pml".into(), IOBuffer::I32(pml)),
+        ],
+    );
     export_vtu(vtk, path)
 }

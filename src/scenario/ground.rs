@@ -549,6 +549,22 @@ fn err(key: String, value: String, message: String) -> Finding {
     }
 }
 
+/// A finding for each entry of a list of frequencies that is not > 0 Hz.
+fn positive_frequencies(key: &str, values: &[f64], why: &str) -> Vec<Finding> {
+    values
+        .iter()
+        .enumerate()
+        .filter(|(_, v)| !(v.is_finite() && **v > 0.0))
+        .map(|(k, v)| {
+            err(
+                format!("{key}[{k}]"),
+                v.to_string(),
+                format!("must be a frequency > 0 Hz{why}"),
+            )
+        })
+        .collect()
+}
+
 impl GroundFile {
     /// Every value outside the range its key declares.
     pub fn check_ranges(&self) -> Vec<Finding> {
@@ -685,15 +701,11 @@ impl GroundFile {
                 ));
             }
         }
-        for (k, &v) in i.static_limit_hz.iter().enumerate() {
-            if !(v.is_finite() && v > 0.0) {
-                out.push(err(
-                    format!("impedance.static_limit_hz[{k}]"),
-                    v.to_string(),
-                    "must be a frequency > 0 Hz (the PML needs it)".into(),
-                ));
-            }
-        }
+        out.extend(positive_frequencies(
+            "impedance.static_limit_hz",
+            &i.static_limit_hz,
+            " (the PML needs it)",
+        ));
         if i.fit_highest_hz < i.fit_lowest_hz {
             out.push(err(
                 "impedance.fit_highest_hz".into(),
@@ -711,15 +723,7 @@ impl GroundFile {
     fn check_frequencies(&self) -> Vec<Finding> {
         let mut out = vec![];
         let f = &self.frequencies;
-        for (i, &v) in f.list_hz.iter().enumerate() {
-            if !(v.is_finite() && v > 0.0) {
-                out.push(err(
-                    format!("frequencies.list_hz[{i}]"),
-                    v.to_string(),
-                    "must be a frequency > 0 Hz".into(),
-                ));
-            }
-        }
+        out.extend(positive_frequencies("frequencies.list_hz", &f.list_hz, ""));
         if f.list_hz.is_empty() && f.highest_band_hz < f.lowest_band_hz {
             out.push(err(
                 "frequencies.highest_band_hz".into(),
