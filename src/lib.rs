@@ -18,6 +18,7 @@ pub mod ground;
 pub mod irregularity;
 pub mod output;
 pub mod plot;
+pub mod propagation;
 pub mod record;
 pub mod run;
 pub mod scenario;

@@ -50,6 +50,7 @@ pub fn prepare_dir(dir: &Path, force: bool) -> Result<(), OutputError> {
         "envelope.csv",
         "irregularity.csv",
         "spectra.csv",
+        "receivers.csv",
         "summary.json",
     ] {
         let _ = std::fs::remove_file(dir.join(f));
@@ -111,6 +112,9 @@ pub fn summary_json(sc: &Scenario, r: &RunResult) -> serde_json::Value {
         "warnings": r.warnings,
         "scenario": sc,
     });
+    if let Some(g) = &r.receivers {
+        v["receivers"] = serde_json::to_value(g).expect("json");
+    }
     if !r.defects.is_empty() {
         v["defects"] = serde_json::to_value(&r.defects).expect("json");
     }
@@ -272,6 +276,11 @@ pub fn write_results(
     if let Some(a) = &r.assessment {
         write_atomic(dir, "spectra.csv", spectra_csv(a).as_bytes())?;
         written.push(dir.join("spectra.csv"));
+    }
+    if let Some(g) = &r.receivers {
+        let csv = crate::propagation::predict::receivers_csv(g);
+        write_atomic(dir, "receivers.csv", csv.as_bytes())?;
+        written.push(dir.join("receivers.csv"));
     }
     if let Some((dx, z)) = &r.profile {
         let mut s = String::with_capacity(z.len() * 30);

@@ -15,6 +15,7 @@ use crate::irregularity::{self, Band, Profile, Spectrum};
 use crate::record::acceleration::{AccelerationRecorder, QUANTITIES};
 use crate::record::defects::{DefectRecorder, DefectWindow};
 use crate::record::maxima::{ContactLoss, Envelope};
+use crate::record::tunnel_force::TunnelForceRecorder;
 use crate::record::{Maxima, MaximaRecorder, TimeseriesRecorder};
 use crate::scenario::{
     self, IrregularitySection, SampleFrame, Scenario, Severity, SpectrumSection, SynthesisMethod,
@@ -92,6 +93,8 @@ pub struct RunResult {
     pub contact_filter: Option<ContactFilterSummary>,
     /// The peak force of each defect instance (empty without `[[defects]]`).
     pub defects: Vec<crate::record::defects::DefectPeak>,
+    /// The receivers in the ground (`[ground]`), if the scenario has them.
+    pub receivers: Option<crate::propagation::predict::ReceiversResult>,
     pub warnings: Vec<String>,
 }
 
@@ -440,6 +443,7 @@ pub fn check_inputs(sc: &Scenario, base: Option<&Path>) -> Result<Vec<String>, R
             }
             _ => {}
         }
+        errors.extend(crate::propagation::predict::check(sc, base));
     }
     if !errors.is_empty() {
         return Err(RunError::Invalid(errors.join("\n")));
@@ -634,6 +638,18 @@ pub fn execute_threads(
             steps,
         )
     });
+    let ground = crate::propagation::predict::setup(sc, base)
+        .map_err(|e| RunError::Invalid(e.join("\n")))?;
+    let mut source = ground.as_ref().map(|g| {
+        TunnelForceRecorder::new(
+            track,
+            (sc.evaluation.window_start_m, sc.evaluation.window_end_m),
+            sc.evaluation.start_time_s,
+            g.steps_per_sample(cfg.dt),
+            cfg.dt,
+            steps,
+        )
+    });
     let windows = defect_windows(sc, consist);
     let mut defects = (!windows.is_empty()).then(|| {
         let wheels = consist.count * consist.vehicle.wheels.len();
@@ -644,6 +660,7 @@ pub fn execute_threads(
         t: Option<&'a mut TimeseriesRecorder<'b>>,
         a: Option<&'a mut AccelerationRecorder<'b>>,
         d: Option<&'a mut DefectRecorder>,
+        g: Option<&'a mut TunnelForceRecorder<'b>>,
     }
     impl crate::analysis::Observer for Both<'_, '_> {
         fn observe(&mut self, s: &crate::analysis::StepView<'_>) {
@@ -656,6 +673,9 @@ pub fn execute_threads(
             }
             if let Some(d) = self.d.as_mut() {
                 d.observe(s);
+            }
+            if let Some(g) = self.g.as_mut() {
+                g.observe(s);
             }
         }
         fn hand_over_nodes(
@@ -674,6 +694,7 @@ pub fn execute_threads(
             t: ts.as_mut(),
             a: acc.as_mut(),
             d: defects.as_mut(),
+            g: source.as_mut(),
         };
         sim.run_threads(threads, &mut both, stop, &mut |s| progress(s, steps))?;
     }
@@ -681,6 +702,27 @@ pub fn execute_threads(
     // A record of fewer than two samples (a start time at the very end) has no levels.
     let assessment = match &acc {
         Some(rec) if rec.samples() >= 2 => Some(assess_run(sc, rec)?),
+        _ => None,
+    };
+    let receivers = match (ground, source) {
+        (Some(g), Some(rec)) => {
+            let every = rec.every();
+            let node_along_m = rec.node_along_m();
+            let node_length_m = rec.node_length_m();
+            let record = crate::analysis::ground_path::SourceRecord {
+                sampling_hz: 1.0 / (every as f64 * cfg.dt),
+                node_along_m,
+                node_length_m,
+                forces_n: rec.into_forces(),
+                averaging_s: if every > 1 { every as f64 * cfg.dt } else { 0.0 },
+            };
+            Some(
+                crate::propagation::predict::predict(sc, &g, &record, false).map_err(|e| match e {
+                    crate::propagation::GroundRunError::Invalid(s) => RunError::Invalid(s),
+                    crate::propagation::GroundRunError::Io(s) => RunError::Io(s),
+                })?,
+            )
+        }
         _ => None,
     };
     let wall = t0.elapsed().as_secs_f64();
@@ -716,6 +758,7 @@ pub fn execute_threads(
         profile: prof,
         contact_filter: prep.contact_filter.clone(),
         defects: defects.map(|d| d.peaks()).unwrap_or_default(),
+        receivers,
         warnings,
     })
 }

@@ -938,7 +938,7 @@ pub fn frequency_response(
 /// model over ξ, then the inverse transform at the receivers.
 #[allow(clippy::too_many_arguments)]
 pub fn respond(
-    mut sys: System,
+    sys: System,
     mesh: &GroundMesh,
     frequency_hz: f64,
     source: &SectionSource,
@@ -947,18 +947,45 @@ pub fn respond(
     opts: &XiOptions,
     field_along_m: &[f64],
 ) -> Result<FrequencyResponse, GroundSolveError> {
+    respond_to(
+        sys,
+        mesh,
+        frequency_hz,
+        std::slice::from_ref(source),
+        receivers,
+        xi_max,
+        opts,
+        field_along_m,
+    )
+}
+
+/// `respond` for several point forces at once (their loads summed): a strip load as
+/// points across it.
+#[allow(clippy::too_many_arguments)]
+pub fn respond_to(
+    mut sys: System,
+    mesh: &GroundMesh,
+    frequency_hz: f64,
+    sources: &[SectionSource],
+    receivers: &[SectionReceiver],
+    xi_max: f64,
+    opts: &XiOptions,
+    field_along_m: &[f64],
+) -> Result<FrequencyResponse, GroundSolveError> {
     let need = sys.memory_estimate_bytes();
-    let src = sys.point_weights(mesh, source.point, "the source")?;
-    let share = if source.point[0] == 0.0 { 0.5 } else { 1.0 };
+    let mut f = vec![C::new(0.0, 0.0); sys.n];
+    for source in sources {
+        let src = sys.point_weights(mesh, source.point, "the source")?;
+        let share = if source.point[0] == 0.0 { 0.5 } else { 1.0 };
+        for &(r, w) in &src.entries[1] {
+            f[r as usize] += C::from(w * share * source.force_n);
+        }
+    }
     let recv: Vec<PointWeights> = receivers
         .iter()
         .enumerate()
         .map(|(i, r)| sys.point_weights(mesh, r.point, &format!("receiver {}", i + 1)))
         .collect::<Result<_, _>>()?;
-    let mut f = vec![C::new(0.0, 0.0); sys.n];
-    for &(r, w) in &src.entries[1] {
-        f[r as usize] += C::from(w * share * source.force_n);
-    }
     let mut rm = ReducedModel::new(&sys, f, &recv);
     for xi in [0.0, 0.5 * xi_max, xi_max] {
         rm.snapshot(&mut sys, xi, frequency_hz)?;

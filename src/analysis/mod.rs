@@ -10,11 +10,14 @@
 //! - `sparse_cholesky`: faer's sparse Cholesky (static state, reference in tests).
 //! - `lanes`: the SIMD lane types the kernels compute with.
 //! - `receptance`: the track's receptances in the frequency domain.
+//! - `ground`, `ground_impedance`, `ground_path`: the 2.5D ground model's solution, the
+//!   tunnel's impedance from it, and the path from the tunnel's node forces to receivers.
 pub mod band;
 pub mod coupled;
 pub mod foundation;
 pub mod ground;
 pub mod ground_impedance;
+pub mod ground_path;
 pub mod harmonic;
 pub(crate) mod lanes;
 pub mod mass_damping;

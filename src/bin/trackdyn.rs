@@ -1543,6 +1543,14 @@ fn cmd_run(
     if let Err(e) = output::write_status(out, &sc, "incomplete", "running", Some(0.0)) {
         return fail(1, &e.to_string());
     }
+    // the receivers' transfer functions first (solved, or found in the cache), with
+    // their own progress
+    if let Ok(Some(g)) = trackdyn::propagation::predict::setup(&sc, &base) {
+        if let Err(e) = trackdyn::propagation::predict::ensure(&sc, &g, std::io::stderr().is_terminal()) {
+            let _ = output::write_status(out, &sc, "failed", &e.to_string(), None);
+            return fail(if matches!(e, trackdyn::propagation::GroundRunError::Invalid(_)) { 2 } else { 1 }, &e.to_string());
+        }
+    }
     let stop = Arc::new(AtomicBool::new(false));
     {
         let s = stop.clone();
@@ -1597,6 +1605,9 @@ fn cmd_run(
             );
             if let Some(a) = &r.assessment {
                 print!("{}", output::assessment_lines(a));
+            }
+            if let Some(g) = &r.receivers {
+                print!("{}", trackdyn::propagation::predict::receivers_table(g));
             }
             println!("results in {}", out.display());
             ExitCode::SUCCESS

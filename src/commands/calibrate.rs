@@ -137,28 +137,8 @@ fn invalid(s: String) -> CommandError {
 }
 
 /// Memory available to the process (MemAvailable of /proc/meminfo), if known.
-pub(crate) fn available_bytes() -> Option<usize> {
-    let text = std::fs::read_to_string("/proc/meminfo").ok()?;
-    let line = text.lines().find(|l| l.starts_with("MemAvailable:"))?;
-    let kb: usize = line.split_whitespace().nth(1)?.parse().ok()?;
-    Some(kb * 1024)
-}
+pub(crate) use crate::propagation::solve::{available_bytes, bar};
 
-pub(crate) fn bar(show: bool, len: u64, what: &str) -> indicatif::ProgressBar {
-    if !show {
-        return indicatif::ProgressBar::hidden();
-    }
-    let b = indicatif::ProgressBar::new(len);
-    b.set_style(
-        indicatif::ProgressStyle::with_template(
-            "{spinner} {msg} [{bar:40}] {pos}/{len}, {eta} left",
-        )
-        .expect("template")
-        .progress_chars("=> "),
-    );
-    b.set_message(what.to_string());
-    b
-}
 
 /// Wheel offsets from the train's centre (the mean of the wheel positions).
 fn wheel_offsets(consist: &crate::vehicle::Consist) -> Vec<f64> {

@@ -9,18 +9,18 @@
 use std::path::PathBuf;
 
 use num_complex::Complex64 as C;
-use rayon::prelude::*;
 use serde::Serialize;
 
-use super::calibrate::{
-    available_bytes, bar, export_vtu, unstructured_grid, vtk_scalar, vtk_vector,
+use super::calibrate::{export_vtu, unstructured_grid, vtk_scalar, vtk_vector};
+pub(crate) use crate::propagation::solve::{
+    domain, frequency_mesh, geometry_name, solve_in_parallel, Budget,
 };
 use super::irregularity::CommandError;
 use crate::analysis::ground::{
     respond, FrequencyResponse, SectionReceiver, SectionSource, System, XiOptions,
 };
 use crate::assess::bands::Band;
-use crate::ground::section::{build, sizing, Domain, Geometry, GroundMesh, Sizing};
+use crate::ground::section::{Domain, GroundMesh};
 use crate::output::write_atomic;
 use crate::plot;
 use crate::scenario::ground::{GeometryKey, GroundFile, SourceAt};
@@ -128,133 +128,12 @@ fn source_point(file: &GroundFile, mesh: &GroundMesh) -> Result<[f64; 2], Comman
     })
 }
 
-pub(crate) fn geometry_name(g: GeometryKey) -> &'static str {
-    match g {
-        GeometryKey::Tunnel => "tunnel",
-        GeometryKey::HalfSpace => "half-space",
-        GeometryKey::FullSpace => "full-space",
-    }
-}
-
-pub(crate) fn domain(file: &GroundFile) -> Domain {
-    let (half_width_m, depth_m) = file.domain();
-    Domain {
-        half_width_m,
-        depth_m,
-    }
-}
-
 /// The line source's offsets along the track: 0, Δ, ... up to half its length.
 fn line_offsets(file: &GroundFile) -> Vec<f64> {
     let half = 0.5 * file.output.line_source_length_m;
     let dx = file.output.line_source_spacing_m.min(half);
     let n = (half / dx).round().max(1.0) as usize;
     (0..=n).map(|k| half * k as f64 / n as f64).collect()
-}
-
-/// The memory the frequencies solved at once may take together: a frequency waits
-/// until its estimate fits beside the others', and one that cannot fit alone is refused.
-pub struct Budget {
-    limit_bytes: f64,
-    used: std::sync::Mutex<f64>,
-    freed: std::sync::Condvar,
-}
-
-/// A reservation, returned when dropped.
-pub struct Held<'a> {
-    budget: &'a Budget,
-    bytes: f64,
-}
-
-impl Drop for Held<'_> {
-    fn drop(&mut self) {
-        let mut u = self.budget.used.lock().unwrap_or_else(|e| e.into_inner());
-        *u -= self.bytes;
-        self.budget.freed.notify_all();
-    }
-}
-
-impl Budget {
-    pub fn new(limit_bytes: f64) -> Self {
-        Budget {
-            limit_bytes,
-            used: std::sync::Mutex::new(0.0),
-            freed: std::sync::Condvar::new(),
-        }
-    }
-
-    /// Refuse a mesh before it is assembled when its size alone says it cannot fit:
-    /// about 220 kB an element (the paper's tunnel: 6.6 GiB estimated for the 37 000
-    /// elements at 80 Hz, 10.7 GiB for 58 000 at 100 Hz, 186 and 193 kB each), so that a
-    /// frequency far too high is refused in a second, not after assembling for minutes.
-    pub(crate) fn refuse_mesh(&self, f_hz: f64, mesh: &GroundMesh) -> Result<(), CommandError> {
-        let bytes = 2.2e5 * mesh.elements.len() as f64;
-        if bytes > self.limit_bytes {
-            return Err(invalid(format!(
-                "the model at {f_hz:.3} Hz ({} elements) needs about {:.1} GiB, more than the {:.2} GiB allowed (output.max_memory_gib, or the memory available); use fewer mesh.elements_per_wavelength, a lower frequency or a smaller domain",
-                mesh.elements.len(),
-                bytes / 2f64.powi(30),
-                self.limit_bytes / 2f64.powi(30)
-            )));
-        }
-        Ok(())
-    }
-
-    pub(crate) fn reserve(&self, f_hz: f64, bytes: f64) -> Result<Held<'_>, CommandError> {
-        if bytes > self.limit_bytes {
-            return Err(invalid(format!(
-                "the model at {f_hz:.3} Hz needs about {:.2} GiB, more than the {:.2} GiB allowed (output.max_memory_gib, or the memory available); use fewer mesh.elements_per_wavelength, a lower frequencies.highest_band_hz or a smaller domain",
-                bytes / 2f64.powi(30),
-                self.limit_bytes / 2f64.powi(30)
-            )));
-        }
-        let mut u = self.used.lock().unwrap_or_else(|e| e.into_inner());
-        while *u + bytes > self.limit_bytes {
-            u = self.freed.wait(u).unwrap_or_else(|e| e.into_inner());
-        }
-        *u += bytes;
-        Ok(Held {
-            budget: self,
-            bytes,
-        })
-    }
-}
-
-/// Solve every frequency, two at a time (rayon), the highest first (they cost most),
-/// within the file's memory budget (`output.max_memory_gib`, or what is available),
-/// with a progress bar; the results in the frequencies' order, or the first error.
-pub(crate) fn solve_in_parallel<T: Send>(
-    file: &GroundFile,
-    freqs: &[f64],
-    progress: bool,
-    what: &str,
-    solve: impl Fn(usize, &Budget) -> Result<T, CommandError> + Sync,
-) -> Result<Vec<T>, CommandError> {
-    let limit = file
-        .output
-        .max_memory_gib
-        .map(|g| g * 2f64.powi(30))
-        .or_else(|| available_bytes().map(|b| b as f64))
-        .unwrap_or(f64::INFINITY);
-    let pb = bar(
-        progress,
-        freqs.len() as u64,
-        &format!("{what}: frequencies"),
-    );
-    let mut order: Vec<usize> = (0..freqs.len()).collect();
-    order.sort_by(|&a, &b| freqs[b].total_cmp(&freqs[a]));
-    let budget = Budget::new(limit);
-    let mut solved: Vec<(usize, Result<T, CommandError>)> = order
-        .par_iter()
-        .map(|&i| {
-            let r = solve(i, &budget);
-            pb.inc(1);
-            (i, r)
-        })
-        .collect();
-    pb.finish_and_clear();
-    solved.sort_by_key(|s| s.0);
-    solved.into_iter().map(|(_, r)| r).collect()
 }
 
 /// What one frequency gives: its report and the responses (receiver × offset).
@@ -264,30 +143,6 @@ struct Solved {
     /// The mesh, kept when its field is written as VTK.
     mesh: Option<GroundMesh>,
     response: FrequencyResponse,
-}
-
-/// The mesh of one frequency and its sizes.
-pub(crate) fn frequency_mesh(
-    file: &GroundFile,
-    f_hz: f64,
-    dom: Domain,
-) -> Result<(GroundMesh, Sizing), CommandError> {
-    let ground = file.ground();
-    let z = sizing(
-        &ground,
-        f_hz,
-        file.mesh.elements_per_wavelength,
-        file.mesh.max_element_m,
-        file.pml.thickness_wavelengths,
-        file.pml.nepers,
-    );
-    let geometry = match file.model.geometry {
-        GeometryKey::Tunnel => Geometry::Tunnel(file.tunnel()),
-        GeometryKey::HalfSpace => Geometry::HalfSpace,
-        GeometryKey::FullSpace => Geometry::FullSpace,
-    };
-    let mesh = build(&geometry, &ground, dom, z).map_err(|e| invalid(e.to_string()))?;
-    Ok((mesh, z))
 }
 
 fn solve_frequency(
@@ -314,16 +169,13 @@ fn solve_frequency(
         })
         .collect();
     let omega = 2.0 * std::f64::consts::PI * f_hz;
-    let c_r = ground
-        .solids()
-        .map(|s| crate::ground::fundamental::rayleigh_speed(s.poisson_ratio) * s.shear_speed().re)
-        .fold(f64::INFINITY, f64::min);
+    let c_r = crate::propagation::solve::slowest_rayleigh_speed(&ground);
     let d_min = receivers
         .iter()
         .map(|r| ((r.point[0] - sp[0]).powi(2) + (r.point[1] - sp[1]).powi(2)).sqrt())
         .fold(f64::INFINITY, f64::min)
         .max(z.element_m);
-    let xi_max = 1.1 * omega / c_r + 10.0 / d_min;
+    let xi_max = crate::propagation::solve::xi_max(omega, c_r, d_min);
     let w = &file.wavenumbers;
     let opts = XiOptions {
         tolerance: w.tolerance,

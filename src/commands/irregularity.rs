@@ -455,3 +455,12 @@ fn roughness_chart(levels: &[RoughnessLevel]) -> plot::Chart {
         ..Default::default()
     }
 }
+
+impl From<crate::propagation::GroundRunError> for CommandError {
+    fn from(e: crate::propagation::GroundRunError) -> Self {
+        match e {
+            crate::propagation::GroundRunError::Invalid(s) => CommandError::Invalid(s),
+            crate::propagation::GroundRunError::Io(s) => CommandError::Io(s),
+        }
+    }
+}

@@ -529,6 +529,33 @@ pub fn rigid_ring(mesh: &GroundMesh) -> Option<GroundMesh> {
     })
 }
 
+/// The tunnel and the ground without the track: the mesh of a tunnel with the mat and
+/// the slab taken out (the media after the lining and the fill), their nodes that no
+/// other body holds fixed. The receivers' transfer functions start here, at the fill's
+/// top, because the 2D model's track (slab, mat) gives the forces on it: the track kept
+/// in both models would be counted twice. None without a tunnel.
+pub fn without_track(mesh: &GroundMesh) -> Option<GroundMesh> {
+    let first_track = mesh.landmarks?.first_tunnel_medium + 2;
+    let keep = |e: &GroundElement| e.medium < first_track;
+    let mut used = vec![false; mesh.nodes.len()];
+    for el in mesh.elements.iter().filter(|e| keep(e)) {
+        for &n in &el.nodes {
+            used[n] = true;
+        }
+    }
+    let mut fixed = mesh.fixed.clone();
+    for (n, _) in used.iter().enumerate().filter(|(_, u)| !**u) {
+        fixed.extend([(n, 0u8), (n, 1), (n, 2)]);
+    }
+    fixed.sort_unstable();
+    fixed.dedup();
+    Some(GroundMesh {
+        elements: mesh.elements.iter().filter(|e| keep(e)).copied().collect(),
+        fixed,
+        ..mesh.clone()
+    })
+}
+
 /// The tunnel's regions: the generator's O-grid box (lining, fill, mat, slab, soil),
 /// the structured soil above and below it and the strip beside it to the far side and
 /// the PML. Returns the strip's columns and rows (the mesh's outer lines) and where

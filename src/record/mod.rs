@@ -7,6 +7,7 @@ pub mod acceleration;
 pub mod defects;
 pub mod maxima;
 pub mod timeseries;
+pub mod tunnel_force;
 pub use acceleration::AccelerationRecorder;
 pub use maxima::{Maxima, MaximaRecorder};
 pub use timeseries::TimeseriesRecorder;

@@ -41,6 +41,7 @@ pub struct Scenario {
     pub evaluation: EvaluationSection,
     pub output: OutputSection,
     pub assessment: AssessmentSection,
+    pub ground: GroundSection,
     /// Discrete defects: dipped welds and joints added to the rail's irregularity, and
     /// flats on the wheels (`[[defects]]`, docs/irregularity.md).
     #[serde(skip_serializing_if = "Vec::is_empty")]
@@ -310,6 +311,7 @@ impl Default for Scenario {
             evaluation: Default::default(),
             output: Default::default(),
             assessment: Default::default(),
+            ground: Default::default(),
             defects: Vec::new(),
         }
     }
@@ -1336,6 +1338,154 @@ impl Default for AssessmentSection {
             highest_band_hz: None,
             running_rms_window_s: None,
         }
+    }
+}
+
+/// Vibration at receivers in the ground beside and above the tunnel (docs/ground.md):
+/// the forces the mat puts into the tunnel over the evaluation window, carried to each
+/// receiver by the 2.5D ground model's transfer functions (computed once per ground
+/// model and receiver set, and cached). Off without `config`.
+#[derive(Clone, Debug, Default, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields, default)]
+pub struct GroundSection {
+    /// The 2.5D ground model, a file of `trackdyn ground transfer` (relative to this
+    /// scenario; model.geometry "tunnel", or "half-space" for a track at grade); its
+    /// soil, tunnel, frequencies, mesh, PML and wavenumber keys are used, its source and
+    /// receivers are not. Omitted: no prediction.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    #[schemars(example = "ground/paper-tunnel.toml")]
+    pub config: Option<String>,
+    /// Criteria every receiver is judged against (limits and sources: docs/ground.md):
+    /// GB 10070-88 VLz by zone, day or night, and the FTA manual's VdB by land-use
+    /// category and how often events occur.
+    pub criteria: Vec<Criterion>,
+    /// Where the transfer functions are kept, by their inputs; omitted:
+    /// $TRACKDYN_CACHE_DIR, else $XDG_CACHE_HOME/trackdyn, else ~/.cache/trackdyn.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    #[schemars(example = "ground-cache")]
+    pub cache_dir: Option<String>,
+    /// The receivers, each a `[[ground.receivers]]` table with name, across_m, along_m,
+    /// depth_m and building_correction_csv.
+    pub receivers: Vec<GroundReceiver>,
+}
+
+/// A receiver: a point on the ground surface, below it, or at a building's foundation.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct GroundReceiver {
+    /// Its name in the results.
+    pub name: String,
+    /// Across the track from its centreline (either side: the model is symmetric).
+    pub across_m: f64,
+    /// Where along the track (the track's coordinate, as `output.observation_points_m`);
+    /// inside the evaluation window.
+    pub along_m: f64,
+    /// Below the ground surface (0: on it).
+    #[serde(default)]
+    pub depth_m: f64,
+    /// A building's correction per one-third-octave band, a CSV (relative to this
+    /// scenario) with header `band_hz,coupling_loss_db,floor_amplification_db` and a row
+    /// for every band of the ground model: the level in the building is the level here
+    /// less the coupling loss plus the floor amplification. Omitted: the ground's level.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub building_correction_csv: Option<String>,
+}
+
+/// A criterion a receiver's level is judged against (docs/ground.md gives each limit
+/// and its source).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "kebab-case")]
+pub enum Criterion {
+    Gb10070SpecialResidentialDay,
+    Gb10070SpecialResidentialNight,
+    Gb10070ResidentialDay,
+    Gb10070ResidentialNight,
+    Gb10070MixedDay,
+    Gb10070MixedNight,
+    Gb10070IndustrialDay,
+    Gb10070IndustrialNight,
+    Gb10070TrafficDay,
+    Gb10070TrafficNight,
+    Gb10070RailwayDay,
+    Gb10070RailwayNight,
+    #[serde(rename = "fta-category-1")]
+    FtaCategory1,
+    #[serde(rename = "fta-category-2-frequent")]
+    FtaCategory2Frequent,
+    #[serde(rename = "fta-category-2-occasional")]
+    FtaCategory2Occasional,
+    #[serde(rename = "fta-category-2-infrequent")]
+    FtaCategory2Infrequent,
+    #[serde(rename = "fta-category-3-frequent")]
+    FtaCategory3Frequent,
+    #[serde(rename = "fta-category-3-occasional")]
+    FtaCategory3Occasional,
+    #[serde(rename = "fta-category-3-infrequent")]
+    FtaCategory3Infrequent,
+}
+
+/// What a criterion limits.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum CriterionMeasure {
+    /// VLz, ISO 2631:1985 vertical weighting, maximum 1 s running RMS, dB re 1e-6 m/s².
+    Vlz,
+    /// The velocity level, maximum 1 s running RMS, VdB re 1 µin/s.
+    Vdb,
+}
+
+impl Criterion {
+    /// Every criterion, in the order of docs/ground.md's table.
+    pub const ALL: [Criterion; 19] = [
+        Criterion::Gb10070SpecialResidentialDay,
+        Criterion::Gb10070SpecialResidentialNight,
+        Criterion::Gb10070ResidentialDay,
+        Criterion::Gb10070ResidentialNight,
+        Criterion::Gb10070MixedDay,
+        Criterion::Gb10070MixedNight,
+        Criterion::Gb10070IndustrialDay,
+        Criterion::Gb10070IndustrialNight,
+        Criterion::Gb10070TrafficDay,
+        Criterion::Gb10070TrafficNight,
+        Criterion::Gb10070RailwayDay,
+        Criterion::Gb10070RailwayNight,
+        Criterion::FtaCategory1,
+        Criterion::FtaCategory2Frequent,
+        Criterion::FtaCategory2Occasional,
+        Criterion::FtaCategory2Infrequent,
+        Criterion::FtaCategory3Frequent,
+        Criterion::FtaCategory3Occasional,
+        Criterion::FtaCategory3Infrequent,
+    ];
+
+    /// The measure and its limit: GB 10070-88 Table 1 (VLz, dB); FTA Transit Noise and
+    /// Vibration Impact Assessment Manual (2018), Table 6-3 (VdB).
+    pub fn limit(self) -> (CriterionMeasure, f64) {
+        use Criterion::*;
+        use CriterionMeasure::{Vdb, Vlz};
+        match self {
+            Gb10070SpecialResidentialDay | Gb10070SpecialResidentialNight => (Vlz, 65.0),
+            Gb10070ResidentialDay => (Vlz, 70.0),
+            Gb10070ResidentialNight => (Vlz, 67.0),
+            Gb10070MixedDay | Gb10070IndustrialDay | Gb10070TrafficDay => (Vlz, 75.0),
+            Gb10070MixedNight | Gb10070IndustrialNight | Gb10070TrafficNight => (Vlz, 72.0),
+            Gb10070RailwayDay | Gb10070RailwayNight => (Vlz, 80.0),
+            FtaCategory1 => (Vdb, 65.0),
+            FtaCategory2Frequent => (Vdb, 72.0),
+            FtaCategory2Occasional => (Vdb, 75.0),
+            FtaCategory2Infrequent => (Vdb, 80.0),
+            FtaCategory3Frequent => (Vdb, 75.0),
+            FtaCategory3Occasional => (Vdb, 78.0),
+            FtaCategory3Infrequent => (Vdb, 83.0),
+        }
+    }
+
+    /// Its name in the scenario.
+    pub fn name(self) -> String {
+        serde_json::to_value(self)
+            .ok()
+            .and_then(|v| v.as_str().map(String::from))
+            .unwrap_or_default()
     }
 }
 

@@ -5,6 +5,7 @@
 
 mod assessment;
 mod defects;
+mod ground;
 mod irregularity;
 mod run;
 mod track;
@@ -50,6 +51,7 @@ rules![
     run::start_time_lies_in_the_run,
     run::window_lies_on_the_track,
     run::observation_points_lie_on_the_track,
+    ground::receivers_face_the_window,
     assessment::bands_are_sampled,
     assessment::running_rms_fits_the_record,
     irregularity::track_frame_has_its_grid,

@@ -1,0 +1,26 @@
+//! Vibration where people live: the forces a run's track puts into the tunnel
+//! (`record::tunnel_force`), carried by the 2.5D ground model (`ground`,
+//! `analysis::ground`) to receivers on the ground surface and at buildings beside the
+//! line (`analysis::ground_path`), and judged against the criteria engineers use.
+//!
+//! - `solve`: the ground model's frequencies, each its own mesh, in parallel under a
+//!   memory budget.
+//! - `predict`: the scenario's receivers, checked before the run and predicted after it.
+//! - `building`: a building's correction per band, from the user's CSV.
+//! - `transfer`: the receivers' transfer functions, solved once and cached.
+
+pub mod building;
+pub mod predict;
+pub mod solve;
+pub mod transfer;
+
+/// Why the ground model or the prediction cannot go on.
+#[derive(Debug, thiserror::Error)]
+pub enum GroundRunError {
+    /// Invalid input: exit code 2.
+    #[error("{0}")]
+    Invalid(String),
+    /// Reading or writing failed: exit code 1.
+    #[error("{0}")]
+    Io(String),
+}
