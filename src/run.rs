@@ -714,13 +714,19 @@ pub fn execute_threads(
                 node_along_m,
                 node_length_m,
                 forces_n: rec.into_forces(),
-                averaging_s: if every > 1 { every as f64 * cfg.dt } else { 0.0 },
+                averaging_s: if every > 1 {
+                    every as f64 * cfg.dt
+                } else {
+                    0.0
+                },
             };
             Some(
-                crate::propagation::predict::predict(sc, &g, &record, false).map_err(|e| match e {
-                    crate::propagation::GroundRunError::Invalid(s) => RunError::Invalid(s),
-                    crate::propagation::GroundRunError::Io(s) => RunError::Io(s),
-                })?,
+                crate::propagation::predict::predict(sc, &g, &record, false).map_err(
+                    |e| match e {
+                        crate::propagation::GroundRunError::Invalid(s) => RunError::Invalid(s),
+                        crate::propagation::GroundRunError::Io(s) => RunError::Io(s),
+                    },
+                )?,
             )
         }
         _ => None,

@@ -37,11 +37,17 @@ pub struct PathTable {
     /// The speed of the delay removed before interpolating in frequency (the slowest
     /// Rayleigh speed of the ground).
     pub reference_speed_m_s: f64,
-    /// The frequencies the table stands for: H is held at its end values down to the
-    /// lower and up to the upper, and zero outside (the edges of the outer bands).
-    pub lowest_hz: f64,
+    /// The frequency up to which H is held at the highest solved frequency's values
+    /// (the upper edge of the highest band); above it H rolls off to zero over one
+    /// one-third octave (a raised cosine, so that the receivers' time histories do not
+    /// ring as behind a brick wall). Below the lowest solved frequency H is held (the
+    /// quasi-static response of the lowest, towards 0 Hz).
     pub highest_hz: f64,
 }
+
+/// The roll-off above `highest_hz` spans this ratio of frequencies: one third of an
+/// octave.
+pub const ROLL_OFF_RATIO: f64 = 1.259_921_049_894_873_2;
 
 impl PathTable {
     /// The index of distance `d` in the table (within 1 µm), if it holds it.
@@ -55,27 +61,38 @@ impl PathTable {
             / self.reference_speed_m_s
     }
 
+    /// The highest frequency at which H is not zero.
+    pub fn top_hz(&self) -> f64 {
+        self.highest_hz * ROLL_OFF_RATIO
+    }
+
     /// H at frequency `f_hz` at every distance of the table, into `out`.
     ///
     /// Between two solved frequencies f₀ < f < f₁, with the delay τ(d) = r/c_R removed
     /// (r the distance from the source), the magnitude is interpolated linearly in log
     /// |H| against log f and the remaining phase linearly in f (its step taken within
     /// ±π). At the solved frequencies it is H itself. Outside the solved range it
-    /// holds the end value's magnitude and remaining phase, within [lowest_hz,
-    /// highest_hz]; outside those, zero.
+    /// holds the end value's magnitude and remaining phase, rolled off above
+    /// `highest_hz` (`ROLL_OFF_RATIO`).
     pub fn at(&self, f_hz: f64, out: &mut [C]) {
         let fs = &self.frequencies_hz;
         let zero = C::new(0.0, 0.0);
-        if f_hz < self.lowest_hz || f_hz > self.highest_hz || fs.is_empty() {
+        if f_hz < 0.0 || f_hz >= self.top_hz() || fs.is_empty() {
             out.iter_mut().for_each(|v| *v = zero);
             return;
         }
+        let roll = if f_hz > self.highest_hz {
+            let t = (f_hz - self.highest_hz) / (self.top_hz() - self.highest_hz);
+            0.5 * (1.0 + (PI * t).cos())
+        } else {
+            1.0
+        };
         let k = fs.partition_point(|&x| x <= f_hz);
         let omega = 2.0 * PI * f_hz;
         let h = |i: usize, j: usize| C::new(self.h[i][j][0], self.h[i][j][1]);
         if k > 0 && fs[k - 1] == f_hz {
             for (j, o) in out.iter_mut().enumerate().take(self.distances_m.len()) {
-                *o = h(k - 1, j);
+                *o = h(k - 1, j) * roll;
             }
             return;
         }
@@ -105,7 +122,7 @@ impl PathTable {
                 }
                 C::from_polar(mag, p0 + t * dp)
             };
-            *o = r * C::from_polar(1.0, -omega * tau);
+            *o = r * C::from_polar(roll, -omega * tau);
         }
     }
 }
@@ -176,7 +193,8 @@ pub fn node_spectra(rec: &SourceRecord, taper_s: f64, pad_s: f64, highest_hz: f6
     let n = rec.samples();
     let pad = (pad_s * rec.sampling_hz).ceil() as usize;
     let n_fft = (n + pad).next_power_of_two().max(2);
-    let lines = ((highest_hz * n_fft as f64 / rec.sampling_hz).floor() as usize + 1).min(n_fft / 2 + 1);
+    let lines =
+        ((highest_hz * n_fft as f64 / rec.sampling_hz).floor() as usize + 1).min(n_fft / 2 + 1);
     let mut planner = RealFftPlanner::<f64>::new();
     let fft = planner.plan_fft_forward(n_fft);
     let mut buf = fft.make_input_vec();
@@ -283,7 +301,13 @@ pub fn to_time(u: &[C], n_fft: usize, sampling_hz: f64, order: u32) -> Vec<f64> 
 
 /// The mean square over the record of the part of a spectrum in `band` (Parseval on
 /// the lines inside the band's edges, divided by the record's samples).
-pub fn band_mean_square(lines: &[C], n_fft: usize, sampling_hz: f64, record_samples: usize, band: &Band) -> f64 {
+pub fn band_mean_square(
+    lines: &[C],
+    n_fft: usize,
+    sampling_hz: f64,
+    record_samples: usize,
+    band: &Band,
+) -> f64 {
     let df = sampling_hz / n_fft as f64;
     let mut e = 0.0;
     for (k, v) in lines.iter().enumerate().skip(1) {
@@ -385,7 +409,6 @@ mod tests {
                 .collect(),
             section_distance_m: r0,
             reference_speed_m_s: c,
-            lowest_hz: 0.5,
             highest_hz: 100.0,
         }
     }
@@ -408,9 +431,16 @@ mod tests {
             let want = C::new(e.h[0][j][0], e.h[0][j][1]);
             assert!((h[j] - want).norm() < 1e-12 * want.norm(), "{j}");
         }
-        // outside the range: zero; below the lowest solved: held
+        // above the roll-off: zero; half way through it: half; below the lowest: held
         t.at(200.0, &mut h);
         assert!(h.iter().all(|v| v.norm() == 0.0));
+        let mid = 0.5 * (t.highest_hz + t.top_hz());
+        t.at(mid, &mut h);
+        let e = travelling(100.0, &[mid], &ds);
+        assert!(
+            (h[0].norm() / (C::new(e.h[0][0][0], e.h[0][0][1]).norm() * 40.0 / mid) - 0.5).abs()
+                < 1e-9
+        );
         t.at(5.0, &mut h);
         assert!((h[0].norm() - 1e-9 / 5.0 / 10.0).abs() < 1e-20);
     }

@@ -1546,9 +1546,18 @@ fn cmd_run(
     // the receivers' transfer functions first (solved, or found in the cache), with
     // their own progress
     if let Ok(Some(g)) = trackdyn::propagation::predict::setup(&sc, &base) {
-        if let Err(e) = trackdyn::propagation::predict::ensure(&sc, &g, std::io::stderr().is_terminal()) {
+        if let Err(e) =
+            trackdyn::propagation::predict::ensure(&sc, &g, std::io::stderr().is_terminal())
+        {
             let _ = output::write_status(out, &sc, "failed", &e.to_string(), None);
-            return fail(if matches!(e, trackdyn::propagation::GroundRunError::Invalid(_)) { 2 } else { 1 }, &e.to_string());
+            return fail(
+                if matches!(e, trackdyn::propagation::GroundRunError::Invalid(_)) {
+                    2
+                } else {
+                    1
+                },
+                &e.to_string(),
+            );
         }
     }
     let stop = Arc::new(AtomicBool::new(false));

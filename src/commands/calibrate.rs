@@ -139,7 +139,6 @@ fn invalid(s: String) -> CommandError {
 /// Memory available to the process (MemAvailable of /proc/meminfo), if known.
 pub(crate) use crate::propagation::solve::{available_bytes, bar};
 
-
 /// Wheel offsets from the train's centre (the mean of the wheel positions).
 fn wheel_offsets(consist: &crate::vehicle::Consist) -> Vec<f64> {
     let offs: Vec<f64> = consist.wheel_offsets().iter().map(|w| w.2).collect();

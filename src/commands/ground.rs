@@ -12,9 +12,6 @@ use num_complex::Complex64 as C;
 use serde::Serialize;
 
 use super::calibrate::{export_vtu, unstructured_grid, vtk_scalar, vtk_vector};
-pub(crate) use crate::propagation::solve::{
-    domain, frequency_mesh, geometry_name, solve_in_parallel, Budget,
-};
 use super::irregularity::CommandError;
 use crate::analysis::ground::{
     respond, FrequencyResponse, SectionReceiver, SectionSource, System, XiOptions,
@@ -23,6 +20,9 @@ use crate::assess::bands::Band;
 use crate::ground::section::{Domain, GroundMesh};
 use crate::output::write_atomic;
 use crate::plot;
+pub(crate) use crate::propagation::solve::{
+    domain, frequency_mesh, geometry_name, solve_in_parallel, Budget,
+};
 use crate::scenario::ground::{GeometryKey, GroundFile, SourceAt};
 
 /// How `ground transfer` runs.

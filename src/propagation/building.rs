@@ -42,20 +42,23 @@ pub fn read(path: &Path, key: &str, bands: &[Band]) -> Result<Vec<f64>, String> 
         }
         let mut v = [0.0; 3];
         for c in 0..3 {
-            v[c] = f[c].parse::<f64>().ok().filter(|x| x.is_finite()).ok_or_else(|| {
-                e(format!(
-                    "line {}, column {} ({}): {:?} is not a number",
-                    ln + 1,
-                    c + 1,
-                    header[c],
-                    f[c]
-                ))
-            })?;
+            v[c] = f[c]
+                .parse::<f64>()
+                .ok()
+                .filter(|x| x.is_finite())
+                .ok_or_else(|| {
+                    e(format!(
+                        "line {}, column {} ({}): {:?} is not a number",
+                        ln + 1,
+                        c + 1,
+                        header[c],
+                        f[c]
+                    ))
+                })?;
         }
-        let Some(b) = bands
-            .iter()
-            .position(|b| (v[0] / b.nominal_hz() - 1.0).abs() < 0.02 || (v[0] / b.centre.0 - 1.0).abs() < 0.02)
-        else {
+        let Some(b) = bands.iter().position(|b| {
+            (v[0] / b.nominal_hz() - 1.0).abs() < 0.02 || (v[0] / b.centre.0 - 1.0).abs() < 0.02
+        }) else {
             // a band the prediction does not cover: allowed, unused
             continue;
         };

@@ -55,7 +55,10 @@ pub fn setup(sc: &Scenario, base: &Path) -> Result<Option<Setup>, Vec<String>> {
     };
     let path = at(base, config);
     let text = std::fs::read_to_string(&path).map_err(|e| {
-        vec![format!("error: ground.config = {config:?}: cannot read {}: {e}", path.display())]
+        vec![format!(
+            "error: ground.config = {config:?}: cannot read {}: {e}",
+            path.display()
+        )]
     })?;
     let origin = path.display().to_string();
     let file = groundfile::parse(&text, &origin, &[]).map_err(|d| {
@@ -69,7 +72,11 @@ pub fn setup(sc: &Scenario, base: &Path) -> Result<Option<Setup>, Vec<String>> {
             "error: ground.config = {config:?}: model.geometry = \"full-space\" has no ground surface for receivers; use \"tunnel\" (or \"half-space\" for a track at grade)"
         )]);
     }
-    let points: Vec<(f64, f64)> = g.receivers.iter().map(|r| (r.across_m, r.depth_m)).collect();
+    let points: Vec<(f64, f64)> = g
+        .receivers
+        .iter()
+        .map(|r| (r.across_m, r.depth_m))
+        .collect();
     let model = PathModel::new(file, path.clone(), &points);
     let mut errors = vec![];
     // the ground file's own checks of its receivers, named by the scenario's keys
@@ -196,7 +203,11 @@ pub fn window_nodes(sc: &Scenario) -> Result<(Vec<f64>, Vec<f64>), GroundRunErro
 
 /// Make the scenario's transfer functions ready (solve them, or find them cached):
 /// what a run does first, and a study once for all its runs.
-pub fn ensure(sc: &Scenario, setup: &Setup, progress: bool) -> Result<TablesReport, GroundRunError> {
+pub fn ensure(
+    sc: &Scenario,
+    setup: &Setup,
+    progress: bool,
+) -> Result<TablesReport, GroundRunError> {
     let (along, _) = window_nodes(sc)?;
     let d = setup.distances(sc, &along);
     tables(&setup.model, &d, &setup.cache_dir, progress).map(|t| t.1)
@@ -270,8 +281,8 @@ pub fn predict(
     let t0 = std::time::Instant::now();
     let distances = setup.distances(sc, &record.node_along_m);
     let (tabs, report) = tables(&setup.model, &distances, &setup.cache_dir, progress)?;
-    let bands = &setup.bands;
-    let top = bands[bands.len() - 1].upper.0;
+
+    let top = tabs.iter().map(|t| t.top_hz()).fold(0.0, f64::max);
     let taper_s = TAPER_S.min(0.1 * record.duration_s());
     let sp = node_spectra(record, taper_s, PAD_S, top);
     let receivers = sc
@@ -326,12 +337,17 @@ fn receiver(
         highest: Some(bands[bands.len() - 1].centre),
         window_s: 1.0,
     };
-    let fail = |e: assess::AssessError| GroundRunError::Invalid(format!("error: ground.receivers[{i}]: {e}"));
+    let fail = |e: assess::AssessError| {
+        GroundRunError::Invalid(format!("error: ground.receivers[{i}]: {e}"))
+    };
     let lv = assess::assess(&vel, FrequencyHz(fs), &settings).map_err(fail)?;
     let la = assess::assess(&acc, FrequencyHz(fs), &settings).map_err(fail)?;
     // dB re 1e-6 (m/s) from assess; re 1e-9 m/s: + 60 dB
     let velocity_db: Vec<f64> = lv.max_running_db.iter().map(|v| v + 60.0).collect();
-    let velocity_vdb: Vec<f64> = velocity_db.iter().map(|v| v + VDB_FROM_DB_RE_NM_S).collect();
+    let velocity_vdb: Vec<f64> = velocity_db
+        .iter()
+        .map(|v| v + VDB_FROM_DB_RE_NM_S)
+        .collect();
     let vdb = lv.weighted.val_db.map(|v| v + 60.0 + VDB_FROM_DB_RE_NM_S);
     let vlz = la.weighted.vlz_iso2631_1985_db;
     // the record's RMS, coherent and FTA-style, with the velocity's lines
@@ -359,7 +375,9 @@ fn receiver(
             f.velocity_db += c;
         }
     }
-    let sum_db = |v: &mut dyn Iterator<Item = f64>| 10.0 * v.map(|x| 10f64.powf(x / 10.0)).sum::<f64>().log10();
+    let sum_db = |v: &mut dyn Iterator<Item = f64>| {
+        10.0 * v.map(|x| 10f64.powf(x / 10.0)).sum::<f64>().log10()
+    };
     let coherent_record_db: Vec<f64> = coh.iter().map(|&m| 10.0 * (m / 1e-18).log10()).collect();
     let coherent_record_vdb = sum_db(&mut coherent_record_db.iter().copied()) + VDB_FROM_DB_RE_NM_S;
     let fta_record_vdb = sum_db(&mut fta.iter().map(|f| f.velocity_db)) + VDB_FROM_DB_RE_NM_S;
@@ -448,7 +466,14 @@ pub fn receivers_table(r: &ReceiversResult) -> String {
         let c: Vec<String> = x
             .criteria
             .iter()
-            .map(|m| format!("{} {:+.1}{}", m.criterion, m.margin_db, if m.meets { "" } else { " EXCEEDED" }))
+            .map(|m| {
+                format!(
+                    "{} {:+.1}{}",
+                    m.criterion,
+                    m.margin_db,
+                    if m.meets { "" } else { " EXCEEDED" }
+                )
+            })
             .collect();
         s += &format!(
             "  {:<16} {:>8.1} {:>8} {:>8} {:>9.1} {:>9.4}  {}\n",

@@ -184,7 +184,6 @@ pub fn frequency_mesh(
     Ok((mesh, z))
 }
 
-
 /// The slowest Rayleigh speed of the ground's media, m/s.
 pub fn slowest_rayleigh_speed(ground: &crate::ground::section::Ground) -> f64 {
     ground

@@ -103,7 +103,10 @@ impl PathModel {
         let t = &self.file.tunnel;
         let y = match self.file.model.geometry {
             GeometryKey::Tunnel => {
-                let (ro, ri) = (t.lining_outer_radius_m, t.lining_outer_radius_m - t.lining_thickness_m);
+                let (ro, ri) = (
+                    t.lining_outer_radius_m,
+                    t.lining_outer_radius_m - t.lining_thickness_m,
+                );
                 -(t.cover_m + ro + ri - t.fill_thickness_m)
             }
             _ => 0.0,
@@ -149,7 +152,11 @@ pub fn cache_dir(dir: Option<&Path>) -> PathBuf {
     if let Some(d) = dir {
         return d.to_path_buf();
     }
-    let env = |k: &str| std::env::var_os(k).filter(|v| !v.is_empty()).map(PathBuf::from);
+    let env = |k: &str| {
+        std::env::var_os(k)
+            .filter(|v| !v.is_empty())
+            .map(PathBuf::from)
+    };
     env("TRACKDYN_CACHE_DIR")
         .or_else(|| env("XDG_CACHE_HOME").map(|p| p.join("trackdyn")))
         .or_else(|| env("HOME").map(|p| p.join(".cache/trackdyn")))
@@ -206,7 +213,10 @@ pub fn tables(
     std::fs::create_dir_all(dir)
         .map_err(|e| GroundRunError::Io(format!("error: {}: {e}", dir.display())))?;
     let text = serde_json::to_string(&Cached { key, tables }).expect("tables serialise");
-    let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("ground-paths.json");
+    let name = path
+        .file_name()
+        .and_then(|n| n.to_str())
+        .unwrap_or("ground-paths.json");
     crate::output::write_atomic(dir, name, text.as_bytes())
         .map_err(|e| GroundRunError::Io(format!("error: {e}")))?;
     let Cached { tables, .. } = serde_json::from_str(&text).expect("written just now");
@@ -287,14 +297,16 @@ fn solve_tables(
                 &[],
             )
             .map_err(|e| invalid(e.to_string()))?;
-            Ok(r.u.iter().map(|u| u.iter().map(|v| [v[1].re, v[1].im]).collect()).collect())
+            Ok(r.u
+                .iter()
+                .map(|u| u.iter().map(|v| [v[1].re, v[1].im]).collect())
+                .collect())
         },
     )?;
-    let bands = model.bands();
-    let (lo, hi) = match (bands.first(), bands.last()) {
-        (Some(a), Some(b)) => (a.lower.0, b.upper.0),
-        _ => (freqs[0], freqs[freqs.len() - 1]),
-    };
+    let hi = model
+        .bands()
+        .last()
+        .map_or(freqs[freqs.len() - 1], |b| b.upper.0);
     Ok(receivers
         .iter()
         .enumerate()
@@ -304,7 +316,6 @@ fn solve_tables(
             h: solved.iter().map(|s| s[p].clone()).collect(),
             section_distance_m: section_distance(r),
             reference_speed_m_s: c_r,
-            lowest_hz: lo.min(freqs[0]),
             highest_hz: hi.max(freqs[freqs.len() - 1]),
         })
         .collect())

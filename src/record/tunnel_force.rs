@@ -55,7 +55,13 @@ impl<'a> TunnelForceRecorder<'a> {
         let last = track.node_x.partition_point(|&x| x <= window_m.1 + 1e-9);
         let w = track.spec.slab_width_m;
         let h = track.h;
-        let len = |i: usize| if i == first || i + 1 == last { 0.5 * h } else { h };
+        let len = |i: usize| {
+            if i == first || i + 1 == last {
+                0.5 * h
+            } else {
+                h
+            }
+        };
         let k = (first..last)
             .map(|i| track.node_zone(i).stiffness_n_per_m3 * w * len(i))
             .collect();

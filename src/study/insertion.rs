@@ -22,11 +22,18 @@ use crate::units::FrequencyHz;
 use super::table::{cell, Stats};
 
 /// The single-number levels of summary.json, with their names in the tables.
-pub const MEASURES: [(&str, &str); 3] = [
+pub const MEASURES: [(&str, &str); 4] = [
     ("val_db", "VAL"),
     ("vlz_wk_db", "VLz (Wk)"),
     ("vlz_iso2631_1985_db", "VLz (ISO 2631:1985)"),
+    ("vdb", "VdB"),
 ];
+
+/// The quantity of a receiver's rows: "ground <name>" (its x_m the receiver's place
+/// along the track).
+pub fn receiver_quantity(name: &str) -> String {
+    format!("ground {name}")
+}
 
 /// The levels of one run, read back from its files: per (x, beam) the band levels
 /// (nominal centre, RMS dB) and the single-number levels.
@@ -59,6 +66,37 @@ pub fn read_run(dir: &Path) -> Result<Option<RunLevels>, StudyError> {
     let text = std::fs::read_to_string(&summary).map_err(|e| io(&summary, e.to_string()))?;
     let v: serde_json::Value =
         serde_json::from_str(&text).map_err(|e| io(&summary, e.to_string()))?;
+    // the receivers in the ground: their velocity bands (RMS over the record) and
+    // VLz, VdB
+    let receivers = dir.join("receivers.csv");
+    if receivers.exists() {
+        let mut rd =
+            csv::Reader::from_path(&receivers).map_err(|e| io(&receivers, e.to_string()))?;
+        for rec in rd.records() {
+            let rec = rec.map_err(|e| io(&receivers, e.to_string()))?;
+            let f = |i: usize| rec.get(i).unwrap_or("").trim().to_string();
+            let num = |i: usize| {
+                f(i).parse::<f64>()
+                    .map_err(|e| io(&receivers, e.to_string()))
+            };
+            let x = format::input(num(2)?);
+            out.bands
+                .entry((x, receiver_quantity(&f(0))))
+                .or_default()
+                .push((num(4)?, num(8)?));
+        }
+        for r in v["receivers"]["receivers"].as_array().into_iter().flatten() {
+            let x = r["along_m"].as_f64().map(format::input).unwrap_or_default();
+            let name = r["name"].as_str().unwrap_or_default();
+            let mut m = BTreeMap::new();
+            for (k, key) in [("vlz_db", "vlz_iso2631_1985_db"), ("vdb", "vdb")] {
+                if let Some(l) = r[k].as_f64() {
+                    m.insert(key.to_string(), l);
+                }
+            }
+            out.single.insert((x, receiver_quantity(name)), m);
+        }
+    }
     for p in v["assessment"]["points"].as_array().into_iter().flatten() {
         let x = p["x_m"].as_f64().map(format::input).unwrap_or_default();
         for q in ["rail", "slab", "tunnel"] {
@@ -260,6 +298,9 @@ pub fn insertion_losses(
                 });
             }
             for (m, _) in MEASURES {
+                if ref0.single.get(key).and_then(|l| l.get(m)).is_none() {
+                    continue; // a measure this point does not have (VdB of a beam)
+                }
                 let v: Vec<f64> = runs
                     .iter()
                     .filter_map(|(k, l)| {
@@ -389,6 +430,7 @@ pub fn markdown(r: &StudyResult, losses: &[CaseLoss]) -> String {
         }
         s.push('\n');
     }
+    s.push_str(&receivers_markdown(reference, &x, &cases));
     let notes: Vec<String> = cases
         .iter()
         .filter_map(|c| c.note.as_ref().map(|n| format!("- {}: {n}.", c.case)))
@@ -397,6 +439,75 @@ pub fn markdown(r: &StudyResult, losses: &[CaseLoss]) -> String {
         s.push_str("\nNo insertion loss (–):\n\n");
         s.push_str(&notes.join("\n"));
         s.push('\n');
+    }
+    s
+}
+
+/// The insertion loss at the receivers in the ground beside that at the tunnel wall,
+/// a table a case (none without receivers).
+fn receivers_markdown(reference: &str, x: &str, cases: &[&CaseLoss]) -> String {
+    let mut s = String::new();
+    for c in cases.iter().filter(|c| c.note.is_none()) {
+        let mut points: Vec<(String, String)> = vec![(x.to_string(), "tunnel".to_string())];
+        for row in &c.rows {
+            let k = (row.x_m.clone(), row.quantity.clone());
+            if row.quantity.starts_with("ground ") && !points.contains(&k) {
+                points.push(k);
+            }
+        }
+        if points.len() == 1 {
+            continue;
+        }
+        if s.is_empty() {
+            s.push_str(&format!(
+                "\n## At the receivers in the ground, beside the tunnel wall\n\n\
+                 Reference ({reference}) level minus case level, dB, mean ± standard deviation \
+                 (min–max) over the seed pairs: the tunnel's acceleration at x = {x} m (the 2D \
+                 model's tunnel beam), and each receiver's vertical velocity (the ground \
+                 model's path from the forces into the tunnel). Bands: RMS over the pass.\n"
+            ));
+        }
+        s.push_str(&format!("\n### {}\n\n| Measure |", c.case));
+        for (px, q) in &points {
+            let name = q.strip_prefix("ground ").unwrap_or("tunnel wall");
+            s.push_str(&format!(" {name} (x = {px} m) |"));
+        }
+        s.push_str("\n|---|");
+        for _ in &points {
+            s.push_str("---|");
+        }
+        s.push('\n');
+        let find = |p: &(String, String), m: &str, f: Option<f64>| {
+            c.rows
+                .iter()
+                .find(|r| r.x_m == p.0 && r.quantity == p.1 && r.measure == m && r.band_hz == f)
+                .and_then(|r| r.loss_db.as_ref())
+                .map(cell)
+                .unwrap_or_else(|| "–".into())
+        };
+        for (m, label) in MEASURES
+            .iter()
+            .filter(|(m, _)| ["vlz_iso2631_1985_db", "vdb"].contains(m))
+        {
+            s.push_str(&format!("| **{label}** |"));
+            for p in &points {
+                s.push_str(&format!(" {} |", find(p, m, None)));
+            }
+            s.push('\n');
+        }
+        let bands: Vec<f64> = c
+            .rows
+            .iter()
+            .filter(|r| r.quantity == points[1].1 && r.band_hz.is_some())
+            .filter_map(|r| r.band_hz)
+            .collect();
+        for f in bands {
+            s.push_str(&format!("| {f} Hz |"));
+            for p in &points {
+                s.push_str(&format!(" {} |", find(p, "band", Some(f))));
+            }
+            s.push('\n');
+        }
     }
     s
 }

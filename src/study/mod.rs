@@ -332,6 +332,7 @@ pub fn execute(
     std::fs::create_dir_all(&opts.out)
         .map_err(|e| StudyError::Io(format!("error: cannot create {}: {e}", opts.out.display())))?;
     write_study_status(&opts.out, &spec, "incomplete", "running")?;
+    prepare_receivers(&jobs, progress)?;
     // Longest first, so the pool does not end on one long job.
     let mut order: Vec<usize> = (0..jobs.len()).collect();
     order.sort_by(|&a, &b| jobs[b].cost.total_cmp(&jobs[a].cost).then(a.cmp(&b)));
@@ -350,6 +351,47 @@ pub fn execute(
     finish(
         spec, &jobs, outcomes, &opts.out, opts.plots, seeds, threads, t0,
     )
+}
+
+/// The receivers' transfer functions of every job, made ready before the jobs run (a
+/// study computes each set once; the runs then read them from the cache).
+pub(crate) fn prepare_receivers(
+    jobs: &[Job],
+    progress: &(dyn Fn(&str) + Sync),
+) -> Result<(), StudyError> {
+    use crate::propagation::{predict, GroundRunError};
+    let mut done = std::collections::BTreeSet::new();
+    for j in jobs {
+        let setup =
+            predict::setup(&j.scenario, &j.base).map_err(|e| StudyError::Invalid(e.join("\n")))?;
+        let Some(g) = setup else { continue };
+        let (along, _) =
+            predict::window_nodes(&j.scenario).map_err(|e| StudyError::Invalid(e.to_string()))?;
+        let key = crate::propagation::transfer::cache_file(
+            &g.model,
+            &g.distances(&j.scenario, &along),
+            &g.cache_dir,
+        )
+        .0;
+        if !done.insert(key) {
+            continue;
+        }
+        let r = predict::ensure(&j.scenario, &g, false).map_err(|e| match e {
+            GroundRunError::Invalid(s) => StudyError::Invalid(s),
+            GroundRunError::Io(s) => StudyError::Io(s),
+        })?;
+        progress(&format!(
+            "receivers' transfer functions ({}): {} in {:.1} s",
+            g.config,
+            if r.from_cache {
+                "from the cache"
+            } else {
+                "solved"
+            },
+            r.wall_s
+        ));
+    }
+    Ok(())
 }
 
 /// The most runs a study or a task runs at once (`--jobs`).

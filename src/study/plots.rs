@@ -328,7 +328,7 @@ fn assessment_plots(
         let mean = pick(&|row| row.loss_db.map(|s| s.mean));
         let many = rows.iter().any(|row| row.loss_db.is_some_and(|s| s.n > 1));
         let mut lines = vec![Line {
-            label: "time domain, moving train (mean over the seeds)".into(),
+            label: "tunnel wall, time domain, moving train (mean over the seeds)".into(),
             points: mean,
             color: ci,
             markers: false,
@@ -344,6 +344,30 @@ fn assessment_plots(
                 label: String::new(),
                 points: pick(&|row| row.loss_db.map(|s| s.mean + s.sd)),
                 color: 7,
+                markers: true,
+            });
+        }
+        // the receivers in the ground, beside the tunnel wall
+        let mut receivers: Vec<(String, Vec<(f64, f64)>)> = vec![];
+        for row in c
+            .rows
+            .iter()
+            .filter(|row| row.quantity.starts_with("ground ") && row.band_hz.is_some())
+        {
+            let (Some(f), Some(l)) = (row.band_hz, row.loss_db) else {
+                continue;
+            };
+            let name = row.quantity.trim_start_matches("ground ").to_string();
+            match receivers.iter_mut().find(|(n, _)| *n == name) {
+                Some((_, pts)) => pts.push((f, l.mean)),
+                None => receivers.push((name, vec![(f, l.mean)])),
+            }
+        }
+        for (k, (name, pts)) in receivers.into_iter().enumerate() {
+            lines.push(Line {
+                label: format!("receiver {name} in the ground (mean over the seeds)"),
+                points: pts,
+                color: 2 + k,
                 markers: true,
             });
         }
