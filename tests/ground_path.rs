@@ -279,10 +279,10 @@ fn the_interpolation_between_solved_frequencies_is_bounded() {
     let mut hi = vec![C::new(0.0, 0.0); d.len()];
     tc[0].at(12.5, &mut hi);
     let (mut worst_db, mut worst_rad) = (0.0f64, 0.0f64);
-    for j in 0..d.len() {
+    for (j, h) in hi.iter().enumerate() {
         let want = h_at(&tf[0], 0, j);
-        worst_db = worst_db.max((20.0 * (hi[j].norm() / want.norm()).log10()).abs());
-        worst_rad = worst_rad.max((hi[j] / want).arg().abs());
+        worst_db = worst_db.max((20.0 * (h.norm() / want.norm()).log10()).abs());
+        worst_rad = worst_rad.max((h / want).arg().abs());
     }
     eprintln!(
         "interpolated at 12.5 Hz from 10 and 16 Hz: within {worst_db:.2} dB and {worst_rad:.3} rad"
@@ -349,8 +349,8 @@ fn a_study_reports_the_receivers_and_identical_tracks_lose_nothing() {
     let cache = dir.join("cache");
     let common = format!(
         r#"set = ["track.length_m=60.0", "track.element_size_m=0.3125", "track.fastener.spacing_m=0.625", "track.foundation.absorbing_length_m=10.0", "run.time_step_s=5e-5", "run.start_position_m=20.0", "run.run_distance_m=20.0", "evaluation.window_start_m=20.0", "evaluation.window_end_m=40.0", "evaluation.start_time_s=0.05", "output.observation_points_m=[30.0]", 'ground.config="{}"', 'ground.cache_dir="{}"', "ground.criteria=[\"fta-category-2-frequent\"]", "ground.receivers=[{{name=\"near\",across_m=10.0,along_m=30.0}},{{name=\"far\",across_m=20.0,along_m=30.0}}]", "#,
-        ground.display().to_string(),
-        cache.display().to_string()
+        ground.display(),
+        cache.display()
     );
     let mut s = String::from("name = \"receivers\"\nreference = \"ref\"\nseeds = 2\n");
     for (name, k) in [("ref", 0.04), ("same", 0.04), ("soft", 0.01)] {

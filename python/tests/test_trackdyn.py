@@ -11,6 +11,7 @@ import signal
 import subprocess
 import threading
 import time
+import tomllib
 from pathlib import Path
 
 import numpy as np
@@ -397,3 +398,44 @@ def test_calibrate_foundation_equals_the_binarys(tmp_path: Path) -> None:
     assert len(p3["z_m"]) == len(p3["settlement_mm"])
     with pytest.raises(trackdyn.ScenarioError, match="soil.poisson_ratio"):
         trackdyn.calibrate_foundation(overrides={"soil.poisson_ratio": 0.5})
+
+
+def test_receivers_and_their_insertion_loss_are_dataframes(tmp_path: Path) -> None:
+    """A run's receivers in the ground and a study's insertion loss at them come back
+    as the binary writes them, as DataFrames."""
+    pd = pytest.importorskip("pandas")
+    ground = tmp_path / "hs.toml"
+    ground.write_text(
+        '[model]\ngeometry = "half-space"\n[source]\nat = "surface"\n[[receivers]]\nname = "r"\n'
+        'across_m = 10.0\ndepth_m = 0.0\n[frequencies]\nlowest_band_hz = 8.0\nhighest_band_hz = 16.0\n'
+        "[mesh]\ndepth_below_m = 10.0\n")
+    sets = ["track.length_m=60.0", "track.element_size_m=0.3125", "track.fastener.spacing_m=0.625",
+            "track.foundation.absorbing_length_m=10.0", "run.time_step_s=5e-5", "run.start_position_m=20.0",
+            "run.run_distance_m=20.0", "evaluation.window_start_m=20.0", "evaluation.window_end_m=40.0",
+            "evaluation.start_time_s=0.05", "output.observation_points_m=[30.0]",
+            f'ground.config="{ground}"', f'ground.cache_dir="{tmp_path / "cache"}"',
+            'ground.receivers=[{name="near",across_m=10.0,along_m=30.0}]']
+    sc = trackdyn.Scenario.default()
+    for s in sets:
+        k, v = s.split("=", 1)
+        sc = sc.set(k, tomllib.loads(f"v = {v}")["v"])
+    res = trackdyn.run(sc, progress=False)
+    rs = res.receivers
+    assert rs is not None and rs[0]["name"] == "near" and rs[0]["vlz_db"] > 0
+    df = res.receiver_bands
+    assert isinstance(df, pd.DataFrame) and list(df["band_hz"]) == [8.0, 10.0, 12.5, 16.0]
+    res.write(tmp_path / "run")
+    csv_text = (tmp_path / "run" / "receivers.csv").read_text()
+    assert csv_text.startswith("receiver,across_m")
+    study = tmp_path / "s.toml"
+    case = "scenario = \"paper-case3\"\nset = [" + ", ".join(f"'{s}'" for s in sets)
+    study.write_text(
+        'name = "r"\nreference = "ref"\n'
+        f'[[cases]]\nname = "ref"\n{case}]\n'
+        f'[[cases]]\nname = "soft"\n{case}, \'track.mat.zones=[{{start_m=0.0,stiffness_n_per_mm3=0.01}}]\']\n')
+    st = trackdyn.study(study, progress=False)
+    il = st.insertion_loss_table
+    assert isinstance(il, pd.DataFrame)
+    ground_rows = il[il["quantity"] == "ground near"]
+    assert set(ground_rows["case"]) == {"ref", "soft"}
+    assert (ground_rows[ground_rows["case"] == "ref"]["mean"] == 0.0).all()

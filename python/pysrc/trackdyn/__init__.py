@@ -256,6 +256,37 @@ class Result:
         rows = list(csv.DictReader(io.StringIO(text)))
         return [{k: (v if k == "quantity" else float(v)) for k, v in r.items()} for r in rows]
 
+    @property
+    def receivers(self) -> list[dict[str, Any]] | None:
+        """The receivers in the ground (``[ground]``, docs/ground.md) as ``summary.json``
+        holds them: per receiver its place, VLz (ISO 2631:1985, dB re 1e-6 m/s²), VdB
+        (re 1 µin/s), the FTA-style estimate, the margins to the criteria and its band
+        spectra; None without receivers."""
+        g = self._native.summary().get("receivers")
+        return None if g is None else g["receivers"]
+
+    @property
+    def receiver_bands(self) -> "Any":
+        """``receivers.csv`` as a ``pandas.DataFrame``: one row a receiver and band, the
+        velocity (dB re 1e-9 m/s and VdB), acceleration (dB re 1e-6 m/s²), and the
+        coherent and FTA-style velocity over the record; None without receivers
+        (pandas must be installed)."""
+        rs = self.receivers
+        if rs is None:
+            return None
+        rows = []
+        for r in rs:
+            for i, band in enumerate(r["bands_hz"]):
+                rows.append({
+                    "receiver": r["name"], "across_m": r["across_m"], "along_m": r["along_m"],
+                    "depth_m": r["depth_m"], "band_hz": band,
+                    "velocity_db": r["velocity_db"][i], "velocity_vdb": r["velocity_vdb"][i],
+                    "acceleration_db": r["acceleration_db"][i],
+                    "coherent_record_db": r["coherent_record_db"][i],
+                    "fta_record_db": r["fta"][i]["velocity_db"],
+                })
+        return _pandas().DataFrame(rows)
+
     def summary(self) -> dict[str, Any]:
         """The whole ``summary.json`` as a dict."""
         return self._native.summary()
@@ -380,10 +411,31 @@ class StudyResult:
     def insertion_loss(self) -> list[dict[str, Any]] | None:
         """Per case the insertion loss against the reference (``insertion_loss.csv``):
         ``case``, ``note`` (why there is none, for unlike irregularities) and ``rows``,
-        each with ``x_m``, ``quantity``, ``measure`` ("band", "val_db", "vlz_wk_db",
-        "vlz_iso2631_1985_db"), ``band_hz``, ``loss_db`` (n, mean, sd, min, max or
+        each with ``x_m``, ``quantity`` (a beam, or "ground <receiver>"), ``measure``
+        ("band", "val_db", "vlz_wk_db", "vlz_iso2631_1985_db", "vdb"), ``band_hz``, ``loss_db`` (n, mean, sd, min, max or
         None) and ``predicted_db`` (from the transfer receptances, tunnel bands)."""
         return self._doc.get("insertion_loss")
+
+    @property
+    def insertion_loss_table(self) -> "Any":
+        """Every insertion loss as a ``pandas.DataFrame``: one row a case, point (``x_m``),
+        quantity (a beam, or ``"ground <receiver>"`` for a receiver in the ground),
+        measure and band, with n, mean, sd, min and max over the seed pairs and the
+        predicted loss; None without an assessment (pandas must be installed)."""
+        il = self.insertion_loss
+        if il is None:
+            return None
+        rows = []
+        for c in il:
+            for r in c["rows"]:
+                st = r.get("loss_db") or {}
+                rows.append({
+                    "case": c["case"], "x_m": r["x_m"], "quantity": r["quantity"],
+                    "measure": r["measure"], "band_hz": r["band_hz"],
+                    **{k: st.get(k) for k in ("n", "mean", "sd", "min", "max")},
+                    "predicted_db": r.get("predicted_db"), "note": c.get("note"),
+                })
+        return _pandas().DataFrame(rows)
 
     @property
     def design_rule_sentence(self) -> str | None:
