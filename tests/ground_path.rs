@@ -415,3 +415,70 @@ fn a_study_reports_the_receivers_and_identical_tracks_lose_nothing() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A building correction moves the receiver's levels by its bands' values: 6 dB of
+/// floor amplification in every band (no coupling loss) raises every band, VLz and VdB
+/// by 6 dB (within 0.05 dB; the gain is interpolated between band centres and held
+/// beyond them, so a uniform correction is uniform at every frequency).
+#[test]
+fn a_building_correction_moves_the_levels_by_its_values() {
+    let dir = std::env::temp_dir().join(format!("trackdyn-path-building-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let ground = dir.join("hs.toml");
+    std::fs::write(
+        &ground,
+        "[model]\ngeometry = \"half-space\"\n[source]\nat = \"surface\"\n[[receivers]]\nname = \"r\"\nacross_m = 10.0\ndepth_m = 0.0\n[frequencies]\nlowest_band_hz = 8.0\nhighest_band_hz = 16.0\n[mesh]\ndepth_below_m = 10.0\n",
+    )
+    .unwrap();
+    std::fs::write(
+        dir.join("house.csv"),
+        "band_hz,coupling_loss_db,floor_amplification_db\n8,0,6\n10,0,6\n12.5,0,6\n16,0,6\n",
+    )
+    .unwrap();
+    let run = |building: bool| {
+        let mut sets: Vec<String> = [
+            "track.length_m=60.0",
+            "track.element_size_m=0.3125",
+            "track.fastener.spacing_m=0.625",
+            "track.foundation.absorbing_length_m=10.0",
+            "run.time_step_s=5e-5",
+            "run.start_position_m=20.0",
+            "run.run_distance_m=20.0",
+            "evaluation.window_start_m=20.0",
+            "evaluation.window_end_m=40.0",
+            "evaluation.start_time_s=0.05",
+            "output.observation_points_m=[30.0]",
+        ]
+        .map(String::from)
+        .to_vec();
+        sets.push(format!("ground.config=\"{}\"", ground.display()));
+        sets.push(format!(
+            "ground.cache_dir=\"{}\"",
+            dir.join("cache").display()
+        ));
+        let extra = if building {
+            ",building_correction_csv=\"house.csv\""
+        } else {
+            ""
+        };
+        sets.push(format!(
+            "ground.receivers=[{{name=\"r\",across_m=10.0,along_m=30.0{extra}}}]"
+        ));
+        let (sc, _) = trackdyn::scenario::load(None, &sets).unwrap();
+        let stop = std::sync::atomic::AtomicBool::new(false);
+        let r = trackdyn::run::execute(&sc, &dir, &stop, &mut |_, _| {}).unwrap();
+        r.receivers.unwrap().receivers.remove(0)
+    };
+    let (bare, house) = (run(false), run(true));
+    assert!(house.building_correction && !bare.building_correction);
+    for (b, (x, y)) in bare.velocity_db.iter().zip(&house.velocity_db).enumerate() {
+        assert!((y - x - 6.0).abs() < 0.05, "band {b}: {x} and {y}");
+    }
+    let d_vlz = house.vlz_db.unwrap() - bare.vlz_db.unwrap();
+    let d_vdb = house.vdb.unwrap() - bare.vdb.unwrap();
+    assert!(
+        (d_vlz - 6.0).abs() < 0.05 && (d_vdb - 6.0).abs() < 0.05,
+        "{d_vlz} {d_vdb}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -321,12 +321,7 @@ fn receiver(
     let corr = setup.corrections[i].as_deref();
     if let Some(c) = corr {
         for (k, v) in u.iter_mut().enumerate() {
-            let f = sp.line_hz(k);
-            let g = bands
-                .iter()
-                .position(|b| f >= b.lower.0 && f < b.upper.0)
-                .map_or(1.0, |b| 10f64.powf(c[b] / 20.0));
-            *v *= g;
+            *v *= 10f64.powf(correction_db(bands, c, sp.line_hz(k)) / 20.0);
         }
     }
     let fs = sp.sampling_hz;
@@ -421,6 +416,22 @@ fn receiver(
         peak_velocity_mm_s: 1e3 * peak,
         criteria,
     })
+}
+
+/// A building's correction at frequency `f`: its band values at the band centres,
+/// linear in log f between them and held beyond the outer ones (a smooth gain, so that
+/// a band's filter sees the band's own value also in its skirts).
+fn correction_db(bands: &[Band], c: &[f64], f: f64) -> f64 {
+    let k = bands.partition_point(|b| b.centre.0 <= f);
+    if k == 0 {
+        return c[0];
+    }
+    if k == bands.len() {
+        return c[c.len() - 1];
+    }
+    let (f0, f1) = (bands[k - 1].centre.0, bands[k].centre.0);
+    let t = (f / f0).ln() / (f1 / f0).ln();
+    c[k - 1] + t * (c[k] - c[k - 1])
 }
 
 /// receivers.csv: a row per receiver and band.
