@@ -115,6 +115,9 @@ pub fn summary_json(sc: &Scenario, r: &RunResult) -> serde_json::Value {
     if let Some(g) = &r.receivers {
         v["receivers"] = serde_json::to_value(g).expect("json");
     }
+    if let Some(f) = &r.foundation {
+        v["foundation_from_ground"] = serde_json::to_value(f).expect("json");
+    }
     if !r.defects.is_empty() {
         v["defects"] = serde_json::to_value(&r.defects).expect("json");
     }

@@ -95,6 +95,8 @@ pub struct RunResult {
     pub defects: Vec<crate::record::defects::DefectPeak>,
     /// The receivers in the ground (`[ground]`), if the scenario has them.
     pub receivers: Option<crate::propagation::predict::ReceiversResult>,
+    /// The tunnel's foundation from the ground model (`track.foundation.ground_config`).
+    pub foundation: Option<crate::propagation::foundation::FoundationReport>,
     pub warnings: Vec<String>,
 }
 
@@ -444,6 +446,7 @@ pub fn check_inputs(sc: &Scenario, base: Option<&Path>) -> Result<Vec<String>, R
             _ => {}
         }
         errors.extend(crate::propagation::predict::check(sc, base));
+        errors.extend(crate::propagation::foundation::check(sc, base));
     }
     if !errors.is_empty() {
         return Err(RunError::Invalid(errors.join("\n")));
@@ -601,6 +604,23 @@ pub fn execute_threads(
 ) -> Result<RunResult, RunError> {
     let warnings = check(sc)?;
     let t0 = Instant::now();
+    // The tunnel's foundation from the ground model (cached; solved here if not yet).
+    let resolved;
+    let (sc, foundation) = if sc.track.foundation.resolved.is_some() {
+        (
+            sc,
+            crate::propagation::foundation::resolve(&mut sc.clone(), base, false)
+                .map_err(ground_error)?,
+        )
+    } else if sc.track.foundation.ground_config.is_some() {
+        let mut s = sc.clone();
+        let report =
+            crate::propagation::foundation::resolve(&mut s, base, false).map_err(ground_error)?;
+        resolved = s;
+        (&resolved, report)
+    } else {
+        (sc, None)
+    };
     let prep = Prepared::new(sc, base)?;
     let (track, consist) = (&prep.track, &prep.consist);
     let model = prep.model(sc);
@@ -721,12 +741,8 @@ pub fn execute_threads(
                 },
             };
             Some(
-                crate::propagation::predict::predict(sc, &g, &record, false).map_err(
-                    |e| match e {
-                        crate::propagation::GroundRunError::Invalid(s) => RunError::Invalid(s),
-                        crate::propagation::GroundRunError::Io(s) => RunError::Io(s),
-                    },
-                )?,
+                crate::propagation::predict::predict(sc, &g, &record, false)
+                    .map_err(ground_error)?,
             )
         }
         _ => None,
@@ -765,8 +781,16 @@ pub fn execute_threads(
         contact_filter: prep.contact_filter.clone(),
         defects: defects.map(|d| d.peaks()).unwrap_or_default(),
         receivers,
+        foundation,
         warnings,
     })
+}
+
+fn ground_error(e: crate::propagation::GroundRunError) -> RunError {
+    match e {
+        crate::propagation::GroundRunError::Invalid(s) => RunError::Invalid(s),
+        crate::propagation::GroundRunError::Io(s) => RunError::Io(s),
+    }
 }
 
 /// Where each defect's force is recorded: every instance of every rail defect, and

@@ -431,14 +431,15 @@ mod tests {
             let want = C::new(e.h[0][j][0], e.h[0][j][1]);
             assert!((h[j] - want).norm() < 1e-12 * want.norm(), "{j}");
         }
-        // above the roll-off: zero; half way through it: half; below the lowest: held
+        // above the roll-off: zero; half way through it: half of |H| held at the
+        // highest solved frequency (40 Hz; |H| goes as 1/f); below the lowest: held
         t.at(200.0, &mut h);
         assert!(h.iter().all(|v| v.norm() == 0.0));
         let mid = 0.5 * (t.highest_hz + t.top_hz());
         t.at(mid, &mut h);
         let e = travelling(100.0, &[mid], &ds);
         assert!(
-            (h[0].norm() / (C::new(e.h[0][0][0], e.h[0][0][1]).norm() * 40.0 / mid) - 0.5).abs()
+            (h[0].norm() / (C::new(e.h[0][0][0], e.h[0][0][1]).norm() * mid / 40.0) - 0.5).abs()
                 < 1e-9
         );
         t.at(5.0, &mut h);

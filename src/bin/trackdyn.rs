@@ -1055,7 +1055,7 @@ fn cmd_receptance(
 ) -> ExitCode {
     use trackdyn::commands::irregularity::CommandError;
     use trackdyn::commands::receptance as rc;
-    let (src, sc) = match read_scenario(spec, sets) {
+    let (src, mut sc) = match read_scenario(spec, sets) {
         Ok(x) => x,
         Err(code) => return code,
     };
@@ -1078,6 +1078,12 @@ fn cmd_receptance(
     }
     if let Err(code) = refuse_existing(&out, "receptance.json", force) {
         return code;
+    }
+    let base = src.base.clone();
+    if let Err(e) =
+        trackdyn::propagation::foundation::resolve(&mut sc, &base, std::io::stderr().is_terminal())
+    {
+        return fail(ground_exit(&e), &e.to_string());
     }
     let _ = std::fs::remove_file(out.join("receptance.json"));
     match rc::run(&sc, &opts) {
@@ -1506,6 +1512,16 @@ fn cmd_search(
     }
 }
 
+/// The exit code of a ground model's failure: 2 for invalid input, 1 for reading or
+/// writing.
+fn ground_exit(e: &trackdyn::propagation::GroundRunError) -> u8 {
+    if matches!(e, trackdyn::propagation::GroundRunError::Invalid(_)) {
+        2
+    } else {
+        1
+    }
+}
+
 fn cmd_run(
     spec: Option<&str>,
     out: &Path,
@@ -1514,7 +1530,7 @@ fn cmd_run(
     check_only: bool,
     threads: run::Threads,
 ) -> ExitCode {
-    let (src, sc) = match read_scenario(spec, sets) {
+    let (src, mut sc) = match read_scenario(spec, sets) {
         Ok(x) => x,
         Err(code) => return code,
     };
@@ -1550,14 +1566,28 @@ fn cmd_run(
             trackdyn::propagation::predict::ensure(&sc, &g, std::io::stderr().is_terminal())
         {
             let _ = output::write_status(out, &sc, "failed", &e.to_string(), None);
-            return fail(
-                if matches!(e, trackdyn::propagation::GroundRunError::Invalid(_)) {
-                    2
-                } else {
-                    1
-                },
-                &e.to_string(),
-            );
+            return fail(ground_exit(&e), &e.to_string());
+        }
+    }
+    // the tunnel's foundation from the ground model (solved, or found in the cache)
+    match trackdyn::propagation::foundation::resolve(
+        &mut sc,
+        &base,
+        std::io::stderr().is_terminal(),
+    ) {
+        Ok(Some(f)) => eprintln!(
+            "tunnel foundation from {} (impedance fit {}-{} Hz, {}): k = {:.4e} N/m^2, c = {:.4e} N s/m^2",
+            f.ground_config,
+            f.fit.lowest_hz,
+            f.fit.highest_hz,
+            if f.from_cache { "from the cache" } else { "solved" },
+            f.fit.stiffness_n_per_m2,
+            f.fit.damping_n_s_per_m2
+        ),
+        Ok(None) => {}
+        Err(e) => {
+            let _ = output::write_status(out, &sc, "failed", &e.to_string(), None);
+            return fail(ground_exit(&e), &e.to_string());
         }
     }
     let stop = Arc::new(AtomicBool::new(false));

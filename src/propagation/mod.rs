@@ -10,6 +10,8 @@
 //! - `transfer`: the receivers' transfer functions, solved once and cached.
 
 pub mod building;
+pub mod foundation;
+pub mod impedance;
 pub mod predict;
 pub mod solve;
 pub mod transfer;

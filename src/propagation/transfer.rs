@@ -137,7 +137,7 @@ struct Cached {
 }
 
 /// FNV-1a, 64 bits: the cache file's name (the key itself is stored and compared).
-fn fnv1a(bytes: &[u8]) -> u64 {
+pub(crate) fn fnv1a(bytes: &[u8]) -> u64 {
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
     for &b in bytes {
         h ^= u64::from(b);

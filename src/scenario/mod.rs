@@ -697,6 +697,30 @@ pub struct FoundationSection {
     /// chosen against 800 m and 1600 m models, docs/convergence.md).
     #[schemars(range(min = 0))]
     pub absorbing_damping_n_s_per_m2: f64,
+    /// A 2.5D ground model file (relative to this scenario; model.geometry "tunnel")
+    /// whose spring and dashpot fitted to the tunnel's impedance over its
+    /// impedance.fit_lowest_hz-fit_highest_hz (the fit of `trackdyn ground impedance`)
+    /// stand in for stiffness_n_per_m2 and damping_n_s_per_m2, which are then left at
+    /// their defaults; solved once and cached by its inputs (ground.cache_dir).
+    /// Omitted: those two keys.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    #[schemars(example = "ground/paper-tunnel.toml")]
+    pub ground_config: Option<String>,
+    /// The spring and dashpot of `ground_config` once solved or read from the cache
+    /// (`propagation::foundation::resolve`); never read from a file.
+    #[serde(skip)]
+    #[schemars(skip)]
+    pub resolved: Option<ResolvedFoundation>,
+}
+
+/// The tunnel foundation taken from the ground model (`track.foundation.ground_config`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ResolvedFoundation {
+    pub stiffness_n_per_m2: f64,
+    pub damping_n_s_per_m2: f64,
+    /// Where it came from (the fit, its cache file, whether solved or read back), as
+    /// summary.json reports it (`propagation::foundation::FoundationReport`).
+    pub report: serde_json::Value,
 }
 
 impl Default for FoundationSection {
@@ -706,6 +730,19 @@ impl Default for FoundationSection {
             damping_n_s_per_m2: 6.0e4,
             absorbing_length_m: 30.0,
             absorbing_damping_n_s_per_m2: 3.0e7,
+            ground_config: None,
+            resolved: None,
+        }
+    }
+}
+
+impl FoundationSection {
+    /// The spring and dashpot the 2D model's tunnel stands on: the ground model's when
+    /// resolved, the two keys' otherwise.
+    pub fn winkler(&self) -> (f64, f64) {
+        match &self.resolved {
+            Some(r) => (r.stiffness_n_per_m2, r.damping_n_s_per_m2),
+            None => (self.stiffness_n_per_m2, self.damping_n_s_per_m2),
         }
     }
 }
@@ -1657,8 +1694,8 @@ impl Scenario {
             },
             mat_zones: self.zones(),
             foundation: Winkler {
-                stiffness_n_per_m2: t.foundation.stiffness_n_per_m2,
-                damping_n_s_per_m2: t.foundation.damping_n_s_per_m2,
+                stiffness_n_per_m2: t.foundation.winkler().0,
+                damping_n_s_per_m2: t.foundation.winkler().1,
             },
             rigid_base: false,
             constraints: vec![],

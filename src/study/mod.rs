@@ -353,13 +353,37 @@ pub fn execute(
     )
 }
 
-/// The receivers' transfer functions of every job, made ready before the jobs run (a
-/// study computes each set once; the runs then read them from the cache).
+/// The tunnels' foundations from the ground model and the receivers' transfer
+/// functions of every job, made ready before the jobs run (a study computes each once;
+/// the runs then read them from the cache).
 pub(crate) fn prepare_receivers(
     jobs: &[Job],
     progress: &(dyn Fn(&str) + Sync),
 ) -> Result<(), StudyError> {
-    use crate::propagation::{predict, GroundRunError};
+    use crate::propagation::{foundation, predict, GroundRunError};
+    let ground = |e: GroundRunError| match e {
+        GroundRunError::Invalid(s) => StudyError::Invalid(s),
+        GroundRunError::Io(s) => StudyError::Io(s),
+    };
+    // the tunnels' foundations from the ground model, each solved once
+    let mut fitted = std::collections::BTreeSet::new();
+    for j in jobs {
+        let mut sc = j.scenario.clone();
+        if let Some(f) = foundation::resolve(&mut sc, &j.base, false).map_err(ground)? {
+            if fitted.insert(f.cache_file.clone()) {
+                progress(&format!(
+                    "tunnel foundation from the ground model ({}): {} in {:.1} s",
+                    f.ground_config,
+                    if f.from_cache {
+                        "from the cache"
+                    } else {
+                        "solved"
+                    },
+                    f.wall_s
+                ));
+            }
+        }
+    }
     let mut done = std::collections::BTreeSet::new();
     for j in jobs {
         let setup =
@@ -376,10 +400,7 @@ pub(crate) fn prepare_receivers(
         if !done.insert(key) {
             continue;
         }
-        let r = predict::ensure(&j.scenario, &g, false).map_err(|e| match e {
-            GroundRunError::Invalid(s) => StudyError::Invalid(s),
-            GroundRunError::Io(s) => StudyError::Io(s),
-        })?;
+        let r = predict::ensure(&j.scenario, &g, false).map_err(ground)?;
         progress(&format!(
             "receivers' transfer functions ({}): {} in {:.1} s",
             g.config,

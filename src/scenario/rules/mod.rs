@@ -45,6 +45,7 @@ rules![
     track::zones_cover_the_track,
     track::only_the_rail_is_a_timoshenko_beam,
     track::timoshenko_rail_stands_on_discrete_fasteners,
+    track::foundation_comes_from_one_place,
     run::steps_are_not_too_many,
     run::wheels_stay_on_the_track,
     run::buffers_fit_the_track,

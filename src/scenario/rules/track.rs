@@ -137,3 +137,35 @@ pub fn timoshenko_rail_stands_on_discrete_fasteners(sc: &Scenario, v: &mut V) {
         );
     }
 }
+
+/// The tunnel's foundation comes from one place: the ground model's fit
+/// (`track.foundation.ground_config`) or the two keys, not both.
+pub fn foundation_comes_from_one_place(sc: &Scenario, v: &mut V) {
+    let f = &sc.track.foundation;
+    let Some(config) = &f.ground_config else {
+        return;
+    };
+    let d = crate::scenario::FoundationSection::default();
+    for (key, value, default) in [
+        (
+            "stiffness_n_per_m2",
+            f.stiffness_n_per_m2,
+            d.stiffness_n_per_m2,
+        ),
+        (
+            "damping_n_s_per_m2",
+            f.damping_n_s_per_m2,
+            d.damping_n_s_per_m2,
+        ),
+    ] {
+        if value != default {
+            v.err(
+                &format!("track.foundation.{key}"),
+                value,
+                format!(
+                    "cannot be given with track.foundation.ground_config = {config:?}, whose fit to the ground model's impedance stands in for it; remove one of the two"
+                ),
+            );
+        }
+    }
+}

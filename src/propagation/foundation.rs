@@ -1,0 +1,179 @@
+//! A scenario's tunnel foundation from the 2.5D ground model: `track.foundation.ground_config`
+//! names a ground file, whose spring and dashpot fitted to the tunnel's impedance over
+//! `impedance.fit_lowest_hz`-`fit_highest_hz` (`propagation::impedance`, the fit of
+//! `trackdyn ground impedance`) stand in for `stiffness_n_per_m2` and
+//! `damping_n_s_per_m2`, so that the time-domain tunnel sees the soil's radiation
+//! damping. The fit is solved once and cached by its inputs beside the receivers'
+//! transfer functions (`ground.cache_dir`): a second run, or every case of a study,
+//! reads it back.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use super::impedance::{fit, fit_frequencies, solve_frequency, Fit};
+use super::solve::solve_in_parallel;
+use super::transfer::{cache_dir, fnv1a};
+use super::GroundRunError;
+use crate::scenario::ground::{self as groundfile, GroundFile};
+use crate::scenario::{ResolvedFoundation, Scenario};
+
+const KEY: &str = "track.foundation.ground_config";
+
+/// What the scenario's foundation came from, as summary.json reports it.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct FoundationReport {
+    pub ground_config: String,
+    pub fit: Fit,
+    pub cache_file: String,
+    pub from_cache: bool,
+    pub wall_s: f64,
+}
+
+/// The ground file the scenario names, read and checked, with the frequencies of its
+/// fit band; None without the key.
+pub fn read(sc: &Scenario, base: &Path) -> Result<Option<(GroundFile, PathBuf)>, String> {
+    let Some(config) = &sc.track.foundation.ground_config else {
+        return Ok(None);
+    };
+    let path = base.join(config);
+    let text = std::fs::read_to_string(&path).map_err(|e| {
+        format!(
+            "error: {KEY} = {config:?}: cannot read {}: {e}",
+            path.display()
+        )
+    })?;
+    let file = groundfile::parse(&text, &path.display().to_string(), &[]).map_err(|d| {
+        format!(
+            "error: {KEY} = {config:?}: the ground model's file is not valid:\n{}",
+            crate::scenario::diagnostic::render_all(&d)
+        )
+    })?;
+    fit_frequencies(&file, &format!("{KEY} = {config:?}: ")).map_err(|e| e.to_string())?;
+    Ok(Some((file, path)))
+}
+
+/// The problems of `track.foundation.ground_config`, as `run::check_inputs` reports
+/// them.
+pub fn check(sc: &Scenario, base: &Path) -> Vec<String> {
+    read(sc, base).err().into_iter().collect()
+}
+
+#[derive(Serialize)]
+struct Key<'a> {
+    format: u32,
+    trackdyn_version: &'static str,
+    impedance_fit: &'a GroundFile,
+}
+
+#[derive(Serialize, Deserialize)]
+struct Cached {
+    key: String,
+    fit: Fit,
+}
+
+/// The ground file with what the fit does not depend on (its receivers, source,
+/// output, low frequencies and calibration) set to their defaults, and the cache file
+/// and key for it.
+fn cache_file(file: &GroundFile, dir: &Path) -> (PathBuf, String) {
+    let mut f = file.clone();
+    let d = GroundFile::default();
+    f.receivers = d.receivers;
+    f.source = d.source;
+    f.output = d.output;
+    f.impedance.static_limit_hz = vec![];
+    f.impedance.calibration_json = None;
+    let key = serde_json::to_string(&Key {
+        format: 1,
+        trackdyn_version: env!("CARGO_PKG_VERSION"),
+        impedance_fit: &f,
+    })
+    .expect("the key serialises");
+    let name = format!("tunnel-foundation-{:016x}.json", fnv1a(key.as_bytes()));
+    (dir.join(name), key)
+}
+
+/// The fitted spring and dashpot of a ground file: from the cache in `dir`, or solved
+/// at the fit band's frequencies (the rigid ring only) and then cached.
+pub fn fitted(
+    file: &GroundFile,
+    dir: &Path,
+    progress: bool,
+) -> Result<(Fit, String, bool), GroundRunError> {
+    let (path, key) = cache_file(file, dir);
+    if let Ok(text) = std::fs::read_to_string(&path) {
+        if let Ok(c) = serde_json::from_str::<Cached>(&text) {
+            if c.key == key {
+                return Ok((c.fit, path.display().to_string(), true));
+            }
+        }
+    }
+    let in_band = fit_frequencies(file, "")?;
+    let solved = solve_in_parallel(
+        file,
+        &in_band,
+        progress,
+        "tunnel foundation from the ground model",
+        |i, budget| solve_frequency(file, in_band[i], false, false, budget),
+    )?;
+    let fit = fit(file, &solved, &in_band);
+    std::fs::create_dir_all(dir)
+        .map_err(|e| GroundRunError::Io(format!("error: {}: {e}", dir.display())))?;
+    let text = serde_json::to_string_pretty(&Cached {
+        key,
+        fit: fit.clone(),
+    })
+    .expect("the fit serialises");
+    let name = path
+        .file_name()
+        .and_then(|n| n.to_str())
+        .unwrap_or("tunnel-foundation.json");
+    crate::output::write_atomic(dir, name, text.as_bytes())
+        .map_err(|e| GroundRunError::Io(format!("error: {e}")))?;
+    Ok((fit, path.display().to_string(), false))
+}
+
+/// Put the ground model's foundation into the scenario (`track.foundation.resolved`,
+/// which `Scenario::track_spec` uses): None when the scenario does not ask for it. A
+/// scenario resolved already is left as it is.
+pub fn resolve(
+    sc: &mut Scenario,
+    base: &Path,
+    progress: bool,
+) -> Result<Option<FoundationReport>, GroundRunError> {
+    if let Some(r) = &sc.track.foundation.resolved {
+        return Ok(Some(
+            serde_json::from_value(r.report.clone()).expect("a report resolve made"),
+        ));
+    }
+    let t0 = std::time::Instant::now();
+    let Some((file, _)) = read(sc, base).map_err(GroundRunError::Invalid)? else {
+        return Ok(None);
+    };
+    let dir = cache_dir(
+        sc.ground
+            .cache_dir
+            .as_ref()
+            .map(|d| base.join(d))
+            .as_deref(),
+    );
+    let (fit, cache_file, from_cache) = fitted(&file, &dir, progress)?;
+    let report = FoundationReport {
+        ground_config: sc
+            .track
+            .foundation
+            .ground_config
+            .clone()
+            .expect("read found it"),
+        fit,
+        cache_file,
+        from_cache,
+        wall_s: t0.elapsed().as_secs_f64(),
+    };
+    sc.track.foundation.resolved = Some(ResolvedFoundation {
+        stiffness_n_per_m2: report.fit.stiffness_n_per_m2,
+        damping_n_s_per_m2: report.fit.damping_n_s_per_m2,
+        report: serde_json::to_value(&report).expect("the report serialises"),
+    });
+    Ok(Some(report))
+}
