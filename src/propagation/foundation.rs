@@ -72,15 +72,17 @@ struct Cached {
     fit: Fit,
 }
 
-/// The ground file with what the fit does not depend on (its receivers, source,
-/// output, low frequencies and calibration) set to their defaults, and the cache file
-/// and key for it.
+/// The ground file with what the fit does not depend on (the receivers' names and
+/// places along the track, the output, the low frequencies and the calibration) set to
+/// their defaults, and the cache file and key for it. The receivers' distances across
+/// and depths stay, as the source's offset: they set the domain, and so the mesh.
 fn cache_file(file: &GroundFile, dir: &Path) -> (PathBuf, String) {
     let mut f = file.clone();
-    let d = GroundFile::default();
-    f.receivers = d.receivers;
-    f.source = d.source;
-    f.output = d.output;
+    for r in f.receivers.iter_mut() {
+        r.name = String::new();
+        r.along_m = 0.0;
+    }
+    f.output = GroundFile::default().output;
     f.impedance.static_limit_hz = vec![];
     f.impedance.calibration_json = None;
     let key = serde_json::to_string(&Key {
@@ -176,4 +178,33 @@ pub fn resolve(
         report: serde_json::to_value(&report).expect("the report serialises"),
     });
     Ok(Some(report))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The cache tells apart what changes the fit (a receiver farther across widens
+    /// the domain; the soil) and not what does not (names, places along, output).
+    #[test]
+    fn the_cache_key_holds_what_the_fit_depends_on() {
+        let dir = Path::new("/nowhere");
+        let base = GroundFile::default();
+        let key = |f: &GroundFile| cache_file(f, dir).0;
+        let mut renamed = base.clone();
+        renamed.receivers[0].name = "elsewhere".into();
+        renamed.receivers[0].along_m = 12.0;
+        renamed.output.max_memory_gib = Some(3.0);
+        renamed.impedance.static_limit_hz = vec![0.5];
+        assert_eq!(key(&base), key(&renamed));
+        let mut farther = base.clone();
+        farther.receivers[0].across_m = 80.0;
+        assert_ne!(key(&base), key(&farther));
+        let mut softer = base.clone();
+        softer.soil.halfspace.youngs_modulus_mpa = 30.0;
+        assert_ne!(key(&base), key(&softer));
+        let mut band = base.clone();
+        band.impedance.fit_lowest_hz = 10.0;
+        assert_ne!(key(&base), key(&band));
+    }
 }
