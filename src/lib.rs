@@ -12,6 +12,7 @@ pub mod assess;
 pub mod commands;
 pub mod contact;
 pub mod continuum;
+pub mod files;
 pub mod fit;
 pub mod format;
 pub mod ground;

@@ -2,7 +2,6 @@
 //! renamed when complete; summary.json is written first as "incomplete" and replaced at
 //! the end by the finished (or "failed") one.
 
-use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use serde::Serialize;
@@ -18,21 +17,13 @@ pub enum OutputError {
     Io { path: String, err: std::io::Error },
 }
 
-/// Write `bytes` to `dir/name` through a temporary file and a rename.
+/// Write `bytes` to `dir/name` through a temporary file and a rename
+/// (`files::write_atomic`).
 pub fn write_atomic(dir: &Path, name: &str, bytes: &[u8]) -> Result<(), OutputError> {
-    let tmp = dir.join(format!(".{name}.tmp"));
-    let fin = dir.join(name);
-    let io = |err| OutputError::Io {
-        path: fin.display().to_string(),
+    crate::files::write_atomic(dir, name, bytes).map_err(|err| OutputError::Io {
+        path: dir.join(name).display().to_string(),
         err,
-    };
-    {
-        let mut f = std::fs::File::create(&tmp).map_err(io)?;
-        f.write_all(bytes).map_err(io)?;
-        f.sync_all().ok();
-    }
-    std::fs::rename(&tmp, &fin).map_err(io)?;
-    Ok(())
+    })
 }
 
 /// Prepare the output directory: refuse to overwrite results unless `force`.

@@ -439,3 +439,26 @@ def test_receivers_and_their_insertion_loss_are_dataframes(tmp_path: Path) -> No
     ground_rows = il[il["quantity"] == "ground near"]
     assert set(ground_rows["case"]) == {"ref", "soft"}
     assert (ground_rows[ground_rows["case"] == "ref"]["mean"] == 0.0).all()
+
+
+def test_a_run_reports_the_foundation_it_took_from_the_ground_model(tmp_path: Path) -> None:
+    """``track.foundation.ground_config``: the run stands on the ground model's fit and
+    says so; a second run reads the fit back from the cache."""
+    ground = tmp_path / "tunnel.toml"
+    ground.write_text(
+        '[[receivers]]\nname = "r"\nacross_m = 10.0\ndepth_m = 0.0\n[frequencies]\nlist_hz = [10.0]\n'
+        "[impedance]\nwavenumbers_rad_m = [0.0, 0.05]\nfit_lowest_hz = 10.0\nfit_highest_hz = 10.0\n")
+    sets = {"track.length_m": 60.0, "track.element_size_m": 0.3125, "track.fastener.spacing_m": 0.625,
+            "track.foundation.absorbing_length_m": 10.0, "run.time_step_s": 5e-5,
+            "run.start_position_m": 20.0, "run.run_distance_m": 5.0, "evaluation.window_start_m": 20.0,
+            "evaluation.window_end_m": 40.0, "output.observation_points_m": [30.0],
+            "track.foundation.ground_config": str(ground), "ground.cache_dir": str(tmp_path / "cache")}
+    sc = trackdyn.Scenario.embedded("paper-case3")
+    for k, v in sets.items():
+        sc = sc.set(k, v)
+    first = trackdyn.run(sc, progress=False).foundation_from_ground
+    assert first is not None and first["from_cache"] is False
+    assert first["fit"]["damping_n_s_per_m2"] > 1e6
+    again = trackdyn.run(sc, progress=False)
+    assert again.foundation_from_ground["from_cache"] is True
+    assert again.foundation_from_ground["fit"] == first["fit"]

@@ -11,9 +11,9 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
+use super::cache::{self, cache_dir};
 use super::impedance::{fit, fit_frequencies, solve_frequency, Fit};
 use super::solve::solve_in_parallel;
-use super::transfer::{cache_dir, fnv1a};
 use super::GroundRunError;
 use crate::scenario::ground::{self as groundfile, GroundFile};
 use crate::scenario::{ResolvedFoundation, Scenario};
@@ -66,12 +66,6 @@ struct Key<'a> {
     impedance_fit: &'a GroundFile,
 }
 
-#[derive(Serialize, Deserialize)]
-struct Cached {
-    key: String,
-    fit: Fit,
-}
-
 /// The ground file with what the fit does not depend on (the receivers' names and
 /// places along the track, the output, the low frequencies and the calibration) set to
 /// their defaults, and the cache file and key for it. The receivers' distances across
@@ -91,8 +85,7 @@ fn cache_file(file: &GroundFile, dir: &Path) -> (PathBuf, String) {
         impedance_fit: &f,
     })
     .expect("the key serialises");
-    let name = format!("tunnel-foundation-{:016x}.json", fnv1a(key.as_bytes()));
-    (dir.join(name), key)
+    (cache::file(dir, "tunnel-foundation", &key), key)
 }
 
 /// The fitted spring and dashpot of a ground file: from the cache in `dir`, or solved
@@ -103,12 +96,9 @@ pub fn fitted(
     progress: bool,
 ) -> Result<(Fit, String, bool), GroundRunError> {
     let (path, key) = cache_file(file, dir);
-    if let Ok(text) = std::fs::read_to_string(&path) {
-        if let Ok(c) = serde_json::from_str::<Cached>(&text) {
-            if c.key == key {
-                return Ok((c.fit, path.display().to_string(), true));
-            }
-        }
+    let name = path.display().to_string();
+    if let Some(fit) = cache::read::<Fit>(&path, &key) {
+        return Ok((fit, name, true));
     }
     let in_band = fit_frequencies(file, "")?;
     let solved = solve_in_parallel(
@@ -118,21 +108,8 @@ pub fn fitted(
         "tunnel foundation from the ground model",
         |i, budget| solve_frequency(file, in_band[i], false, false, budget),
     )?;
-    let fit = fit(file, &solved, &in_band);
-    std::fs::create_dir_all(dir)
-        .map_err(|e| GroundRunError::Io(format!("error: {}: {e}", dir.display())))?;
-    let text = serde_json::to_string_pretty(&Cached {
-        key,
-        fit: fit.clone(),
-    })
-    .expect("the fit serialises");
-    let name = path
-        .file_name()
-        .and_then(|n| n.to_str())
-        .unwrap_or("tunnel-foundation.json");
-    crate::output::write_atomic(dir, name, text.as_bytes())
-        .map_err(|e| GroundRunError::Io(format!("error: {e}")))?;
-    Ok((fit, path.display().to_string(), false))
+    let fit = cache::write(&path, &key, &fit(file, &solved, &in_band))?;
+    Ok((fit, name, false))
 }
 
 /// Put the ground model's foundation into the scenario (`track.foundation.resolved`,

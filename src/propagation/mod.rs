@@ -7,9 +7,13 @@
 //!   memory budget.
 //! - `predict`: the scenario's receivers, checked before the run and predicted after it.
 //! - `building`: a building's correction per band, from the user's CSV.
+//! - `cache`: what is solved for a run, kept on disk by its inputs.
+//! - `impedance`: the tunnel's impedance and the spring and dashpot fitted to it.
+//! - `foundation`: a scenario's tunnel foundation from that fit.
 //! - `transfer`: the receivers' transfer functions, solved once and cached.
 
 pub mod building;
+pub mod cache;
 pub mod foundation;
 pub mod impedance;
 pub mod predict;

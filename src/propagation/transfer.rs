@@ -9,10 +9,11 @@
 
 use std::path::{Path, PathBuf};
 
-use serde::{Deserialize, Serialize};
+use serde::Serialize;
 
+pub use super::cache::cache_dir;
 use super::solve::{domain, frequency_mesh, slowest_rayleigh_speed, solve_in_parallel, xi_max};
-use super::GroundRunError;
+use super::{cache, GroundRunError};
 use crate::analysis::ground::{respond_to, SectionReceiver, SectionSource, System, XiOptions};
 use crate::analysis::ground_path::PathTable;
 use crate::assess::bands::Band;
@@ -130,39 +131,6 @@ struct Key<'a> {
     distances_m: &'a [Vec<f64>],
 }
 
-#[derive(Serialize, Deserialize)]
-struct Cached {
-    key: String,
-    tables: Vec<PathTable>,
-}
-
-/// FNV-1a, 64 bits: the cache file's name (the key itself is stored and compared).
-pub(crate) fn fnv1a(bytes: &[u8]) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for &b in bytes {
-        h ^= u64::from(b);
-        h = h.wrapping_mul(0x0100_0000_01b3);
-    }
-    h
-}
-
-/// The cache's folder: `dir` if given, else $TRACKDYN_CACHE_DIR, $XDG_CACHE_HOME/trackdyn,
-/// ~/.cache/trackdyn, or `.trackdyn-cache` here.
-pub fn cache_dir(dir: Option<&Path>) -> PathBuf {
-    if let Some(d) = dir {
-        return d.to_path_buf();
-    }
-    let env = |k: &str| {
-        std::env::var_os(k)
-            .filter(|v| !v.is_empty())
-            .map(PathBuf::from)
-    };
-    env("TRACKDYN_CACHE_DIR")
-        .or_else(|| env("XDG_CACHE_HOME").map(|p| p.join("trackdyn")))
-        .or_else(|| env("HOME").map(|p| p.join(".cache/trackdyn")))
-        .unwrap_or_else(|| PathBuf::from(".trackdyn-cache"))
-}
-
 /// Where the tables of `model` at `distances` (per section point) are kept, and the key.
 pub fn cache_file(model: &PathModel, distances: &[Vec<f64>], dir: &Path) -> (PathBuf, String) {
     let key = serde_json::to_string(&Key {
@@ -172,8 +140,7 @@ pub fn cache_file(model: &PathModel, distances: &[Vec<f64>], dir: &Path) -> (Pat
         distances_m: distances,
     })
     .expect("the key serialises");
-    let name = format!("ground-paths-{:016x}.json", fnv1a(key.as_bytes()));
-    (dir.join(name), key)
+    (cache::file(dir, "ground-paths", &key), key)
 }
 
 /// Whether the tables came from the cache or were solved now.
@@ -194,41 +161,19 @@ pub fn tables(
 ) -> Result<(Vec<PathTable>, TablesReport), GroundRunError> {
     let t0 = std::time::Instant::now();
     let (path, key) = cache_file(model, distances, dir);
-    if let Ok(text) = std::fs::read_to_string(&path) {
-        if let Ok(c) = serde_json::from_str::<Cached>(&text) {
-            if c.key == key && c.tables.len() == distances.len() {
-                return Ok((
-                    c.tables,
-                    TablesReport {
-                        cache_file: path.display().to_string(),
-                        from_cache: true,
-                        frequencies: model.frequencies_hz().len(),
-                        wall_s: t0.elapsed().as_secs_f64(),
-                    },
-                ));
-            }
+    let report = |from_cache: bool| TablesReport {
+        cache_file: path.display().to_string(),
+        from_cache,
+        frequencies: model.frequencies_hz().len(),
+        wall_s: t0.elapsed().as_secs_f64(),
+    };
+    if let Some(tables) = cache::read::<Vec<PathTable>>(&path, &key) {
+        if tables.len() == distances.len() {
+            return Ok((tables, report(true)));
         }
     }
-    let tables = solve_tables(model, distances, progress)?;
-    std::fs::create_dir_all(dir)
-        .map_err(|e| GroundRunError::Io(format!("error: {}: {e}", dir.display())))?;
-    let text = serde_json::to_string(&Cached { key, tables }).expect("tables serialise");
-    let name = path
-        .file_name()
-        .and_then(|n| n.to_str())
-        .unwrap_or("ground-paths.json");
-    crate::output::write_atomic(dir, name, text.as_bytes())
-        .map_err(|e| GroundRunError::Io(format!("error: {e}")))?;
-    let Cached { tables, .. } = serde_json::from_str(&text).expect("written just now");
-    Ok((
-        tables,
-        TablesReport {
-            cache_file: path.display().to_string(),
-            from_cache: false,
-            frequencies: model.frequencies_hz().len(),
-            wall_s: t0.elapsed().as_secs_f64(),
-        },
-    ))
+    let tables = cache::write(&path, &key, &solve_tables(model, distances, progress)?)?;
+    Ok((tables, report(false)))
 }
 
 /// Solve every frequency: H at each section point and distance.

@@ -266,6 +266,15 @@ class Result:
         return None if g is None else g["receivers"]
 
     @property
+    def foundation_from_ground(self) -> dict[str, Any] | None:
+        """The tunnel's foundation taken from the ground model
+        (``track.foundation.ground_config``, docs/ground.md): the ground file, the fitted
+        spring and dashpot with their spread over the fit band, the cache file and
+        whether the fit was solved or read back; None when the scenario's two keys give
+        the foundation."""
+        return self._native.summary().get("foundation_from_ground")
+
+    @property
     def receiver_bands(self) -> "Any":
         """``receivers.csv`` as a ``pandas.DataFrame``: one row a receiver and band, the
         velocity (dB re 1e-9 m/s and VdB), acceleration (dB re 1e-6 m/s²), and the
