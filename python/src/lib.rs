@@ -112,12 +112,27 @@ fn toml_literal(v: &Bound<'_, PyAny>) -> PyResult<String> {
     if let Ok(s) = v.extract::<String>() {
         return Ok(toml::Value::String(s).to_string());
     }
+    if let Ok(table) = v.cast::<pyo3::types::PyDict>() {
+        // an inline table, as `[[ground.receivers]]` entries: {name = "r", across_m = 10.0}
+        let mut parts = Vec::new();
+        for (k, x) in table.iter() {
+            let k: String = k.extract().map_err(|_| {
+                scenario_error(format!("{k}: a table's key must be a string"))
+            })?;
+            parts.push(format!(
+                "{} = {}",
+                toml::Value::String(k).to_string(),
+                toml_literal(&x)?
+            ));
+        }
+        return Ok(format!("{{{}}}", parts.join(", ")));
+    }
     if let Ok(items) = v.extract::<Vec<Bound<'_, PyAny>>>() {
         let parts: PyResult<Vec<String>> = items.iter().map(toml_literal).collect();
         return Ok(format!("[{}]", parts?.join(", ")));
     }
     Err(scenario_error(format!(
-        "{}: not a value a scenario key takes (a number, a string, a boolean or a list of them)",
+        "{}: not a value a scenario key takes (a number, a string, a boolean, a table (dict) or a list of them)",
         v.repr()?
     )))
 }

@@ -450,7 +450,8 @@ def test_a_run_reports_the_foundation_it_took_from_the_ground_model(tmp_path: Pa
         "[impedance]\nwavenumbers_rad_m = [0.0, 0.05]\nfit_lowest_hz = 10.0\nfit_highest_hz = 10.0\n")
     sets = {"track.length_m": 60.0, "track.element_size_m": 0.3125, "track.fastener.spacing_m": 0.625,
             "track.foundation.absorbing_length_m": 10.0, "run.time_step_s": 5e-5,
-            "run.start_position_m": 20.0, "run.run_distance_m": 5.0, "evaluation.window_start_m": 20.0,
+            "run.start_position_m": 20.0, "run.run_distance_m": 5.0, "evaluation.start_time_s": 0.02,
+            "evaluation.window_start_m": 20.0,
             "evaluation.window_end_m": 40.0, "output.observation_points_m": [30.0],
             "track.foundation.ground_config": str(ground), "ground.cache_dir": str(tmp_path / "cache")}
     sc = trackdyn.Scenario.embedded("paper-case3")
