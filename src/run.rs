@@ -606,21 +606,16 @@ pub fn execute_threads(
     let t0 = Instant::now();
     // The tunnel's foundation from the ground model (cached; solved here if not yet).
     let resolved;
-    let (sc, foundation) = if sc.track.foundation.resolved.is_some() {
-        (
-            sc,
-            crate::propagation::foundation::resolve(&mut sc.clone(), base, false)
-                .map_err(ground_error)?,
-        )
-    } else if sc.track.foundation.ground_config.is_some() {
-        let mut s = sc.clone();
-        let report =
+    let sc =
+        if sc.track.foundation.ground_config.is_some() && sc.track.foundation.resolved.is_none() {
+            let mut s = sc.clone();
             crate::propagation::foundation::resolve(&mut s, base, false).map_err(ground_error)?;
-        resolved = s;
-        (&resolved, report)
-    } else {
-        (sc, None)
-    };
+            resolved = s;
+            &resolved
+        } else {
+            sc
+        };
+    let foundation = crate::propagation::foundation::report(sc);
     let prep = Prepared::new(sc, base)?;
     let (track, consist) = (&prep.track, &prep.consist);
     let model = prep.model(sc);

@@ -29,6 +29,10 @@ fn half_space(frequencies: &str) -> PathModel {
     PathModel::new(file, "test".into(), &[(10.0, 0.0)])
 }
 
+/// The half-space benchmark's file with its bands 8-16 Hz, for runs through the binary
+/// and the library.
+const HALF_SPACE_8_TO_16_HZ: &str = "[model]\ngeometry = \"half-space\"\n[source]\nat = \"surface\"\n[[receivers]]\nname = \"r\"\nacross_m = 10.0\ndepth_m = 0.0\n[frequencies]\nlowest_band_hz = 8.0\nhighest_band_hz = 16.0\n[mesh]\ndepth_below_m = 10.0\n";
+
 fn cache() -> std::path::PathBuf {
     let d = std::env::temp_dir().join(format!("trackdyn-path-{}", std::process::id()));
     std::fs::create_dir_all(&d).unwrap();
@@ -341,11 +345,7 @@ fn a_study_reports_the_receivers_and_identical_tracks_lose_nothing() {
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     let ground = dir.join("hs.toml");
-    std::fs::write(
-        &ground,
-        "[model]\ngeometry = \"half-space\"\n[source]\nat = \"surface\"\n[[receivers]]\nname = \"r\"\nacross_m = 10.0\ndepth_m = 0.0\n[frequencies]\nlowest_band_hz = 8.0\nhighest_band_hz = 16.0\n[mesh]\ndepth_below_m = 10.0\n",
-    )
-    .unwrap();
+    std::fs::write(&ground, HALF_SPACE_8_TO_16_HZ).unwrap();
     let cache = dir.join("cache");
     let common = format!(
         r#"set = ["track.length_m=60.0", "track.element_size_m=0.3125", "track.fastener.spacing_m=0.625", "track.foundation.absorbing_length_m=10.0", "run.time_step_s=5e-5", "run.start_position_m=20.0", "run.run_distance_m=20.0", "evaluation.window_start_m=20.0", "evaluation.window_end_m=40.0", "evaluation.start_time_s=0.05", "output.observation_points_m=[30.0]", 'ground.config="{}"', 'ground.cache_dir="{}"', "ground.criteria=[\"fta-category-2-frequent\"]", "ground.receivers=[{{name=\"near\",across_m=10.0,along_m=30.0}},{{name=\"far\",across_m=20.0,along_m=30.0}}]", "#,
@@ -425,11 +425,7 @@ fn a_building_correction_moves_the_levels_by_its_values() {
     let dir = std::env::temp_dir().join(format!("trackdyn-path-building-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let ground = dir.join("hs.toml");
-    std::fs::write(
-        &ground,
-        "[model]\ngeometry = \"half-space\"\n[source]\nat = \"surface\"\n[[receivers]]\nname = \"r\"\nacross_m = 10.0\ndepth_m = 0.0\n[frequencies]\nlowest_band_hz = 8.0\nhighest_band_hz = 16.0\n[mesh]\ndepth_below_m = 10.0\n",
-    )
-    .unwrap();
+    std::fs::write(&ground, HALF_SPACE_8_TO_16_HZ).unwrap();
     std::fs::write(
         dir.join("house.csv"),
         "band_hz,coupling_loss_db,floor_amplification_db\n8,0,6\n10,0,6\n12.5,0,6\n16,0,6\n",

@@ -112,6 +112,12 @@ pub fn fitted(
     Ok((fit, name, false))
 }
 
+/// The report of a scenario's resolved foundation; None when it has none.
+pub fn report(sc: &Scenario) -> Option<FoundationReport> {
+    let r = sc.track.foundation.resolved.as_ref()?;
+    Some(serde_json::from_value(r.report.clone()).expect("a report that resolve made"))
+}
+
 /// Put the ground model's foundation into the scenario (`track.foundation.resolved`,
 /// which `Scenario::track_spec` uses): None when the scenario does not ask for it. A
 /// scenario resolved already is left as it is.
@@ -120,10 +126,8 @@ pub fn resolve(
     base: &Path,
     progress: bool,
 ) -> Result<Option<FoundationReport>, GroundRunError> {
-    if let Some(r) = &sc.track.foundation.resolved {
-        return Ok(Some(
-            serde_json::from_value(r.report.clone()).expect("a report resolve made"),
-        ));
+    if sc.track.foundation.resolved.is_some() {
+        return Ok(report(sc));
     }
     let t0 = std::time::Instant::now();
     let Some((file, _)) = read(sc, base).map_err(GroundRunError::Invalid)? else {
