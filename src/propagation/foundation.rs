@@ -30,8 +30,8 @@ pub struct FoundationReport {
     pub wall_s: f64,
 }
 
-/// The ground file the scenario names, read and checked, with the frequencies of its
-/// fit band; None without the key.
+/// The ground file the scenario names and its path, read and checked (a tunnel, a fit
+/// band that holds a frequency); None without the key.
 pub fn read(sc: &Scenario, base: &Path) -> Result<Option<(GroundFile, PathBuf)>, String> {
     let Some(config) = &sc.track.foundation.ground_config else {
         return Ok(None);
