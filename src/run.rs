@@ -724,7 +724,7 @@ pub fn execute_threads(
             let every = rec.every();
             let node_along_m = rec.node_along_m();
             let node_length_m = rec.node_length_m();
-            let record = crate::analysis::ground_path::SourceRecord {
+            let record = crate::propagation::path::SourceRecord {
                 sampling_hz: 1.0 / (every as f64 * cfg.dt),
                 node_along_m,
                 node_length_m,

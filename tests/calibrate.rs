@@ -3,8 +3,8 @@
 
 use std::process::Command;
 
-use trackdyn::analysis::foundation::{tunnel_max_2d, Prepared3d};
-use trackdyn::continuum::Component;
+use trackdyn::foundation3d::solver::calibration::{tunnel_max_2d, Prepared3d};
+use trackdyn::foundation3d::model::Component;
 use trackdyn::scenario::foundation3d::{parse, Foundation3dFile, TEMPLATE};
 
 fn trackdyn() -> Command {
@@ -138,7 +138,7 @@ fn the_stiffness_written_gives_the_3d_settlement_in_the_2d_model() {
 /// proportional to k^-1/4 to k^-1, so a step of k moves it by 0.25 to 1 step).
 #[test]
 fn the_settlement_moves_in_the_steps_the_resolution_predicts() {
-    use trackdyn::analysis::foundation::foundation_resolution;
+    use trackdyn::foundation3d::solver::calibration::foundation_resolution;
     let (sc, _) = trackdyn::scenario::load(Some("paper-case3"), &[]).unwrap();
     let mut spec = sc.track_spec();
     let sets = vec![vec![(100.0, 70_000.0), (102.5, 70_000.0)]];

@@ -10,9 +10,8 @@
 //!   approximation elsewhere.
 
 use num_complex::Complex64 as C;
-use trackdyn::ground::fundamental::{
-    kelvin, line_load, rayleigh_speed, stokes, stokes_wavenumber, Solid,
-};
+use trackdyn::ground::model::material::{rayleigh_speed, Solid};
+use trackdyn::ground::reference::{kelvin, line_load, stokes, stokes_wavenumber};
 
 /// The paper's soil (60 MPa, 1900 kg/m³): a shear wave of 108 m/s.
 fn soil(loss: f64) -> Solid {

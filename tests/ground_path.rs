@@ -1,4 +1,4 @@
-//! The path from the tunnel's node forces to receivers (`analysis::ground_path`,
+//! The path from the tunnel's node forces to receivers (`propagation::path`,
 //! `propagation`), against the 2.5D ground model itself: a stationary harmonic load
 //! through the chain is the transfer function, a moving constant load is the ground
 //! model's moving-load solution (1/v) H(ξ = ω/v, ω), the coherent and the FTA-style
@@ -12,8 +12,8 @@
 use std::f64::consts::PI;
 
 use num_complex::Complex64 as C;
-use trackdyn::analysis::ground::wavenumber_response;
-use trackdyn::analysis::ground_path::{
+use trackdyn::ground::solver::system::wavenumber_response;
+use trackdyn::propagation::path::{
     band_mean_square, coherent, fta_estimate, node_spectra, to_time, PathTable, SourceRecord,
 };
 use trackdyn::assess::bands::Band;

@@ -1,4 +1,4 @@
-//! Analysis: the static state, Newmark time integration, contact iteration, and the
+//! Analysis of the coupled 2D system in time: the static state, Newmark time integration, contact iteration, and the
 //! time loop's kernels. It reads the track and vehicle models; they know nothing of it.
 //!
 //! - `coupled`: the coupled train–track analysis (static state, the time loop).
@@ -10,15 +10,8 @@
 //! - `sparse_cholesky`: faer's sparse Cholesky (static state, reference in tests).
 //! - `lanes`: the SIMD lane types the kernels compute with.
 //! - `receptance`: the track's receptances in the frequency domain.
-//! - `ground`, `ground_impedance`, `ground_path`: the 2.5D ground model's solution, the
-//!   tunnel's impedance from it, and the path from the tunnel's node forces to receivers.
 pub mod band;
 pub mod coupled;
-pub mod foundation;
-pub mod ground;
-pub mod ground_impedance;
-pub mod ground_path;
-pub mod harmonic;
 pub(crate) mod lanes;
 pub mod mass_damping;
 pub mod moving_load;

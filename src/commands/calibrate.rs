@@ -11,12 +11,12 @@ use std::time::Instant;
 use serde::Serialize;
 
 use crate::analysis::coupled::mean_wheel_load;
-use crate::analysis::foundation::{
+use crate::foundation3d::solver::calibration::{
     calibrate_winkler, Calibration, Model3dSpec, Prepared3d, Solved3d, Static3d, TunnelMeasure,
     CALIBRATION_TOLERANCE,
 };
 use crate::commands::irregularity::CommandError;
-use crate::continuum::{Component, Region};
+use crate::foundation3d::model::{Component, Region};
 use crate::output::write_atomic;
 use crate::plot;
 use crate::scenario::foundation3d::Foundation3dFile;
@@ -103,7 +103,7 @@ pub struct Report {
     pub wheel_load_kn: f64,
     pub wheels: usize,
     /// Radiation damping of the foundation estimated from the soil (half model, N s/m^2;
-    /// `analysis::foundation::radiation_damping_n_s_per_m2`), and its scenario line.
+    /// `foundation3d::solver::calibration::radiation_damping_n_s_per_m2`), and its scenario line.
     pub soil_damping_n_s_per_m2: f64,
     pub soil_damping_line: String,
     pub soil_shear_wave_speed_m_s: f64,
@@ -332,7 +332,7 @@ pub fn analyse(
     let soil = spec.section.soil;
     // the half model radiates from half the tunnel's width
     let c_soil = 0.5
-        * crate::analysis::foundation::radiation_damping_n_s_per_m2(
+        * crate::foundation3d::solver::calibration::radiation_damping_n_s_per_m2(
             &soil,
             file.soil.density_kg_m3,
             2.0 * spec.section.lining_outer_radius_m,
@@ -649,4 +649,155 @@ pub fn run(
     let json = serde_json::to_string_pretty(&a.report).map_err(io)?;
     write_atomic(dir, "calibration.json", json.as_bytes()).map_err(io)?;
     Ok(a.report)
+}
+
+// The command line: the options, what the command prints and its exit code.
+
+#[derive(clap::Args)]
+pub struct CalibrateArgs {
+    /// The 3D model's file (TOML; default: the paper's tunnel, `--init` writes it).
+    pub config: Option<std::path::PathBuf>,
+    /// Write the default 3D model file, with a comment on every key, and stop.
+    #[arg(long, value_name = "FILE")]
+    pub init: Option<std::path::PathBuf>,
+    /// Scenario whose track, train and mat are used (default: paper-case3).
+    #[arg(long)]
+    pub scenario: Option<String>,
+    /// Override a key of the 3D model file, e.g. --set soil.poisson_ratio=0.3.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub sets: Vec<String>,
+    /// Output directory.
+    #[arg(long, default_value = "calibration")]
+    pub out: std::path::PathBuf,
+    /// Also write the scenario with the calibrated stiffness to this file.
+    #[arg(long, value_name = "FILE")]
+    pub write_scenario: Option<std::path::PathBuf>,
+    /// In the written scenario, replace the foundation damping by the soil's
+    /// radiation damping estimate (docs/foundation-3d.md).
+    #[arg(long, requires = "write_scenario")]
+    pub with_soil_damping: bool,
+    /// Overwrite results already in the output directory (or the --init file).
+    #[arg(long)]
+    pub force: bool,
+}
+
+/// `trackdyn calibrate-foundation`.
+pub fn main(a: CalibrateArgs) -> std::process::ExitCode {
+    cmd_calibrate(
+        a.config.as_deref(),
+        a.init.as_deref(),
+        a.scenario.as_deref(),
+        &a.sets,
+        a.out,
+        (a.write_scenario, a.with_soil_damping),
+        a.force,
+    )
+}
+
+fn cmd_calibrate(
+    config: Option<&std::path::Path>,
+    init: Option<&std::path::Path>,
+    scenario: Option<&str>,
+    sets: &[String],
+    out: std::path::PathBuf,
+    (write_scenario, with_soil_damping): (Option<std::path::PathBuf>, bool),
+    force: bool,
+) -> std::process::ExitCode {
+    use crate::commands::calibrate as cal;
+    use super::{fail, read_config, read_scenario, refuse_existing, write_init};
+    use crate::format;
+    use crate::scenario::diagnostic::render_all;
+    use crate::scenario::foundation3d;
+    if let Some(path) = init {
+        return write_init(path, &foundation3d::template(), force);
+    }
+    let (src, sc) = match read_scenario(scenario, &[]) {
+        Ok(x) => x,
+        Err(code) => return code,
+    };
+    let (errors, _) = src.validate(&sc, &[]);
+    if !errors.is_empty() {
+        return fail(2, &render_all(&errors));
+    }
+    let (text, origin) = match read_config(config, foundation3d::TEMPLATE) {
+        Ok(x) => x,
+        Err(code) => return code,
+    };
+    let file = match foundation3d::parse(&text, &origin, sets) {
+        Ok(f) => f,
+        Err(d) => return fail(2, &render_all(&d)),
+    };
+    if let Err(code) = refuse_existing(&out, "calibration.json", force) {
+        return code;
+    }
+    let _ = std::fs::remove_file(out.join("calibration.json"));
+    let opts = cal::Options {
+        out: out.clone(),
+        write_scenario: write_scenario.clone(),
+        progress: std::io::IsTerminal::is_terminal(&std::io::stderr()),
+        with_soil_damping,
+    };
+    match cal::run(&sc, &sc.name, &file, &origin, &opts) {
+        Ok(r) => {
+            let m = &r.mesh;
+            println!(
+                "3D model ({}): {} section nodes, {} elements, {} unknowns a harmonic x {} harmonics = {} unknowns ({} factor entries a harmonic, {}), {:.2} s",
+                r.config,
+                m.section_nodes,
+                m.section_elements,
+                m.dof_per_harmonic,
+                m.harmonics,
+                m.dof_3d,
+                m.factor_entries_per_harmonic,
+                if m.supernodal { "supernodal" } else { "simplicial" },
+                r.wall_time_s.mesh_s + r.wall_time_s.harmonics_s
+            );
+            println!(
+                "static train: {} wheels at {} kN; maximum tunnel settlement 3D {} mm ({}, {} m from the train's centre)",
+                r.wheels,
+                format::result(r.wheel_load_kn),
+                format::significant(r.settlement_3d_mm, 6),
+                match (r.settlement_3d_at.x_m, r.settlement_3d_at.y_m) {
+                    (Some(x), Some(y)) => format!(
+                        "lining at x = {} m, y = {} m",
+                        format::to_places(x, 2),
+                        format::to_places(y, 2)
+                    ),
+                    _ => "mean of the lining's section".to_string(),
+                },
+                format::to_places(r.settlement_3d_at.z_from_train_centre_m, 2)
+            );
+            println!(
+                "2D model at the calibrated stiffness: {} mm (relative difference {:.1e}, its foundation stiffness resolved to {:.1e}, {} evaluations of Brent's method); rail settlement 3D {} mm, 2D {} mm",
+                format::significant(r.settlement_2d_mm, 6),
+                r.relative_error,
+                r.resolution,
+                r.root_finder.evaluations,
+                format::result(r.rail_settlement_3d_mm),
+                format::result(r.rail_settlement_2d_mm)
+            );
+            println!(
+                "foundation stiffness: {:.4e} N/m^2 for the half model, {} MPa for the whole section (soil {} MPa, Poisson {})",
+                r.stiffness_n_per_m2,
+                format::result(r.stiffness_whole_section_mpa),
+                format::input(r.soil_youngs_modulus_mpa),
+                format::input(r.soil_poisson_ratio)
+            );
+            println!("{}", r.scenario_line);
+            println!(
+                "radiation damping from the soil (Lysmer's analogue, V_s = {} m/s): {} N s/m^2 for the half model, against the scenario's {}:",
+                format::result(r.soil_shear_wave_speed_m_s),
+                format::result(r.soil_damping_n_s_per_m2),
+                format::input(sc.track.foundation.damping_n_s_per_m2)
+            );
+            println!("{}", r.soil_damping_line);
+            if let Some(p) = &write_scenario {
+                println!("wrote {}", p.display());
+            }
+            println!("results in {}", out.display());
+            std::process::ExitCode::SUCCESS
+        }
+        Err(CommandError::Invalid(e)) => fail(2, &e),
+        Err(CommandError::Io(e)) => fail(1, &e),
+    }
 }

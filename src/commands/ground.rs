@@ -2,8 +2,8 @@
 //! a unit vertical point force to the receivers, per frequency, and the point and
 //! line-source transfer mobilities per one-third-octave band.
 //!
-//! Each frequency has its own mesh (`ground::section`), solved over the wavenumber by
-//! the reduced model of `analysis::ground`; the frequencies run in parallel (rayon).
+//! Each frequency has its own mesh (`ground::model::section`), solved over the wavenumber by
+//! the reduced model of `ground::solver::system`; the frequencies run in parallel (rayon).
 //! Nothing is written until every frequency is solved; `transfer.json` is written last.
 
 use std::path::PathBuf;
@@ -13,11 +13,11 @@ use serde::Serialize;
 
 use super::calibrate::{export_vtu, unstructured_grid, vtk_scalar, vtk_vector};
 use super::irregularity::CommandError;
-use crate::analysis::ground::{
+use crate::ground::solver::system::{
     respond, FrequencyResponse, SectionReceiver, SectionSource, System, XiOptions,
 };
 use crate::assess::bands::Band;
-use crate::ground::section::{Domain, GroundMesh};
+use crate::ground::model::section::{Domain, GroundMesh};
 use crate::output::write_atomic;
 use crate::plot;
 pub(crate) use crate::propagation::solve::{
@@ -504,4 +504,203 @@ fn write_vtu(
         ],
     );
     export_vtu(vtk, path)
+}
+
+// The command line: the options, what the command prints and its exit code.
+
+/// `ground WHAT`.
+#[derive(clap::Subcommand)]
+pub enum GroundCmd {
+    /// Transfer functions from a unit vertical point force (on the slab, at the invert,
+    /// on the surface) to the receivers: transfer.csv, the point and line-source
+    /// transfer mobilities per one-third-octave band (mobility.csv, plots), transfer.json.
+    Transfer {
+        /// The ground model's file (TOML; default: the paper's tunnel in the paper's
+        /// soil, `--init` writes it).
+        config: Option<std::path::PathBuf>,
+        /// Write the default file, with a comment on every key, and stop.
+        #[arg(long, value_name = "FILE")]
+        init: Option<std::path::PathBuf>,
+        /// Override a key, e.g. --set soil.halfspace.loss_factor=0.1 (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
+        /// Output directory.
+        #[arg(long, default_value = "ground")]
+        out: std::path::PathBuf,
+        /// Overwrite results already in the output directory (or the --init file).
+        #[arg(long)]
+        force: bool,
+        /// Skip the plots.
+        #[arg(long)]
+        no_plots: bool,
+    },
+    /// The tunnel's dynamic impedance per unit length (the ring as a rigid body, the
+    /// invert) against frequency and wavenumber, the equivalent Winkler foundation of the
+    /// 2D model's tunnel beam, and the spring and dashpot fitted over a band as scenario
+    /// lines: impedance.csv, winkler.csv, plots, impedance.json.
+    Impedance {
+        /// The ground model's file (TOML; default: the paper's tunnel in the paper's
+        /// soil, `--init` writes it; its `[impedance]` table).
+        config: Option<std::path::PathBuf>,
+        /// Write the default file, with a comment on every key, and stop.
+        #[arg(long, value_name = "FILE")]
+        init: Option<std::path::PathBuf>,
+        /// Override a key, e.g. --set impedance.fit_lowest_hz=20 (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
+        /// Output directory.
+        #[arg(long, default_value = "impedance")]
+        out: std::path::PathBuf,
+        /// Also write this scenario (a file or an embedded name; default: paper-case3)
+        /// with the fitted spring and dashpot as its tunnel foundation.
+        #[arg(long, value_name = "FILE")]
+        write_scenario: Option<std::path::PathBuf>,
+        /// The scenario --write-scenario starts from.
+        #[arg(long, requires = "write_scenario")]
+        scenario: Option<String>,
+        /// Overwrite results already in the output directory (or the --init file).
+        #[arg(long)]
+        force: bool,
+        /// Skip the plots.
+        #[arg(long)]
+        no_plots: bool,
+    },
+}
+
+/// `trackdyn ground transfer|impedance`.
+pub fn main(what: GroundCmd) -> std::process::ExitCode {
+    match what {
+        GroundCmd::Transfer {
+            config,
+            init,
+            sets,
+            out,
+            force,
+            no_plots,
+        } => cmd_ground(
+            GroundWhat::Transfer,
+            config.as_deref(),
+            init.as_deref(),
+            &sets,
+            out,
+            (force, no_plots),
+        ),
+        GroundCmd::Impedance {
+            config,
+            init,
+            sets,
+            out,
+            write_scenario,
+            scenario,
+            force,
+            no_plots,
+        } => cmd_ground(
+            GroundWhat::Impedance {
+                write_scenario,
+                scenario,
+            },
+            config.as_deref(),
+            init.as_deref(),
+            &sets,
+            out,
+            (force, no_plots),
+        ),
+    }
+}
+
+enum GroundWhat {
+    Transfer,
+    Impedance {
+        write_scenario: Option<std::path::PathBuf>,
+        scenario: Option<String>,
+    },
+}
+
+fn cmd_ground(
+    what: GroundWhat,
+    config: Option<&std::path::Path>,
+    init: Option<&std::path::Path>,
+    sets: &[String],
+    out: std::path::PathBuf,
+    (force, no_plots): (bool, bool),
+) -> std::process::ExitCode {
+    use crate::commands::ground as gr;
+    use crate::commands::ground_impedance as gi;
+    use super::{fail, read_config, read_scenario, refuse_existing, write_init};
+    use crate::scenario::diagnostic::render_all;
+    use crate::scenario::ground;
+    if let Some(path) = init {
+        return write_init(path, &ground::template(), force);
+    }
+    let (text, origin) = match read_config(config, ground::TEMPLATE) {
+        Ok(x) => x,
+        Err(code) => return code,
+    };
+    let file = match ground::parse(&text, &origin, sets) {
+        Ok(f) => f,
+        Err(d) => return fail(2, &render_all(&d)),
+    };
+    let marker = match what {
+        GroundWhat::Transfer => "transfer.json",
+        GroundWhat::Impedance { .. } => "impedance.json",
+    };
+    // the scenario to write is read and checked before the run
+    let start = match &what {
+        GroundWhat::Impedance {
+            write_scenario: Some(_),
+            scenario,
+        } => match read_scenario(scenario.as_deref(), &[]) {
+            Ok((src, sc)) => {
+                let (errors, _) = src.validate(&sc, &[]);
+                if !errors.is_empty() {
+                    return fail(2, &render_all(&errors));
+                }
+                Some((src, sc))
+            }
+            Err(code) => return code,
+        },
+        _ => None,
+    };
+    if let Err(code) = refuse_existing(&out, marker, force) {
+        return code;
+    }
+    let opts = gr::Options {
+        out: out.clone(),
+        force: true,
+        progress: std::io::IsTerminal::is_terminal(&std::io::stderr()),
+        plots: !no_plots,
+    };
+    let result = match &what {
+        GroundWhat::Transfer => gr::transfer(&file, &origin, &opts).map(|r| gr::terminal_table(&r)),
+        GroundWhat::Impedance { write_scenario, .. } => {
+            gi::run(&file, &origin, &opts).and_then(|r| {
+                let mut table = gi::terminal_table(&r);
+                if let (Some(path), Some((src, sc))) = (write_scenario, &start) {
+                    let mut sc2 = sc.clone();
+                    sc2.track.foundation.stiffness_n_per_m2 = r.fit.stiffness_n_per_m2;
+                    sc2.track.foundation.damping_n_s_per_m2 = r.fit.damping_n_s_per_m2;
+                    let header = format!(
+                        "# Written by trackdyn ground impedance: {} with the tunnel foundation\n# fitted over {}-{} Hz from the 2.5D ground model {origin}:\n# {}\n# {}\n",
+                        src.origin,
+                        r.fit.lowest_hz,
+                        r.fit.highest_hz,
+                        r.fit.scenario_lines[0],
+                        r.fit.scenario_lines[1]
+                    );
+                    crate::commands::calibrate::write_scenario_file(path, &sc2, &header)?;
+                    table += &format!("scenario with this foundation in {}\n", path.display());
+                }
+                Ok(table)
+            })
+        }
+    };
+    match result {
+        Ok(table) => {
+            print!("{table}");
+            println!("wrote {}", out.display());
+            std::process::ExitCode::SUCCESS
+        }
+        Err(CommandError::Invalid(m)) => fail(2, &m),
+        Err(CommandError::Io(m)) => fail(1, &m),
+    }
 }

@@ -1,5 +1,5 @@
 //! `trackdyn ground impedance`: the tunnel's dynamic impedance per unit length from the
-//! 2.5D ground model (`analysis::ground_impedance`), against frequency and wavenumber,
+//! 2.5D ground model (`ground::solver::impedance`), against frequency and wavenumber,
 //! for the ring as a rigid body and for the invert; the equivalent Winkler foundation of
 //! the 2D model's tunnel beam; the spring and dashpot fitted over a band, written as the
 //! scenario's lines, beside the static calibration and the radiation damping estimate.

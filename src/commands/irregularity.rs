@@ -464,3 +464,129 @@ impl From<crate::propagation::GroundRunError> for CommandError {
         }
     }
 }
+
+// The command line: the options, what the command prints and its exit code.
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+pub enum MethodArg {
+    /// Trigonometric series: deterministic amplitudes, random phases.
+    Series,
+    /// Inverse FFT of Gaussian spectral coefficients.
+    Ifft,
+}
+
+#[derive(clap::Args)]
+pub struct IrregularityArgs {
+    /// Spectra to sum, each optionally with its wavelength band in m:
+    /// german-low, german-high, sato, iso3095 (the EN ISO 3095:2013 rail-roughness limit), table=FILE:MIN-MAX (e.g. german-low:1-80,sato:0.01-1).
+    #[arg(long, value_delimiter = ',', default_value = "german-low,sato")]
+    pub spectrum: Vec<String>,
+    /// Sato roughness constant A, m rad.
+    #[arg(long, default_value_t = 3.15e-7)]
+    pub sato_a: f64,
+    /// Sample length, m.
+    #[arg(long, default_value_t = 200.0)]
+    pub length: f64,
+    /// Sample spacing, m (at most the shortest wavelength / 8).
+    #[arg(long, default_value_t = 0.00125)]
+    pub dx: f64,
+    /// Random seed.
+    #[arg(long, default_value_t = 2014)]
+    pub seed: u64,
+    /// Synthesis method.
+    #[arg(long, value_enum, default_value = "series")]
+    pub method: MethodArg,
+    /// Cosine taper at each end, m.
+    #[arg(long, default_value_t = 0.0)]
+    pub taper: f64,
+    /// Output directory.
+    #[arg(long, default_value = "irregularity")]
+    pub out: std::path::PathBuf,
+    /// Overwrite an existing output directory.
+    #[arg(long)]
+    pub force: bool,
+}
+
+/// `trackdyn irregularity`.
+pub fn main(a: IrregularityArgs) -> std::process::ExitCode {
+    cmd_irregularity(
+        a.spectrum, a.sato_a, a.length, a.dx, a.seed, a.method, a.taper, a.out, a.force,
+    )
+}
+
+/// `trackdyn irregularity`: a sample, its PSD check and plots.
+#[allow(clippy::too_many_arguments)]
+fn cmd_irregularity(
+    spectrum: Vec<String>,
+    sato_a: f64,
+    length: f64,
+    dx: f64,
+    seed: u64,
+    method: MethodArg,
+    taper: f64,
+    out: std::path::PathBuf,
+    force: bool,
+) -> std::process::ExitCode {
+    use super::{fail, refuse_existing};
+    use crate::commands::irregularity as ic;
+    use crate::format;
+    if let Err(code) = refuse_existing(&out, "summary.json", force) {
+        return code;
+    }
+    let o = ic::Options {
+        spectra: spectrum,
+        sato_a,
+        length_m: length,
+        dx_m: dx,
+        seed,
+        method: match method {
+            MethodArg::Series => crate::irregularity::Method::Series,
+            MethodArg::Ifft => crate::irregularity::Method::Ifft,
+        },
+        taper_m: taper,
+        out: out.clone(),
+    };
+    match ic::execute(&o) {
+        Ok(r) => {
+            for w in &r.warnings {
+                eprintln!("{w}");
+            }
+            println!(
+                "{} points at {} m, generated in {:.3} s (seed {seed})",
+                r.points, dx, r.generation_s
+            );
+            println!(
+                "{:<12} {:>18} {:>16} {:>16} {:>8}",
+                "band", "wavelengths (m)", "target sd (mm)", "sample sd (mm)", "ratio"
+            );
+            for b in &r.bands {
+                println!(
+                    "{:<12} {:>18} {:>16} {:>16} {:>8}",
+                    b.label,
+                    format!(
+                        "{} - {}",
+                        format::input(b.min_wavelength_m),
+                        format::input(b.max_wavelength_m)
+                    ),
+                    format::result(b.target_sd_mm),
+                    format::result(b.sample_sd_mm),
+                    format::result(b.sample_sd_mm / b.target_sd_mm)
+                );
+            }
+            let worst = r
+                .third_octaves
+                .iter()
+                .map(|t| t.difference_db.abs())
+                .fold(0.0, f64::max);
+            println!(
+                "PSD estimate against target: {} third-octave bands, largest difference {} dB",
+                r.third_octaves.len(),
+                format::result(worst)
+            );
+            println!("wrote {}", out.display());
+            std::process::ExitCode::SUCCESS
+        }
+        Err(ic::CommandError::Invalid(m)) => fail(2, &m),
+        Err(ic::CommandError::Io(m)) => fail(1, &m),
+    }
+}

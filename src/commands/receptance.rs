@@ -480,3 +480,154 @@ fn draw_rails(
     plot::save(&dir.join("receptance-rails"), &[mag], 1000, 560)
         .map_err(|e| CommandError::Io(format!("error: {e}")))
 }
+
+// The command line: the options, what the command prints and its exit code.
+
+#[derive(clap::Args)]
+pub struct ReceptanceArgs {
+    /// Scenario file or embedded scenario name (default: paper-case3).
+    pub scenario: Option<String>,
+    /// Where to load the rail, m: the fastener nearest it and the mid-span after it
+    /// (default: the first observation point).
+    #[arg(long)]
+    pub at: Option<f64>,
+    /// Frequency range LOW:HIGH, Hz.
+    #[arg(long, default_value = "1:5000")]
+    pub band: String,
+    /// Frequencies a decade (logarithmic grid).
+    #[arg(long, default_value_t = 200)]
+    pub per_decade: usize,
+    /// Override a scenario key, e.g. --set track.mat.zones[0].stiffness_n_per_mm3=0.02.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub sets: Vec<String>,
+    /// Output directory.
+    #[arg(long, default_value = "receptance")]
+    pub out: std::path::PathBuf,
+    /// Overwrite results already in the output directory.
+    #[arg(long)]
+    pub force: bool,
+}
+
+/// `trackdyn receptance`.
+pub fn main(a: ReceptanceArgs) -> std::process::ExitCode {
+    cmd_receptance(
+        a.scenario.as_deref(),
+        a.at,
+        &a.band,
+        a.per_decade,
+        &a.sets,
+        a.out,
+        a.force,
+    )
+}
+
+fn cmd_receptance(
+    spec: Option<&str>,
+    at: Option<f64>,
+    band: &str,
+    per_decade: usize,
+    sets: &[String],
+    out: std::path::PathBuf,
+    force: bool,
+) -> std::process::ExitCode {
+    use super::{fail, ground_exit, read_scenario, refuse_existing};
+    use crate::scenario::diagnostic::render_all;
+    use crate::format;
+    use crate::commands::receptance as rc;
+    let (src, mut sc) = match read_scenario(spec, sets) {
+        Ok(x) => x,
+        Err(code) => return code,
+    };
+    let (errors, _) = src.validate(&sc, sets);
+    if !errors.is_empty() {
+        return fail(2, &render_all(&errors));
+    }
+    let band_hz = match rc::parse_band(band) {
+        Ok(b) => b,
+        Err(e) => return fail(2, &e.to_string()),
+    };
+    let opts = rc::Options {
+        at_m: at,
+        band_hz,
+        per_decade,
+        out: out.clone(),
+    };
+    if let Err(e) = rc::check(&sc, &opts) {
+        return fail(2, &e.to_string());
+    }
+    if let Err(code) = refuse_existing(&out, "receptance.json", force) {
+        return code;
+    }
+    let base = src.base.clone();
+    if let Err(e) =
+        crate::propagation::foundation::resolve(&mut sc, &base, std::io::IsTerminal::is_terminal(&std::io::stderr()))
+    {
+        return fail(ground_exit(&e), &e.to_string());
+    }
+    let _ = std::fs::remove_file(out.join("receptance.json"));
+    match rc::run(&sc, &opts) {
+        Ok(r) => {
+            println!(
+                "{}: receptances for a unit force on the rail at {} m (fastener) and {} m (mid-span), {} frequencies, {:.2} s",
+                r.scenario,
+                format::input(r.fastener_x_m),
+                format::input(r.mid_span_x_m),
+                r.frequencies,
+                r.wall_time_s
+            );
+            let e = &r.estimates;
+            println!(
+                "hand estimates: track on foundation {} Hz, slab on mat {} Hz, rail on fasteners {} Hz, pinned-pinned {} Hz",
+                format::result(e.track_on_foundation_hz),
+                format::result(e.slab_on_mat_hz),
+                format::result(e.rail_on_fasteners_hz),
+                format::result(e.pinned_pinned_hz)
+            );
+            println!(
+                "{:<10} {:<8} {:>12} {:>14} {:>16}  nearest estimate",
+                "force at", "response", "peak (Hz)", "|x/F| (m/N)", "prominence (dB)"
+            );
+            for x in &r.resonances {
+                println!(
+                    "{:<10} {:<8} {:>12} {:>14} {:>16}  {}",
+                    x.load,
+                    x.response,
+                    format::result(x.peak.frequency_hz),
+                    format!("{:.3e}", x.peak.magnitude_m_per_n),
+                    format::result(x.peak.prominence_db),
+                    x.nearest_estimate.as_deref().unwrap_or("-")
+                );
+            }
+            if !r.rails.is_empty() {
+                println!(
+                    "{:<16} {:>22} {:>22}",
+                    "rail beam", "pinned-pinned (Hz)", "rail on pads (Hz)"
+                );
+                let found = |f: Option<f64>, e: f64| {
+                    format!(
+                        "{} (est. {})",
+                        f.map(format::result).unwrap_or_else(|| "-".into()),
+                        format::result(e)
+                    )
+                };
+                for x in &r.rails {
+                    println!(
+                        "{:<16} {:>22} {:>22}{}",
+                        x.beam,
+                        found(x.pinned_pinned_hz, x.pinned_pinned_estimate_hz),
+                        found(x.rail_on_pads_hz, x.rail_on_pads_estimate_hz),
+                        if x.scenario_beam {
+                            "  (the scenario's)"
+                        } else {
+                            ""
+                        }
+                    );
+                }
+            }
+            println!("results in {}", out.display());
+            std::process::ExitCode::SUCCESS
+        }
+        Err(CommandError::Invalid(m)) => fail(2, &m),
+        Err(CommandError::Io(m)) => fail(1, &m),
+    }
+}

@@ -1,13 +1,20 @@
-//! The ground around the tunnel in motion (issue 32): the 2.5D tunnel–ground model.
+//! The ground around the tunnel in motion: the 2.5D tunnel–ground model, uniform along
+//! the track and solved per frequency and wavenumber (docs/ground.md).
 //!
-//! - `fundamental`: closed-form fundamental solutions of elastodynamics, the references
-//!   the model is tested against;
-//! - `section`: the cross-section mesh of one frequency (the tunnel of the foundation
-//!   model, the layered ground, the perfectly matched layers);
-//! - `element`: the nine-node 2.5D element with complex moduli and stretched coordinates.
+//! - [`model`]: what the ground is: its materials, the nine-node 2.5D element with
+//!   complex moduli and stretched coordinates, and the cross-section mesh of one
+//!   frequency (the tunnel of the foundation model, the layered ground, the perfectly
+//!   matched layers). It knows no solver.
+//! - [`solver`]: how it is solved: the assembly of K0 + ξ K1 + ξ² K2 − ω² M and its
+//!   factorisation, the reduced model over the wavenumber, the inverse transform's
+//!   quadrature ([`solver::system`]); the tunnel's impedance and the equivalent Winkler
+//!   foundation of the 2D model's tunnel beam ([`solver::impedance`]).
+//! - [`reference`]: closed-form fundamental solutions of elastodynamics, the references
+//!   the model is tested against (Stokes, Kelvin, the line load, the rigid cylinder).
 //!
-//! The solver is `analysis::ground`; this module is the model only.
+//! The path from a run's tunnel forces to receivers is the prediction's
+//! (`propagation`), not the model's.
 
-pub mod element;
-pub mod fundamental;
-pub mod section;
+pub mod model;
+pub mod reference;
+pub mod solver;

@@ -1,5 +1,5 @@
 //! The tunnel's dynamic impedance per unit length from the 2.5D ground model
-//! (`analysis::ground_impedance`), frequency by frequency, and the spring and dashpot of
+//! (`ground::solver::impedance`), frequency by frequency, and the spring and dashpot of
 //! the 2D model's foundation fitted to it over a band. `trackdyn ground impedance`
 //! tabulates and plots it; `track.foundation.ground_config` (`propagation::foundation`)
 //! puts the fit into a scenario.
@@ -9,10 +9,10 @@ use serde::{Deserialize, Serialize};
 
 use super::solve::{domain, frequency_mesh, geometry_name, Budget};
 use super::GroundRunError;
-use crate::analysis::ground::{GroundSolveError, System, XiOptions};
-use crate::analysis::ground_impedance::{fit_spring_dashpot, impedance, Beam, Load};
+use crate::ground::solver::system::{GroundSolveError, System, XiOptions};
+use crate::ground::solver::impedance::{fit_spring_dashpot, impedance, Beam, Load};
 use crate::assess::bands::Band;
-use crate::ground::section::rigid_ring;
+use crate::ground::model::section::rigid_ring;
 use crate::scenario::ground::{GeometryKey, GroundFile};
 
 fn invalid(s: String) -> GroundRunError {
@@ -224,8 +224,8 @@ pub fn lysmer(file: &GroundFile) -> f64 {
         .nth(ground.medium_at_depth(t.cover_m + t.lining_outer_radius_m))
         .copied()
         .expect("the ground has its half-space");
-    0.5 * crate::analysis::foundation::radiation_damping_n_s_per_m2(
-        &crate::continuum::Material {
+    0.5 * crate::foundation3d::solver::calibration::radiation_damping_n_s_per_m2(
+        &crate::foundation3d::model::Material {
             youngs_modulus_pa: soil.youngs_modulus_pa,
             poisson_ratio: soil.poisson_ratio,
         },

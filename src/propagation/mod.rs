@@ -1,7 +1,7 @@
 //! Vibration where people live: the forces a run's track puts into the tunnel
 //! (`record::tunnel_force`), carried by the 2.5D ground model (`ground`,
-//! `analysis::ground`) to receivers on the ground surface and at buildings beside the
-//! line (`analysis::ground_path`), and judged against the criteria engineers use.
+//! `ground::solver::system`) to receivers on the ground surface and at buildings beside the
+//! line (`propagation::path`), and judged against the criteria engineers use.
 //!
 //! - `solve`: the ground model's frequencies, each its own mesh, in parallel under a
 //!   memory budget.
@@ -16,6 +16,7 @@ pub mod building;
 pub mod cache;
 pub mod foundation;
 pub mod impedance;
+pub mod path;
 pub mod predict;
 pub mod solve;
 pub mod transfer;

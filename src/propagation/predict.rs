@@ -10,7 +10,7 @@ use serde::Serialize;
 
 use super::transfer::{cache_dir, tables, PathModel, TablesReport};
 use super::GroundRunError;
-use crate::analysis::ground_path::{
+use crate::propagation::path::{
     band_mean_square, coherent, fta_estimate, node_spectra, to_time, FtaBand, NodeSpectra,
     SourceRecord,
 };
@@ -311,7 +311,7 @@ fn receiver(
     setup: &Setup,
     i: usize,
     r: &crate::scenario::GroundReceiver,
-    table: &crate::analysis::ground_path::PathTable,
+    table: &crate::propagation::path::PathTable,
     record: &SourceRecord,
     sp: &NodeSpectra,
 ) -> Result<ReceiverLevels, GroundRunError> {

@@ -5,7 +5,7 @@
 use rayon::prelude::*;
 
 use super::GroundRunError;
-use crate::ground::section::{build, sizing, Domain, Geometry, GroundMesh, Sizing};
+use crate::ground::model::section::{build, sizing, Domain, Geometry, GroundMesh, Sizing};
 use crate::scenario::ground::{GeometryKey, GroundFile};
 
 fn invalid(s: String) -> GroundRunError {
@@ -185,10 +185,10 @@ pub fn frequency_mesh(
 }
 
 /// The slowest Rayleigh speed of the ground's media, m/s.
-pub fn slowest_rayleigh_speed(ground: &crate::ground::section::Ground) -> f64 {
+pub fn slowest_rayleigh_speed(ground: &crate::ground::model::section::Ground) -> f64 {
     ground
         .solids()
-        .map(|s| crate::ground::fundamental::rayleigh_speed(s.poisson_ratio) * s.shear_speed().re)
+        .map(|s| crate::ground::model::material::rayleigh_speed(s.poisson_ratio) * s.shear_speed().re)
         .fold(f64::INFINITY, f64::min)
 }
 

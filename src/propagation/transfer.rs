@@ -1,6 +1,6 @@
 //! The receivers' transfer functions: the scenario's ground model (a `ground transfer`
 //! file) with the scenario's receivers in place of its own, the track taken out of
-//! its tunnel (`ground::section::without_track`: the 2D model's track gives the
+//! its tunnel (`ground::model::section::without_track`: the 2D model's track gives the
 //! forces), and the source the slab's width on the fill's top, as four vertical
 //! forces across each half (for a track at grade on a half-space: on the surface).
 //! H(d, f) is solved at every frequency of the ground file and at every distance
@@ -14,10 +14,10 @@ use serde::Serialize;
 pub use super::cache::cache_dir;
 use super::solve::{domain, frequency_mesh, slowest_rayleigh_speed, solve_in_parallel, xi_max};
 use super::{cache, GroundRunError};
-use crate::analysis::ground::{respond_to, SectionReceiver, SectionSource, System, XiOptions};
-use crate::analysis::ground_path::PathTable;
+use crate::ground::solver::system::{respond_to, SectionReceiver, SectionSource, System, XiOptions};
+use crate::propagation::path::PathTable;
 use crate::assess::bands::Band;
-use crate::ground::section::without_track;
+use crate::ground::model::section::without_track;
 use crate::scenario::ground::{GeometryKey, GroundFile, ReceiverKeys};
 
 /// The forces across each half of the slab's width.

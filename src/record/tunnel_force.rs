@@ -1,6 +1,6 @@
 //! The forces the mat (or CA mortar) puts into the tunnel, node by node over the
 //! evaluation window, as time histories: the source of the vibration carried into the
-//! ground (`analysis::ground_path`). Recorded only when the scenario has ground
+//! ground (`propagation::path`). Recorded only when the scenario has ground
 //! receivers.
 //!
 //! A node's force is the layer's stress there (`track::mat::stress_with`: stiffness

@@ -11,8 +11,8 @@ use super::schema::positive;
 use super::diagnostic::{locate_findings, read_document_with_defaults, Diagnostic};
 use super::validate::{Finding, Severity};
 use super::Scenario;
-use crate::continuum::mesh::{MeshControls, TunnelSection};
-use crate::continuum::{Material, Model3dSpec};
+use crate::foundation3d::model::mesh::{MeshControls, TunnelSection};
+use crate::foundation3d::model::{Material, Model3dSpec};
 
 /// The default file, with a comment on every key.
 pub const TEMPLATE: &str = include_str!("../../scenarios/foundation/tunnel-3d.toml");

@@ -10,8 +10,8 @@ use serde::{Deserialize, Serialize};
 use super::diagnostic::{locate_findings, read_document_with_defaults, Diagnostic};
 use super::schema::positive;
 use super::validate::{Finding, Severity};
-use crate::ground::fundamental::Solid;
-use crate::ground::section::{Ground, Layer, Tunnel};
+use crate::ground::model::material::Solid;
+use crate::ground::model::section::{Ground, Layer, Tunnel};
 
 /// The default file, with a comment on every key.
 pub const TEMPLATE: &str = include_str!("../../scenarios/ground/paper-tunnel.toml");

@@ -1,7 +1,7 @@
 //! The nine-node element of the 2.5D model: the displacement of a cross-section point
 //! (x, y) at wavenumber ξ along the track is (U_x, U_y, U_z) e^{−iξz}; with the
 //! along-track component scaled, U_z = i W_z, the strains (xx, yy, zz, xy, yz, zx) are
-//! B0 + ξ B1 as in the foundation model's harmonic element (`continuum::element`),
+//! B0 + ξ B1 as in the foundation model's harmonic element (`foundation3d::model::element`),
 //! times i for the two shears with z, and the stiffness is the complex symmetric
 //! K0 + ξ K1 + ξ² K2 with no conjugate anywhere (the test function e^{+iξz},
 //! δU_z = −i δW_z). Hysteretic damping: λ* = λ(1 + iη), μ* = μ(1 + iη) (time factor
@@ -18,9 +18,9 @@
 
 use num_complex::Complex64 as C;
 
-use super::fundamental::Solid;
+use super::material::Solid;
 use super::section::Pml;
-use crate::continuum::element::{shape, GAUSS3};
+use crate::foundation3d::model::element::{shape, GAUSS3};
 
 /// One element's K0, K1, K2 and M, 27 × 27 (node a, component c at 3 a + c).
 pub struct ElementMatrices {

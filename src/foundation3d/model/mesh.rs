@@ -470,7 +470,7 @@ pub fn generate(s: &TunnelSection) -> Result<TunnelMesh, MeshError> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::continuum::element::{shape_at, GAUSS3};
+    use crate::foundation3d::model::element::{shape_at, GAUSS3};
 
     pub fn reference() -> TunnelSection {
         let concrete = |e_gpa: f64| Material {
@@ -568,7 +568,7 @@ mod tests {
             }
             for e in 0..m.mesh.elements.len() {
                 let mat = m.mesh.elements[e].material;
-                crate::continuum::element::Q9Matrices::new(&m.mesh.element_xy(e), &mat).unwrap();
+                crate::foundation3d::model::element::Q9Matrices::new(&m.mesh.element_xy(e), &mat).unwrap();
             }
         }
     }

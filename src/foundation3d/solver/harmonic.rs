@@ -1,7 +1,7 @@
 //! The cross-section continuum solved harmonic by harmonic along the track.
 //!
 //! For the harmonic k = n pi / L the section's stiffness is K0 + k K1 + k^2 K2 (see
-//! `continuum::element`); integrated along the track it is weighted by L/2 (L for
+//! `foundation3d::model::element`); integrated along the track it is weighted by L/2 (L for
 //! n = 0, where u_z = 0 and only the plane-strain part remains). Each harmonic is an
 //! independent sparse SPD system of three unknowns a node: one symbolic Cholesky
 //! factorisation (faer, AMD ordering, supernodal where faer's flop ratio chooses it)
@@ -16,9 +16,9 @@ use faer::sparse::{SparseColMatRef, SymbolicSparseColMat};
 use faer::{Conj, MatMut, Par, Side};
 use rayon::prelude::*;
 
-use super::sparse_cholesky::FactorError;
-use crate::continuum::element::{BadElement, Q9Matrices};
-use crate::continuum::{Component, SectionMesh};
+use crate::analysis::sparse_cholesky::FactorError;
+use crate::foundation3d::model::element::{BadElement, Q9Matrices};
+use crate::foundation3d::model::{Component, SectionMesh};
 
 /// The assembled section: free-DOF numbering, the upper-triangle pattern and the four
 /// parts of the stiffness on it.
@@ -62,7 +62,7 @@ impl SectionSystem {
         }
         // pattern: rows <= col of every element coupling
         let mut cols: Vec<Vec<usize>> = vec![vec![]; n];
-        let gdofs = |e: &crate::continuum::Element| -> [Option<usize>; 27] {
+        let gdofs = |e: &crate::foundation3d::model::Element| -> [Option<usize>; 27] {
             let mut g = [None; 27];
             for a in 0..9 {
                 for c in 0..3 {

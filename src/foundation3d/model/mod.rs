@@ -5,7 +5,7 @@
 //! ([`SectionMesh`], nine-node quadrilaterals) whose displacement varies along the track
 //! as a Fourier series (one harmonic at a time, [`element`]). The discrete rail and
 //! fasteners, which do change along the track, are coupled to it in the analysis
-//! (`analysis::foundation`). This module is the model only: geometry, mesh and element
+//! (`foundation3d::solver::calibration`). This module is the model only: geometry, mesh and element
 //! matrices; it knows no solver.
 
 pub mod element;

@@ -22,9 +22,9 @@ use faer::Side;
 use num_complex::Complex64 as C;
 use std::collections::HashMap;
 
-use crate::continuum::element::shape;
-use crate::ground::element::{ElementMatrices, FoldedElement};
-use crate::ground::section::GroundMesh;
+use crate::foundation3d::model::element::shape;
+use crate::ground::model::element::{ElementMatrices, FoldedElement};
+use crate::ground::model::section::GroundMesh;
 
 /// Why a frequency could not be solved.
 #[derive(Debug, thiserror::Error)]

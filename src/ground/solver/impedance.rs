@@ -1,7 +1,7 @@
 //! The tunnel's dynamic impedance from the 2.5D ground model, per unit length of the
 //! half model, and the foundation of the 2D model it stands for.
 //!
-//! - **The rigid ring**: the soil alone (`ground::section::rigid_ring`), its nodes on the
+//! - **The rigid ring**: the soil alone (`ground::model::section::rigid_ring`), its nodes on the
 //!   lining's outer surface moving together vertically; a unit force per unit length on
 //!   that one unknown, at wavenumber ξ along the track: Z_ring(ξ, ω) = 1 / u. This is
 //!   what the 2D model's Winkler spring and dashpot under the tunnel beam represent.
@@ -21,8 +21,8 @@
 
 use num_complex::Complex64 as C;
 
-use super::ground::{GroundSolveError, PointWeights, ReducedModel, System, XiOptions};
-use crate::ground::section::GroundMesh;
+use super::system::{GroundSolveError, PointWeights, ReducedModel, System, XiOptions};
+use crate::ground::model::section::GroundMesh;
 
 /// The tunnel beam of the 2D model (half model): what the foundation carries.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -20,9 +20,9 @@
 //! The soil's layers are horizontal; an element takes the layer of its centre, so an
 //! interface is resolved to an element (at most a sixth of a wavelength by default).
 
-use super::fundamental::Solid;
-use crate::continuum::mesh::{self as cmesh, MeshControls, TunnelSection};
-use crate::continuum::{Material, MeshBuilder, Region};
+use super::material::Solid;
+use crate::foundation3d::model::mesh::{self as cmesh, MeshControls, TunnelSection};
+use crate::foundation3d::model::{Material, MeshBuilder, Region};
 
 /// A horizontal soil layer.
 #[derive(Clone, Copy, Debug, PartialEq)]

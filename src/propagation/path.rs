@@ -1,6 +1,6 @@
 //! The path from the tunnel to a receiver: the forces the mat (or CA mortar) puts into
 //! the tunnel, node by node, carried to the receiver by the 2.5D ground model's
-//! transfer functions (`analysis::ground`), which, the model being uniform along the
+//! transfer functions (`ground::solver::system`), which, the model being uniform along the
 //! track, depend only on each node's distance along the track from the receiver.
 //!
 //! - [`PathTable`]: one receiver's transfer functions H(d, f) (vertical displacement per

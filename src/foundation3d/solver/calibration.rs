@@ -3,7 +3,7 @@
 //! displacement (paper section 2.2).
 //!
 //! The 3D model: the rail as Euler–Bernoulli beams on discrete fastener springs; the
-//! slab, mat, fill, lining and soil as volume elements ([`crate::continuum`]), half
+//! slab, mat, fill, lining and soil as volume elements ([`crate::foundation3d::model`]), half
 //! model on the track's centreline, rollers at both ends along the track (z = 0, L),
 //! on the far side, fixed at the base. The continuum is solved by a cosine/sine series
 //! along the track, which meets the end rollers exactly ([`super::harmonic`]); its
@@ -20,11 +20,11 @@ use faer::linalg::solvers::{DenseSolveCore, Solve};
 use faer::{Mat, Side};
 
 use super::harmonic::{length_weight, HarmonicError, SectionSystem};
-use crate::continuum::mesh::{generate, MeshError, TunnelMesh};
-use crate::continuum::{Component, Region};
+use crate::foundation3d::model::mesh::{generate, MeshError, TunnelMesh};
+use crate::foundation3d::model::{Component, Region};
 use crate::track::beam;
 
-pub use crate::continuum::Model3dSpec;
+pub use crate::foundation3d::model::Model3dSpec;
 
 /// The 3D model meshed and assembled, not yet solved.
 pub struct Prepared3d {
@@ -187,9 +187,9 @@ impl Prepared3d {
             // the top edge is straight with its middle node in the middle: x linear in xi
             let to_xi = |x: f64| -1.0 + 2.0 * (x - xa) / (xb - xa);
             let (ta, tb) = (to_xi(a), to_xi(b));
-            for &(g, wg) in &crate::continuum::element::GAUSS3 {
+            for &(g, wg) in &crate::foundation3d::model::element::GAUSS3 {
                 let t = 0.5 * (ta + tb) + 0.5 * (tb - ta) * g;
-                let (n, _) = crate::continuum::element::lagrange3(t);
+                let (n, _) = crate::foundation3d::model::element::lagrange3(t);
                 let jac = 0.5 * (b - a);
                 for i in 0..3 {
                     let node = m.elements[e].nodes[6 + i];
@@ -395,9 +395,9 @@ impl Solved3d {
                 continue;
             }
             let xy = m.element_xy(e);
-            for &(xi, wx) in &crate::continuum::element::GAUSS3 {
-                for &(eta, wy) in &crate::continuum::element::GAUSS3 {
-                    let sa = crate::continuum::element::shape_at(&xy, xi, eta)
+            for &(xi, wx) in &crate::foundation3d::model::element::GAUSS3 {
+                for &(eta, wy) in &crate::foundation3d::model::element::GAUSS3 {
+                    let sa = crate::foundation3d::model::element::shape_at(&xy, xi, eta)
                         .expect("checked when assembled");
                     let da = wx * wy * sa.det.abs();
                     area += da;
@@ -522,7 +522,7 @@ pub fn tunnel_max_2d(
 ) -> Result<(f64, f64, usize), CalibrationError> {
     let track = crate::track::TrackModel::build(spec)
         .map_err(|e| CalibrationError::Track(e.to_string()))?;
-    let us = super::moving_load::static_track_sets(&track, sets)
+    let us = crate::analysis::moving_load::static_track_sets(&track, sets)
         .map_err(|e| CalibrationError::Track(e.to_string()))?;
     let mut best = (f64::NEG_INFINITY, 0.0, 0);
     for (s, u) in us.iter().enumerate() {
@@ -705,7 +705,7 @@ pub fn foundation_resolution(
 /// of table 1; Lysmer & Kuhlemeyer 1969 for the dashpot rho V per area). A buried
 /// tunnel radiates from its sides too, so this is the low end of its radiation damping.
 pub fn radiation_damping_n_s_per_m2(
-    soil: &crate::continuum::Material,
+    soil: &crate::foundation3d::model::Material,
     density_kg_m3: f64,
     width_m: f64,
 ) -> f64 {

@@ -1,0 +1,161 @@
+//! `trackdyn fit` (scenario keys fitted to measurements) and `trackdyn design` (the
+//! value of one key at which a statistic meets a limit): docs/fit.md.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use super::{fail, stop_flag};
+
+/// The options `fit` and `design` share.
+#[derive(clap::Args)]
+pub struct SearchArgs {
+    /// Runs in parallel, 1 to 1024 (default: all cores). Results do not depend on it.
+    #[arg(long)]
+    pub jobs: Option<usize>,
+    /// Continue an interrupted search: its complete runs are read back, not rerun.
+    #[arg(long)]
+    pub resume: bool,
+    /// Start again over an existing search in the output directory.
+    #[arg(long)]
+    pub force: bool,
+    /// Skip the plots.
+    #[arg(long)]
+    pub no_plots: bool,
+}
+
+#[derive(clap::Args)]
+pub struct FitArgs {
+    /// The fit file (TOML; `--init` writes one with every key described).
+    pub fit: Option<PathBuf>,
+    /// Write an example fit file, every key described, and stop.
+    #[arg(long, value_name = "FILE")]
+    pub init: Option<PathBuf>,
+    /// Output directory (every evaluation's runs are kept there).
+    #[arg(long, default_value = "fit")]
+    pub out: PathBuf,
+    #[command(flatten)]
+    pub search: SearchArgs,
+}
+
+#[derive(clap::Args)]
+pub struct DesignArgs {
+    /// The design file (TOML; `--init` writes one with every key described).
+    pub design: Option<PathBuf>,
+    /// Write the paper's design question as a design file, every key described, and stop.
+    #[arg(long, value_name = "FILE")]
+    pub init: Option<PathBuf>,
+    /// Output directory (every evaluation's runs are kept there).
+    #[arg(long, default_value = "design")]
+    pub out: PathBuf,
+    #[command(flatten)]
+    pub search: SearchArgs,
+}
+
+/// `trackdyn fit`.
+pub fn fit(a: FitArgs) -> ExitCode {
+    cmd_search(SearchKind::Fit, a.fit.as_deref(), a.init.as_deref(), a.out, a.search)
+}
+
+/// `trackdyn design`.
+pub fn design(a: DesignArgs) -> ExitCode {
+    cmd_search(
+        SearchKind::Design,
+        a.design.as_deref(),
+        a.init.as_deref(),
+        a.out,
+        a.search,
+    )
+}
+
+/// Write a template (`fit --init`, `design --init`), unless the file exists.
+fn write_template(path: &Path, text: &str) -> ExitCode {
+    if path.exists() {
+        return fail(
+            2,
+            &format!("{} exists; remove it or name another file", path.display()),
+        );
+    }
+    match std::fs::write(path, text) {
+        Ok(()) => {
+            println!("wrote {}", path.display());
+            ExitCode::SUCCESS
+        }
+        Err(e) => fail(1, &format!("cannot write {}: {e}", path.display())),
+    }
+}
+
+/// The exit code of a fit's or a design's error.
+fn fit_failure(e: crate::fit::FitError, out: &Path, what: &str) -> ExitCode {
+    use crate::fit::FitError;
+    match e {
+        FitError::Invalid(m) => fail(2, &m),
+        FitError::Io(m) | FitError::Failed(m) => fail(1, &m),
+        FitError::Interrupted(m) => {
+            eprintln!("error: {m}");
+            eprintln!(
+                "error: {what} interrupted; the same command with --resume --out {} continues it without rerunning any complete run",
+                out.display()
+            );
+            ExitCode::from(130)
+        }
+    }
+}
+
+/// `fit` or `design`.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum SearchKind {
+    Fit,
+    Design,
+}
+
+fn cmd_search(
+    kind: SearchKind,
+    file: Option<&Path>,
+    init: Option<&Path>,
+    out: PathBuf,
+    a: SearchArgs,
+) -> ExitCode {
+    use crate::fit::{design, report, search, spec, DesignSpec, FitSpec, Options};
+    let name = match kind {
+        SearchKind::Fit => "fit",
+        SearchKind::Design => "design",
+    };
+    if let Some(path) = init {
+        let text = match kind {
+            SearchKind::Fit => FitSpec::template(),
+            SearchKind::Design => DesignSpec::template(),
+        };
+        return write_template(path, &text);
+    }
+    let Some(file) = file else {
+        return fail(
+            2,
+            &format!("a {name} file is needed: `trackdyn {name} FILE.toml`; `trackdyn {name} --init {name}.toml` writes an example"),
+        );
+    };
+    let stop = stop_flag();
+    let opts = Options {
+        out: out.clone(),
+        jobs: a.jobs,
+        resume: a.resume,
+        force: a.force,
+        plots: !a.no_plots,
+    };
+    let progress = |l: &str| eprintln!("{l}");
+    let done = match kind {
+        SearchKind::Fit => spec::load_fit(file)
+            .and_then(|(f, dir)| search::execute(f, &dir, &opts, &stop, &progress))
+            .map(|r| report::terminal(&r)),
+        SearchKind::Design => spec::load_design(file)
+            .and_then(|(d, dir)| design::execute(d, &dir, &opts, &stop, &progress))
+            .map(|r| design::sentence(&r) + "\n"),
+    };
+    match done {
+        Ok(text) => {
+            print!("{text}");
+            println!("results in {}", out.display());
+            ExitCode::SUCCESS
+        }
+        Err(e) => fit_failure(e, &out, name),
+    }
+}
