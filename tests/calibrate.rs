@@ -3,8 +3,8 @@
 
 use std::process::Command;
 
-use trackdyn::foundation3d::solver::calibration::{tunnel_max_2d, Prepared3d};
 use trackdyn::foundation3d::model::Component;
+use trackdyn::foundation3d::solver::calibration::{tunnel_max_2d, Prepared3d};
 use trackdyn::scenario::foundation3d::{parse, Foundation3dFile, TEMPLATE};
 
 fn trackdyn() -> Command {

@@ -7,7 +7,10 @@
 //! - `design` on a monotone case finds a value that meets the limit while the value one
 //!   tolerance further (softer) does not;
 //! - every bad fit and design file of tests/bad_fits/ is refused with exit 2, its
-//!   message, and nothing written.
+//!   message, and nothing written; their problems point at their values in the file,
+//!   a misspelt parameter key gets the nearest key of the scenario;
+//! - `--set` overrides a key of the fit or design file, `--init` refuses an existing
+//!   file unless `--force` is given.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -551,4 +554,86 @@ max_evaluations = 3
     assert!(soft.contains("# track.mat.damping_n_s_per_m3="));
     assert_ne!(soft, stiff);
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+fn stderr(o: &std::process::Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// A misspelt parameter key is found in the case's scenario (the key exists nowhere):
+/// the message points at the key's value in the fit file and names the nearest
+/// real-valued key of the scenario.
+#[test]
+fn a_misspelt_parameter_key_is_located_and_gets_the_nearest_key() {
+    let dir = tmp("misspelt");
+    let file = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/bad_fits/fit-02-key-not-in-scenario.toml");
+    let o = fit(&file, &dir.join("out"), &[]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("did you mean `track.mat.damping_n_s_per_m3`?"),
+        "{err}"
+    );
+    assert!(err.contains("fit-02-key-not-in-scenario.toml:8:7"), "{err}");
+    assert!(!dir.join("out").exists());
+}
+
+/// `--set` changes a key of the fit or design file as it does a scenario's (a misspelt
+/// key gets the nearest; a value out of range is refused before anything runs), and
+/// `--init` writes over an existing file only with `--force`, as the other commands do.
+#[test]
+fn fit_and_design_take_set_and_init_takes_force() {
+    let dir = tmp("set-force");
+    for (command, name) in [("fit", "fit.toml"), ("design", "design.toml")] {
+        let file = dir.join(name);
+        let init = |extra: &[&str]| {
+            Command::new(BIN)
+                .args([command, "--init"])
+                .arg(&file)
+                .args(extra)
+                .output()
+                .unwrap()
+        };
+        assert!(init(&[]).status.success());
+        let again = init(&[]);
+        assert_eq!(again.status.code(), Some(2), "{}", stderr(&again));
+        assert!(stderr(&again).contains("pass --force to overwrite"));
+        assert!(init(&["--force"]).status.success());
+        let out = dir.join(format!("{command}-out"));
+        let search = |sets: &[&str]| {
+            let mut c = Command::new(BIN);
+            c.arg(command).arg(&file).arg("--out").arg(&out);
+            for s in sets {
+                c.args(["--set", s]);
+            }
+            c.output().unwrap()
+        };
+        let (misspelt, meant, bad, why) = if command == "fit" {
+            (
+                "optimiser.max_evaluation=3",
+                "max_evaluations",
+                "optimiser.max_evaluations=0",
+                "optimiser.max_evaluations = 0: must be",
+            )
+        } else {
+            (
+                "max_evaluation=3",
+                "max_evaluations",
+                "min=5",
+                "min = 5 and max = 4: the bounds are reversed",
+            )
+        };
+        let o = search(&[misspelt]);
+        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+        assert!(
+            stderr(&o).contains(&format!("did you mean `{meant}`?")),
+            "{}",
+            stderr(&o)
+        );
+        let o = search(&[bad]);
+        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+        assert!(stderr(&o).contains(why), "{}", stderr(&o));
+        assert!(!out.exists(), "{command} wrote {}", out.display());
+    }
 }

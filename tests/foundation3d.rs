@@ -2,10 +2,12 @@
 //! harmonic series along the track, the rail on discrete springs.
 
 use faer::Mat;
+use trackdyn::foundation3d::model::element::edge_load;
+use trackdyn::foundation3d::model::{
+    rectangle_grid, Component, Material, MeshBuilder, Region, SectionMesh,
+};
 use trackdyn::foundation3d::solver::calibration::rail_on_supports;
 use trackdyn::foundation3d::solver::harmonic::{length_weight, SectionSystem};
-use trackdyn::foundation3d::model::element::edge_load;
-use trackdyn::foundation3d::model::{rectangle_grid, Component, Material, MeshBuilder, Region, SectionMesh};
 
 const SOIL: Material = Material {
     youngs_modulus_pa: 60e6,

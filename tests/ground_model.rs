@@ -11,12 +11,14 @@
 //!   closed form.
 
 use num_complex::Complex64 as C;
+use trackdyn::ground::model::material::{rayleigh_speed, Solid};
+use trackdyn::ground::model::section::{
+    build, sizing, Domain, Geometry, Ground, GroundMesh, Tunnel,
+};
+use trackdyn::ground::reference::{line_load, stokes};
 use trackdyn::ground::solver::system::{
     frequency_response, wavenumber_response, SectionReceiver, SectionSource, System, XiOptions,
 };
-use trackdyn::ground::model::material::{rayleigh_speed, Solid};
-use trackdyn::ground::reference::{line_load, stokes};
-use trackdyn::ground::model::section::{build, sizing, Domain, Geometry, Ground, GroundMesh, Tunnel};
 
 const TAU: f64 = 2.0 * std::f64::consts::PI;
 
@@ -526,9 +528,9 @@ fn the_rigid_ring_in_a_full_space_is_the_rigid_cylinder() {
     // impedance is half the whole cylinder's. 1 %: they agree to 0.03 % at the default
     // mesh; a wrong tie, PML or modulus would show by far more (a factor 2 of the half
     // model, reflections of a few per cent).
-    use trackdyn::ground::solver::impedance::{impedance, Load};
-    use trackdyn::ground::reference::rigid_cylinder_impedance;
     use trackdyn::ground::model::section::rigid_ring;
+    use trackdyn::ground::reference::rigid_cylinder_impedance;
+    use trackdyn::ground::solver::impedance::{impedance, Load};
     let s = soil(0.05);
     let g = homogeneous(s);
     let t = Tunnel {

@@ -12,11 +12,11 @@
 use std::f64::consts::PI;
 
 use num_complex::Complex64 as C;
+use trackdyn::assess::bands::Band;
 use trackdyn::ground::solver::system::wavenumber_response;
 use trackdyn::propagation::path::{
     band_mean_square, coherent, fta_estimate, node_spectra, to_time, PathTable, SourceRecord,
 };
-use trackdyn::assess::bands::Band;
 use trackdyn::propagation::solve::{domain, frequency_mesh};
 use trackdyn::propagation::transfer::{tables, PathModel};
 use trackdyn::scenario::ground;

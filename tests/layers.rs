@@ -144,11 +144,14 @@ fn use_tree(s: &str) -> Vec<Vec<String>> {
 fn named_paths(text: &str, module: &[String]) -> Vec<Vec<String>> {
     let text = code_only(text);
     let mut out = Vec::new();
-    for (anchor, base) in [("crate::", Vec::new()), ("super::", {
-        let mut m = module.to_vec();
-        m.pop();
-        m
-    })] {
+    for (anchor, base) in [
+        ("crate::", Vec::new()),
+        ("super::", {
+            let mut m = module.to_vec();
+            m.pop();
+            m
+        }),
+    ] {
         for (i, _) in text.match_indices(anchor) {
             let before = text[..i].chars().last();
             if before.is_some_and(|c| c.is_ascii_alphanumeric() || c == '_' || c == ':') {
@@ -186,7 +189,10 @@ fn source_graph(layers: &BTreeSet<String>) -> (Graph, Vec<String>) {
     let mut files = Vec::new();
     rust_files(&src, &mut files);
     files.sort();
-    let mut graph: Graph = layers.iter().map(|l| (l.clone(), BTreeSet::new())).collect();
+    let mut graph: Graph = layers
+        .iter()
+        .map(|l| (l.clone(), BTreeSet::new()))
+        .collect();
     let mut homeless = Vec::new();
     for f in files {
         let rel = f.strip_prefix(&src).unwrap();
@@ -288,11 +294,7 @@ fn draw(graph: &Graph) -> String {
             return l;
         }
         memo.insert(n, 0); // a circle is reported elsewhere; this only ends the walk
-        let l = g[n]
-            .iter()
-            .map(|d| lv(d, g, memo) + 1)
-            .max()
-            .unwrap_or(0);
+        let l = g[n].iter().map(|d| lv(d, g, memo) + 1).max().unwrap_or(0);
         memo.insert(n, l);
         l
     }
@@ -389,7 +391,9 @@ fn wrong_way(g: &Graph) -> Vec<String> {
     }
     for (m, _) in g.iter().filter(|(m, _)| m.as_str() != "commands") {
         if uses(m, "commands") {
-            bad.push(format!("the library module `{m}` uses a command (`commands`)"));
+            bad.push(format!(
+                "the library module `{m}` uses a command (`commands`)"
+            ));
         }
     }
     if let Some(c) = cycle(g) {
@@ -411,7 +415,9 @@ fn the_layers_of_docs_model_md_hold() {
     }
     let mut bad = Vec::new();
     for f in &homeless {
-        bad.push(format!("src/{f} is in no layer of docs/model.md's table: add its folder"));
+        bad.push(format!(
+            "src/{f} is in no layer of docs/model.md's table: add its folder"
+        ));
     }
     bad.extend(wrong_way(&graph));
     let table: Graph = rows
@@ -475,15 +481,16 @@ fn the_checker_sees_every_form_of_path() {
             "ground::model::element::E",
         ]
     );
-    let layers: BTreeSet<String> = ["ground", "ground::solver", "run"]
-        .map(String::from)
-        .into();
+    let layers: BTreeSet<String> = ["ground", "ground::solver", "run"].map(String::from).into();
     let p = |s: &str| s.split("::").map(String::from).collect::<Vec<_>>();
     assert_eq!(
         layer_of(&p("ground::solver::system::A"), &layers).as_deref(),
         Some("ground::solver")
     );
-    assert_eq!(layer_of(&p("ground::model::X"), &layers).as_deref(), Some("ground"));
+    assert_eq!(
+        layer_of(&p("ground::model::X"), &layers).as_deref(),
+        Some("ground")
+    );
     assert_eq!(layer_of(&p("track::X"), &layers), None);
     let mut g = Graph::new();
     g.insert("a".to_string(), BTreeSet::from(["b".to_string()]));
@@ -492,7 +499,10 @@ fn the_checker_sees_every_form_of_path() {
     g.insert("b".to_string(), BTreeSet::new());
     assert!(cycle(&g).is_none());
     assert_eq!(draw(&g), "\n```text\n 1  a\n 0  b\n```\n");
-    g.insert("track".to_string(), BTreeSet::from(["analysis".to_string()]));
+    g.insert(
+        "track".to_string(),
+        BTreeSet::from(["analysis".to_string()]),
+    );
     g.insert("analysis".to_string(), BTreeSet::new());
     assert_eq!(wrong_way(&g), ["the model `track` uses `analysis`"]);
 }

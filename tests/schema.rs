@@ -7,8 +7,8 @@ use std::path::{Path, PathBuf};
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
+use trackdyn::scenario::study::StudySpec;
 use trackdyn::scenario::{self, embedded, foundation3d, schema, Scenario};
-use trackdyn::study::spec::StudySpec;
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -330,13 +330,13 @@ fn every_shipped_file_validates_against_its_schema() {
 /// files, and validate against their schemas.
 #[test]
 fn the_fit_and_design_templates_are_valid_files() {
-    use trackdyn::fit::{spec, DesignSpec, FitSpec};
+    use trackdyn::fit::{load_design, load_fit, maxima_keys, DesignSpec, FitSpec};
     let dir = std::env::temp_dir().join(format!("trackdyn-templates-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let f = dir.join("fit.toml");
     std::fs::write(&f, FitSpec::template()).unwrap();
-    let (fit, _) = spec::load_fit(&f).unwrap_or_else(|e| panic!("{e}"));
-    fit.validate().unwrap();
+    let (fit, _, _) = load_fit(&f, &[]).unwrap_or_else(|e| panic!("{e}"));
+    assert!(fit.validate(&maxima_keys()).is_empty());
     assert!(failures(
         &validator(FitSpec::schema()),
         &as_json(&FitSpec::template())
@@ -344,8 +344,8 @@ fn the_fit_and_design_templates_are_valid_files() {
     .is_empty());
     let d = dir.join("design.toml");
     std::fs::write(&d, DesignSpec::template()).unwrap();
-    let (design, _) = spec::load_design(&d).unwrap_or_else(|e| panic!("{e}"));
-    design.validate().unwrap();
+    let (design, _, _) = load_design(&d, &[]).unwrap_or_else(|e| panic!("{e}"));
+    assert!(design.validate(&maxima_keys()).is_empty());
     assert!(failures(
         &validator(DesignSpec::schema()),
         &as_json(&DesignSpec::template())

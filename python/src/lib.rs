@@ -645,7 +645,7 @@ fn run_study(
     force: bool,
     progress: bool,
 ) -> PyResult<Py<PyAny>> {
-    let (spec, dir) = study::spec::load(study_spec.as_deref()).map_err(|e| study_error(&e))?;
+    let (spec, dir) = study::load(study_spec.as_deref(), &[]).map_err(|e| study_error(&e))?;
     let opts = study::Options {
         out,
         seeds,
@@ -708,9 +708,10 @@ fn run_search(
     force: bool,
     progress: bool,
 ) -> PyResult<Py<PyAny>> {
-    use trackdyn::fit::{design, search, spec, FitError, Options};
+    use trackdyn::fit::{design, load_design, load_fit, search, FitError, Options};
     let err = |e: FitError| match e {
         FitError::Invalid(m) => scenario_error(one_line(&m)),
+        e @ FitError::Findings(_) => scenario_error(one_line(&e.to_string())),
         e => RunError_::new_err(one_line(&e.to_string())),
     };
     let stop = AtomicBool::new(false);
@@ -734,10 +735,10 @@ fn run_search(
     };
     let run = || -> Result<(), FitError> {
         if kind == "fit" {
-            let (f, dir) = spec::load_fit(&file)?;
+            let (f, dir, _) = load_fit(&file, &[])?;
             search::execute(f, &dir, &opts, &stop, &tick).map(|_| ())
         } else {
-            let (d, dir) = spec::load_design(&file)?;
+            let (d, dir, _) = load_design(&file, &[])?;
             design::execute(d, &dir, &opts, &stop, &tick).map(|_| ())
         }
     };

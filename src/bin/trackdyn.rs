@@ -9,9 +9,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
-use trackdyn::commands::{
-    calibrate, ground, irregularity, receptance, run, schema, search, study,
-};
+use trackdyn::commands::{calibrate, ground, irregularity, receptance, run, schema, search, study};
 
 #[derive(Parser)]
 #[command(

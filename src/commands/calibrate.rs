@@ -11,12 +11,12 @@ use std::time::Instant;
 use serde::Serialize;
 
 use crate::analysis::coupled::mean_wheel_load;
+use crate::commands::irregularity::CommandError;
+use crate::foundation3d::model::{Component, Region};
 use crate::foundation3d::solver::calibration::{
     calibrate_winkler, Calibration, Model3dSpec, Prepared3d, Solved3d, Static3d, TunnelMeasure,
     CALIBRATION_TOLERANCE,
 };
-use crate::commands::irregularity::CommandError;
-use crate::foundation3d::model::{Component, Region};
 use crate::output::write_atomic;
 use crate::plot;
 use crate::scenario::foundation3d::Foundation3dFile;
@@ -703,8 +703,8 @@ fn cmd_calibrate(
     (write_scenario, with_soil_damping): (Option<std::path::PathBuf>, bool),
     force: bool,
 ) -> std::process::ExitCode {
-    use crate::commands::calibrate as cal;
     use super::{fail, read_config, read_scenario, refuse_existing, write_init};
+    use crate::commands::calibrate as cal;
     use crate::format;
     use crate::scenario::diagnostic::render_all;
     use crate::scenario::foundation3d;

@@ -13,11 +13,11 @@ use serde::Serialize;
 
 use super::calibrate::{export_vtu, unstructured_grid, vtk_scalar, vtk_vector};
 use super::irregularity::CommandError;
+use crate::assess::bands::Band;
+use crate::ground::model::section::{Domain, GroundMesh};
 use crate::ground::solver::system::{
     respond, FrequencyResponse, SectionReceiver, SectionSource, System, XiOptions,
 };
-use crate::assess::bands::Band;
-use crate::ground::model::section::{Domain, GroundMesh};
 use crate::output::write_atomic;
 use crate::plot;
 pub(crate) use crate::propagation::solve::{
@@ -624,9 +624,9 @@ fn cmd_ground(
     out: std::path::PathBuf,
     (force, no_plots): (bool, bool),
 ) -> std::process::ExitCode {
+    use super::{fail, read_config, read_scenario, refuse_existing, write_init};
     use crate::commands::ground as gr;
     use crate::commands::ground_impedance as gi;
-    use super::{fail, read_config, read_scenario, refuse_existing, write_init};
     use crate::scenario::diagnostic::render_all;
     use crate::scenario::ground;
     if let Some(path) = init {

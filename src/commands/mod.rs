@@ -26,7 +26,6 @@ use std::sync::Arc;
 
 use crate::scenario;
 
-
 /// Print `msg` as errors and return `code`. A message that starts as an error or a
 /// warning is printed as it is (rendered diagnostics, with their `-->` and `|` lines);
 /// in any other, each line becomes an error.
@@ -88,7 +87,10 @@ pub(crate) fn write_init(path: &Path, text: &str, force: bool) -> ExitCode {
 
 /// A model file's text and the name its messages give it: the file, or the default
 /// (the paper's tunnel) when none is named.
-pub(crate) fn read_config(config: Option<&Path>, default: &str) -> Result<(String, String), ExitCode> {
+pub(crate) fn read_config(
+    config: Option<&Path>,
+    default: &str,
+) -> Result<(String, String), ExitCode> {
     match config {
         None => Ok((default.to_string(), "paper tunnel (default)".to_string())),
         Some(p) => match std::fs::read_to_string(p) {

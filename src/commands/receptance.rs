@@ -531,9 +531,9 @@ fn cmd_receptance(
     force: bool,
 ) -> std::process::ExitCode {
     use super::{fail, ground_exit, read_scenario, refuse_existing};
-    use crate::scenario::diagnostic::render_all;
-    use crate::format;
     use crate::commands::receptance as rc;
+    use crate::format;
+    use crate::scenario::diagnostic::render_all;
     let (src, mut sc) = match read_scenario(spec, sets) {
         Ok(x) => x,
         Err(code) => return code,
@@ -559,9 +559,11 @@ fn cmd_receptance(
         return code;
     }
     let base = src.base.clone();
-    if let Err(e) =
-        crate::propagation::foundation::resolve(&mut sc, &base, std::io::IsTerminal::is_terminal(&std::io::stderr()))
-    {
+    if let Err(e) = crate::propagation::foundation::resolve(
+        &mut sc,
+        &base,
+        std::io::IsTerminal::is_terminal(&std::io::stderr()),
+    ) {
         return fail(ground_exit(&e), &e.to_string());
     }
     let _ = std::fs::remove_file(out.join("receptance.json"));

@@ -55,8 +55,8 @@ pub fn main(a: SchemaArgs) -> ExitCode {
 
 fn cmd_schema(kind: SchemaKind, format: SchemaFormat, out: Option<&Path>, force: bool) -> ExitCode {
     use crate::fit::{DesignSpec, FitSpec};
+    use crate::scenario::study::StudySpec;
     use crate::scenario::{foundation3d, schema, Scenario};
-    use crate::study::spec::StudySpec;
     let root = match kind {
         SchemaKind::Scenario => Scenario::schema(),
         SchemaKind::Study => StudySpec::schema(),

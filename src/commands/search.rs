@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-use super::{fail, stop_flag};
+use super::{fail, stop_flag, write_init};
 
 /// The options `fit` and `design` share.
 #[derive(clap::Args)]
@@ -15,7 +15,12 @@ pub struct SearchArgs {
     /// Continue an interrupted search: its complete runs are read back, not rerun.
     #[arg(long)]
     pub resume: bool,
-    /// Start again over an existing search in the output directory.
+    /// Override a key of the fit or design file, e.g. --set optimiser.max_evaluations=20
+    /// (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub sets: Vec<String>,
+    /// Start again over an existing search in the output directory (or overwrite the
+    /// --init file).
     #[arg(long)]
     pub force: bool,
     /// Skip the plots.
@@ -53,7 +58,13 @@ pub struct DesignArgs {
 
 /// `trackdyn fit`.
 pub fn fit(a: FitArgs) -> ExitCode {
-    cmd_search(SearchKind::Fit, a.fit.as_deref(), a.init.as_deref(), a.out, a.search)
+    cmd_search(
+        SearchKind::Fit,
+        a.fit.as_deref(),
+        a.init.as_deref(),
+        a.out,
+        a.search,
+    )
 }
 
 /// `trackdyn design`.
@@ -67,28 +78,20 @@ pub fn design(a: DesignArgs) -> ExitCode {
     )
 }
 
-/// Write a template (`fit --init`, `design --init`), unless the file exists.
-fn write_template(path: &Path, text: &str) -> ExitCode {
-    if path.exists() {
-        return fail(
-            2,
-            &format!("{} exists; remove it or name another file", path.display()),
-        );
-    }
-    match std::fs::write(path, text) {
-        Ok(()) => {
-            println!("wrote {}", path.display());
-            ExitCode::SUCCESS
-        }
-        Err(e) => fail(1, &format!("cannot write {}: {e}", path.display())),
-    }
-}
-
 /// The exit code of a fit's or a design's error.
-fn fit_failure(e: crate::fit::FitError, out: &Path, what: &str) -> ExitCode {
+fn fit_failure(
+    e: crate::fit::FitError,
+    source: Option<&crate::fit::FitSource>,
+    out: &Path,
+    what: &str,
+) -> ExitCode {
     use crate::fit::FitError;
     match e {
         FitError::Invalid(m) => fail(2, &m),
+        FitError::Findings(f) => match source {
+            Some(s) => fail(2, &s.render(&f)),
+            None => fail(2, &FitError::Findings(f).to_string()),
+        },
         FitError::Io(m) | FitError::Failed(m) => fail(1, &m),
         FitError::Interrupted(m) => {
             eprintln!("error: {m}");
@@ -115,7 +118,7 @@ fn cmd_search(
     out: PathBuf,
     a: SearchArgs,
 ) -> ExitCode {
-    use crate::fit::{design, report, search, spec, DesignSpec, FitSpec, Options};
+    use crate::fit::{design, load_design, load_fit, report, search, DesignSpec, FitSpec, Options};
     let name = match kind {
         SearchKind::Fit => "fit",
         SearchKind::Design => "design",
@@ -125,7 +128,7 @@ fn cmd_search(
             SearchKind::Fit => FitSpec::template(),
             SearchKind::Design => DesignSpec::template(),
         };
-        return write_template(path, &text);
+        return write_init(path, &text, a.force);
     }
     let Some(file) = file else {
         return fail(
@@ -142,13 +145,17 @@ fn cmd_search(
         plots: !a.no_plots,
     };
     let progress = |l: &str| eprintln!("{l}");
+    // the file's problems point at their values in it, also when a later check finds them
+    let mut source = None;
     let done = match kind {
-        SearchKind::Fit => spec::load_fit(file)
-            .and_then(|(f, dir)| search::execute(f, &dir, &opts, &stop, &progress))
-            .map(|r| report::terminal(&r)),
-        SearchKind::Design => spec::load_design(file)
-            .and_then(|(d, dir)| design::execute(d, &dir, &opts, &stop, &progress))
-            .map(|r| design::sentence(&r) + "\n"),
+        SearchKind::Fit => load_fit(file, &a.sets).and_then(|(f, dir, s)| {
+            source = Some(s);
+            search::execute(f, &dir, &opts, &stop, &progress).map(|r| report::terminal(&r))
+        }),
+        SearchKind::Design => load_design(file, &a.sets).and_then(|(d, dir, s)| {
+            source = Some(s);
+            design::execute(d, &dir, &opts, &stop, &progress).map(|r| design::sentence(&r) + "\n")
+        }),
     };
     match done {
         Ok(text) => {
@@ -156,6 +163,6 @@ fn cmd_search(
             println!("results in {}", out.display());
             ExitCode::SUCCESS
         }
-        Err(e) => fit_failure(e, &out, name),
+        Err(e) => fit_failure(e, source.as_ref(), &out, name),
     }
 }

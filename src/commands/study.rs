@@ -140,7 +140,7 @@ fn cmd_study_cluster(a: StudyCmd) -> ExitCode {
             submit,
             force,
         } => {
-            let (spec, dir) = match study::spec::load(study.as_deref()) {
+            let (spec, dir) = match study::load(study.as_deref(), &[]) {
                 Ok(x) => x,
                 Err(e) => return failure(e),
             };
@@ -292,7 +292,7 @@ fn cmd_study(
     plots: bool,
 ) -> ExitCode {
     use crate::study::{self, StudyError};
-    let (spec, dir) = match study::spec::load(study) {
+    let (spec, dir) = match study::load(study, &[]) {
         Ok(x) => x,
         Err(e) => return fail(2, &e.to_string()),
     };

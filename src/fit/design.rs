@@ -18,10 +18,11 @@ use std::time::Instant;
 use serde::Serialize;
 
 use super::evaluate::{toml_number, Evaluation, Evaluator, Setting};
-use super::spec::{DesignSpec, FitError, LimitKind, Scale, Statistic};
+use super::FitError;
 use crate::format;
 use crate::output;
 use crate::plot::{self, Chart, HLine, Line};
+use crate::scenario::fit::{DesignSpec, LimitKind, Scale, Statistic};
 use crate::study::CaseSpec;
 
 pub use super::Options;
@@ -255,7 +256,7 @@ pub fn execute(
     progress: &(dyn Fn(&str) + Sync),
 ) -> Result<DesignResult, FitError> {
     let t0 = Instant::now();
-    spec.validate()?;
+    super::findings(spec.validate(&super::maxima_keys()))?;
     let ev = evaluator(&spec, dir, opts, stop)?;
     let marker = opts.out.join("design.json");
     let existed = opts.out.exists();

@@ -14,10 +14,11 @@ use std::sync::atomic::AtomicBool;
 
 use crate::output;
 use crate::run;
-use crate::scenario::diagnostic::value_at;
+use crate::scenario::diagnostic::{nearest, value_at};
+use crate::scenario::validate::V;
 use crate::study::{self, insertion::RunLevels, CaseSpec, Job, Outcome, StudySpec};
 
-use super::spec::FitError;
+use super::FitError;
 
 /// Where a parameter's value goes: a dotted key, in some of the cases.
 #[derive(Clone, Debug)]
@@ -161,7 +162,7 @@ impl<'a> Evaluator<'a> {
     /// Check that every setting is a real-valued key of every case it applies to,
     /// reading each case's scenario as it is given.
     pub fn check_keys(&self, what: &dyn Fn(usize) -> String) -> Result<(), FitError> {
-        let mut e = Vec::new();
+        let mut v = V { out: Vec::new() };
         for (c, case) in self.cases.iter().enumerate() {
             let (sc, _) = study::case_scenario(&self.case_dir, case, &[])
                 .map_err(|e| FitError::Invalid(e.to_string()))?;
@@ -170,28 +171,32 @@ impl<'a> Evaluator<'a> {
                 if !st.cases[c] {
                     continue;
                 }
+                let key = what(p);
+                let value = format!("{:?}", st.key);
                 match value_at(&doc, &st.key) {
                     Some(serde_json::Value::Number(n)) if n.is_f64() => {}
-                    Some(serde_json::Value::Number(n)) => e.push(format!(
-                        "error: {} = {:?}: {} is a whole number ({n}) in case {}; only real-valued keys can be searched",
-                        what(p), st.key, st.key, case.name
+                    Some(serde_json::Value::Number(n)) => v.err(&key, value, format!(
+                        "{} is a whole number ({n}) in case {}; only real-valued keys can be searched",
+                        st.key, case.name
                     )),
-                    Some(v) => e.push(format!(
-                        "error: {} = {:?}: not a number in case {} (it is {}); only real-valued keys can be searched",
-                        what(p), st.key, case.name, kind_of(v)
+                    Some(x) => v.err(&key, value, format!(
+                        "not a number in case {} (it is {}); only real-valued keys can be searched",
+                        case.name, kind_of(x)
                     )),
-                    None => e.push(format!(
-                        "error: {} = {:?}: no such key in case {} (scenario {}); keys are dotted, with indices into arrays of tables: `irregularity.spectra[1].a`, `track.mat.zones[0].stiffness_n_per_mm3`",
-                        what(p), st.key, case.name, case.scenario
-                    )),
+                    None => {
+                        let real = real_keys(&doc);
+                        let hint = nearest(&st.key, &real.iter().map(|s| s.as_str()).collect::<Vec<_>>())
+                            .map(|n| format!("; did you mean `{n}`?"))
+                            .unwrap_or_default();
+                        v.err(&key, value, format!(
+                            "no such key in case {} (scenario {}); keys are dotted, with indices into arrays of tables: `irregularity.spectra[1].a`, `track.mat.zones[0].stiffness_n_per_mm3`{hint}",
+                            case.name, case.scenario
+                        ))
+                    }
                 }
             }
         }
-        if e.is_empty() {
-            Ok(())
-        } else {
-            Err(FitError::Invalid(e.join("\n")))
-        }
+        super::findings(v.out)
     }
 
     /// Run the evaluations `batch` (label, values, time step) together: their runs share
@@ -362,4 +367,33 @@ pub fn seed_mean(e: &Evaluation, case: usize, key: &str) -> f64 {
         .map(|m| m.get(key).copied().unwrap_or(f64::NAN))
         .collect();
     v.iter().sum::<f64>() / v.len() as f64
+}
+
+/// The real-valued keys of a scenario document, dotted with indices into arrays
+/// (`track.mat.zones[0].stiffness_n_per_mm3`): what a parameter may name.
+fn real_keys(doc: &serde_json::Value) -> Vec<String> {
+    fn walk(v: &serde_json::Value, at: &str, out: &mut Vec<String>) {
+        match v {
+            serde_json::Value::Object(m) => {
+                for (k, x) in m {
+                    let key = if at.is_empty() {
+                        k.clone()
+                    } else {
+                        format!("{at}.{k}")
+                    };
+                    walk(x, &key, out);
+                }
+            }
+            serde_json::Value::Array(a) => {
+                for (i, x) in a.iter().enumerate() {
+                    walk(x, &format!("{at}[{i}]"), out);
+                }
+            }
+            serde_json::Value::Number(n) if n.is_f64() => out.push(at.to_string()),
+            _ => {}
+        }
+    }
+    let mut out = Vec::new();
+    walk(doc, "", &mut out);
+    out
 }

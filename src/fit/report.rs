@@ -6,10 +6,11 @@ use std::path::{Path, PathBuf};
 use super::evaluate::toml_number;
 use super::objective::Comparison;
 use super::search::{FitResult, Step};
-use super::spec::{FitError, Scale};
+use super::FitError;
 use crate::format;
 use crate::output;
 use crate::plot::{self, Chart, Line};
+use crate::scenario::fit::Scale;
 use crate::study::{self, CaseSpec};
 
 fn io<E: std::fmt::Display>(e: E) -> FitError {

@@ -22,7 +22,8 @@ use serde::Serialize;
 
 use super::evaluate::{seed_mean, Evaluation, Evaluator, Setting};
 use super::objective::{self, Comparison, Target, Uncertainty};
-use super::spec::{is_level, FitError, FitSpec, Scale};
+use super::FitError;
+use crate::scenario::fit::{is_level, FitSpec, Scale};
 
 pub use super::Options;
 
@@ -434,7 +435,7 @@ pub fn settings(spec: &FitSpec) -> Vec<Setting> {
 /// Check a fit before anything runs or is written: the file, the keys in every case,
 /// every case's scenario at the start and at each parameter's bounds, the band files.
 pub fn check(spec: &FitSpec, dir: &Path, evaluator: &Evaluator) -> Result<Vec<Row>, FitError> {
-    spec.validate()?;
+    super::findings(spec.validate(&super::maxima_keys()))?;
     evaluator.check_keys(&|p| format!("parameters[{p}].key"))?;
     let rows = rows(spec, dir)?;
     let start: Vec<f64> = spec.parameters.iter().map(|p| p.start).collect();
@@ -474,7 +475,7 @@ pub fn execute(
     progress: &(dyn Fn(&str) + Sync),
 ) -> Result<FitResult, FitError> {
     let t0 = Instant::now();
-    spec.validate()?;
+    super::findings(spec.validate(&super::maxima_keys()))?;
     let params = parameters(&spec);
     let needs_levels: Vec<bool> = spec
         .cases

@@ -9,10 +9,10 @@ use serde::{Deserialize, Serialize};
 
 use super::solve::{domain, frequency_mesh, geometry_name, Budget};
 use super::GroundRunError;
-use crate::ground::solver::system::{GroundSolveError, System, XiOptions};
-use crate::ground::solver::impedance::{fit_spring_dashpot, impedance, Beam, Load};
 use crate::assess::bands::Band;
 use crate::ground::model::section::rigid_ring;
+use crate::ground::solver::impedance::{fit_spring_dashpot, impedance, Beam, Load};
+use crate::ground::solver::system::{GroundSolveError, System, XiOptions};
 use crate::scenario::ground::{GeometryKey, GroundFile};
 
 fn invalid(s: String) -> GroundRunError {

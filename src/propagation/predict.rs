@@ -10,11 +10,11 @@ use serde::Serialize;
 
 use super::transfer::{cache_dir, tables, PathModel, TablesReport};
 use super::GroundRunError;
+use crate::assess::{self, bands::Band, Settings};
 use crate::propagation::path::{
     band_mean_square, coherent, fta_estimate, node_spectra, to_time, FtaBand, NodeSpectra,
     SourceRecord,
 };
-use crate::assess::{self, bands::Band, Settings};
 use crate::record::tunnel_force::steps_per_sample;
 use crate::scenario::ground::{self as groundfile, GeometryKey};
 use crate::scenario::{CriterionMeasure, Scenario};

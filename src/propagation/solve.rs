@@ -188,7 +188,9 @@ pub fn frequency_mesh(
 pub fn slowest_rayleigh_speed(ground: &crate::ground::model::section::Ground) -> f64 {
     ground
         .solids()
-        .map(|s| crate::ground::model::material::rayleigh_speed(s.poisson_ratio) * s.shear_speed().re)
+        .map(|s| {
+            crate::ground::model::material::rayleigh_speed(s.poisson_ratio) * s.shear_speed().re
+        })
         .fold(f64::INFINITY, f64::min)
 }
 

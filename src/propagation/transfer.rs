@@ -14,10 +14,12 @@ use serde::Serialize;
 pub use super::cache::cache_dir;
 use super::solve::{domain, frequency_mesh, slowest_rayleigh_speed, solve_in_parallel, xi_max};
 use super::{cache, GroundRunError};
-use crate::ground::solver::system::{respond_to, SectionReceiver, SectionSource, System, XiOptions};
-use crate::propagation::path::PathTable;
 use crate::assess::bands::Band;
 use crate::ground::model::section::without_track;
+use crate::ground::solver::system::{
+    respond_to, SectionReceiver, SectionSource, System, XiOptions,
+};
+use crate::propagation::path::PathTable;
 use crate::scenario::ground::{GeometryKey, GroundFile, ReceiverKeys};
 
 /// The forces across each half of the slab's width.

@@ -690,12 +690,7 @@ pub fn locate_findings(
             };
             Diagnostic {
                 severity: f.severity,
-                message: format!(
-                    "{} = {}: {}",
-                    f.key,
-                    crate::format::value_text(&f.value),
-                    f.message
-                ),
+                message: f.statement(),
                 key: None,
                 origin: if location.is_some() {
                     origin.to_string()

@@ -7,10 +7,12 @@
 
 pub mod diagnostic;
 pub mod embedded;
+pub mod fit;
 pub mod foundation3d;
 pub mod ground;
 pub mod rules;
 pub mod schema;
+pub mod study;
 pub mod validate;
 
 use schemars::JsonSchema;

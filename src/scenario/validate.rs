@@ -24,13 +24,24 @@ impl std::fmt::Display for Finding {
             Severity::Error => "error",
             Severity::Warning => "warning",
         };
-        write!(
-            f,
-            "{s}: {} = {}: {}",
-            self.key,
-            crate::format::value_text(&self.value),
-            self.message
-        )
+        write!(f, "{s}: {}", self.statement())
+    }
+}
+
+impl Finding {
+    /// `key = value: message`, or `key: message` for a finding on a key as a whole
+    /// (no value).
+    pub fn statement(&self) -> String {
+        if self.value.is_empty() {
+            format!("{}: {}", self.key, self.message)
+        } else {
+            format!(
+                "{} = {}: {}",
+                self.key,
+                crate::format::value_text(&self.value),
+                self.message
+            )
+        }
     }
 }
 

@@ -136,7 +136,7 @@ pub fn make_plan(
     study_dir: &Path,
     opts: &PlanOptions,
 ) -> Result<Manifest, StudyError> {
-    spec.validate()?;
+    super::check(spec)?;
     let seeds = opts.seeds.unwrap_or(spec.seeds);
     if seeds == 0 || seeds > 1000 {
         return Err(StudyError::Invalid(format!(

@@ -12,7 +12,6 @@
 pub mod cluster;
 pub mod insertion;
 pub mod plots;
-pub mod spec;
 pub mod table;
 
 use std::collections::BTreeMap;
@@ -25,8 +24,8 @@ use serde::Serialize;
 use crate::analysis::AnalysisError;
 use crate::output;
 use crate::run::{self, RunError};
+pub use crate::scenario::study::{CaseSpec, DesignRuleSpec, StudySpec, PAPER};
 use crate::scenario::{self, IrregularitySection, Scenario};
-pub use spec::{CaseSpec, DesignRuleSpec, StudySpec};
 pub use table::{CaseStats, DesignRule, Stats, QUANTITIES};
 
 /// Options of one study run.
@@ -293,6 +292,47 @@ pub(crate) fn run_job(
     }
 }
 
+/// Read a study: a file, or the name `paper` for the embedded paper study, with the
+/// overrides `sets`; its problems point at their values in the file.
+pub fn load(spec: Option<&str>, sets: &[String]) -> Result<(StudySpec, PathBuf), StudyError> {
+    use crate::scenario::diagnostic::{locate_findings, read_document, render_all};
+    let (text, origin, dir) = match spec {
+        None | Some("paper") => (PAPER.to_string(), "paper".to_string(), PathBuf::from(".")),
+        Some(p) => {
+            let path = Path::new(p);
+            let text = std::fs::read_to_string(path).map_err(|e| {
+                StudyError::Invalid(format!("error: study {p:?}: cannot read: {e}"))
+            })?;
+            let dir = path.parent().map(|d| d.to_path_buf()).unwrap_or_default();
+            (text, p.to_string(), dir)
+        }
+    };
+    let s: StudySpec =
+        read_document(&text, &origin, sets).map_err(|d| StudyError::Invalid(render_all(&d)))?;
+    let bad = s.validate();
+    if !bad.is_empty() {
+        return Err(StudyError::Invalid(render_all(&locate_findings(
+            &bad, &text, &origin, sets,
+        ))));
+    }
+    Ok((s, dir))
+}
+
+/// A study's own problems (`StudySpec::validate`), one a line.
+pub(crate) fn check(spec: &StudySpec) -> Result<(), StudyError> {
+    let bad = spec.validate();
+    if bad.is_empty() {
+        Ok(())
+    } else {
+        Err(StudyError::Invalid(
+            bad.iter()
+                .map(|f| f.to_string())
+                .collect::<Vec<_>>()
+                .join("\n"),
+        ))
+    }
+}
+
 /// Run a study. `progress` receives one line per finished job.
 pub fn execute(
     spec: StudySpec,
@@ -302,7 +342,7 @@ pub fn execute(
     progress: &(dyn Fn(&str) + Sync),
 ) -> Result<StudyResult, StudyError> {
     let t0 = Instant::now();
-    spec.validate()?;
+    check(&spec)?;
     let seeds = opts.seeds.unwrap_or(spec.seeds);
     if seeds == 0 || seeds > 1000 {
         return Err(StudyError::Invalid(format!(

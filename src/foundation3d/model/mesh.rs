@@ -568,7 +568,8 @@ mod tests {
             }
             for e in 0..m.mesh.elements.len() {
                 let mat = m.mesh.elements[e].material;
-                crate::foundation3d::model::element::Q9Matrices::new(&m.mesh.element_xy(e), &mat).unwrap();
+                crate::foundation3d::model::element::Q9Matrices::new(&m.mesh.element_xy(e), &mat)
+                    .unwrap();
             }
         }
     }

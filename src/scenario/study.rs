@@ -1,11 +1,10 @@
-//! The study file (TOML): a list of cases, the reference case and the design rule.
-
-use std::path::{Path, PathBuf};
+//! The study file (TOML): a list of cases, the reference case and the design rule; its
+//! schema and its checks. `study::load` reads it with located diagnostics.
 
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
-use super::StudyError;
+use super::validate::{Finding, V};
 
 /// The paper's study, shipped in the binary.
 pub const PAPER: &str = include_str!("../../studies/paper.toml");
@@ -68,24 +67,6 @@ fn two() -> f64 {
     2.0
 }
 
-/// Read a study: a file, or the name `paper` for the embedded paper study.
-pub fn load(spec: Option<&str>) -> Result<(StudySpec, PathBuf), StudyError> {
-    let (text, origin, dir) = match spec {
-        None | Some("paper") => (PAPER.to_string(), "paper".to_string(), PathBuf::from(".")),
-        Some(p) => {
-            let path = Path::new(p);
-            let text = std::fs::read_to_string(path).map_err(|e| {
-                StudyError::Invalid(format!("error: study {p:?}: cannot read: {e}"))
-            })?;
-            let dir = path.parent().map(|d| d.to_path_buf()).unwrap_or_default();
-            (text, p.to_string(), dir)
-        }
-    };
-    let s: StudySpec = crate::scenario::diagnostic::read_document(&text, &origin, &[])
-        .map_err(|d| StudyError::Invalid(crate::scenario::diagnostic::render_all(&d)))?;
-    Ok((s, dir))
-}
-
 impl StudySpec {
     /// The study file's JSON Schema (`trackdyn schema study`).
     pub fn schema() -> &'static serde_json::Value {
@@ -93,48 +74,49 @@ impl StudySpec {
         crate::scenario::schema::once::<StudySpec>(&S, "https://trackdyn.dev/schema/study.json")
     }
 
-    pub fn validate(&self) -> Result<(), StudyError> {
-        // Each key's own range, as declared beside it; then the rules between keys.
-        let mut e: Vec<String> = crate::scenario::schema::check_ranges(Self::schema(), self)
-            .iter()
-            .map(|f| f.to_string())
-            .collect();
+    /// Every problem the file has by itself: each key's own range, as declared beside
+    /// it, then the rules between keys.
+    pub fn validate(&self) -> Vec<Finding> {
+        let mut v = V {
+            out: crate::scenario::schema::check_ranges(Self::schema(), self),
+        };
         for (i, c) in self.cases.iter().enumerate() {
             if c.name.is_empty() || c.name.contains(['/', '\\']) || c.name.starts_with('.') {
-                e.push(format!(
-                    "error: cases[{i}].name = {:?}: must be a non-empty name without path separators",
-                    c.name
-                ));
+                v.err(
+                    &format!("cases[{i}].name"),
+                    format!("{:?}", c.name),
+                    "must be a non-empty name without path separators",
+                );
             }
             if self.cases[..i].iter().any(|d| d.name == c.name) {
-                e.push(format!(
-                    "error: cases[{i}].name = {:?}: names must be unique",
-                    c.name
-                ));
+                v.err(
+                    &format!("cases[{i}].name"),
+                    format!("{:?}", c.name),
+                    "names must be unique",
+                );
             }
         }
         if !self.cases.iter().any(|c| c.name == self.reference) {
-            e.push(format!(
-                "error: reference = {:?}: must name one of the cases",
-                self.reference
-            ));
+            v.err(
+                "reference",
+                format!("{:?}", self.reference),
+                "must name one of the cases",
+            );
         }
         if let Some(d) = &self.design_rule {
             if d.cases.len() < 2 {
-                e.push("error: design_rule.cases: name at least two uniform cases".into());
+                v.err("design_rule.cases", "", "name at least two uniform cases");
             }
             for (i, n) in d.cases.iter().enumerate() {
                 if !self.cases.iter().any(|c| &c.name == n) {
-                    e.push(format!(
-                        "error: design_rule.cases[{i}] = {n:?}: must name one of the cases"
-                    ));
+                    v.err(
+                        &format!("design_rule.cases[{i}]"),
+                        format!("{n:?}"),
+                        "must name one of the cases",
+                    );
                 }
             }
         }
-        if e.is_empty() {
-            Ok(())
-        } else {
-            Err(StudyError::Invalid(e.join("\n")))
-        }
+        v.out
     }
 }

@@ -1,4 +1,5 @@
-//! The fit file and the design file (TOML), their schemas, defaults and checks.
+//! The fit file and the design file (TOML), their schemas, defaults and checks
+//! (`fit::load_fit` and `fit::load_design` read them with located diagnostics).
 //!
 //! A fit names cases (scenarios with overrides, as a study does), the parameters (dotted
 //! scenario keys with bounds, a scale and a start), the targets (maxima of summary.json
@@ -8,30 +9,11 @@
 //! ranges, the names, the bounds and starts, that every parameter key is a real-valued
 //! key of every case it applies to, every target's key and case.
 
-use std::path::{Path, PathBuf};
-
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
-use crate::record::maxima::Maxima;
-use crate::study::CaseSpec;
-
-/// What a bad fit or design file gives: every problem found, one a line.
-#[derive(Debug, thiserror::Error)]
-pub enum FitError {
-    /// Bad file or options (exit code 2).
-    #[error("{0}")]
-    Invalid(String),
-    /// I/O (exit code 1).
-    #[error("{0}")]
-    Io(String),
-    /// A run failed numerically (exit code 1).
-    #[error("{0}")]
-    Failed(String),
-    /// Ctrl-C: the directory is resumable (exit code 130).
-    #[error("{0}")]
-    Interrupted(String),
-}
+use super::study::CaseSpec;
+use super::validate::{Finding, V};
 
 /// How a parameter is searched: on its value or on its logarithm.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
@@ -342,37 +324,9 @@ fn thirty() -> usize {
     30
 }
 
-/// The keys of summary.json's `maxima`.
-pub fn maxima_keys() -> Vec<String> {
-    match serde_json::to_value(Maxima::default()) {
-        Ok(serde_json::Value::Object(m)) => m.keys().cloned().collect(),
-        _ => Vec::new(),
-    }
-}
-
 /// Whether a maximum is a level in dB (compared by difference, not by ratio).
 pub fn is_level(key: &str) -> bool {
     key.ends_with("_db")
-}
-
-/// Read a fit or design file: its text, deserialised with line-located diagnostics.
-fn read<T: serde::de::DeserializeOwned>(path: &Path) -> Result<(T, PathBuf), FitError> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| FitError::Invalid(format!("error: {}: cannot read: {e}", path.display())))?;
-    let dir = path.parent().map(|d| d.to_path_buf()).unwrap_or_default();
-    let v: T = crate::scenario::diagnostic::read_document(&text, &path.display().to_string(), &[])
-        .map_err(|d| FitError::Invalid(crate::scenario::diagnostic::render_all(&d)))?;
-    Ok((v, dir))
-}
-
-/// Read a fit file; the directory its relative paths are resolved in.
-pub fn load_fit(path: &Path) -> Result<(FitSpec, PathBuf), FitError> {
-    read(path)
-}
-
-/// Read a design file.
-pub fn load_design(path: &Path) -> Result<(DesignSpec, PathBuf), FitError> {
-    read(path)
 }
 
 fn schema_of<T: JsonSchema>(
@@ -397,7 +351,7 @@ impl FitSpec {
             "trackdyn fit file: the paper's unknown Sato level and mat damping fitted to the \
              published Table 5 of cases 3 and 7 and to the three site measurements of section 4 \
              (a shorter form of fits/paper-unknowns.toml). Generated from the declarations of \
-             src/fit/spec.rs (`trackdyn fit --init`); docs/fit.md explains every key.",
+             src/scenario/fit.rs (`trackdyn fit --init`); docs/fit.md explains every key.",
         )
     }
 
@@ -476,13 +430,13 @@ impl FitSpec {
             .collect()
     }
 
-    /// Every problem the file has by itself (without reading its scenarios).
-    pub fn validate(&self) -> Result<(), FitError> {
-        let mut e: Vec<String> = crate::scenario::schema::check_ranges(Self::schema(), self)
-            .iter()
-            .map(|f| f.to_string())
-            .collect();
-        check_case_names(&self.cases, &mut e);
+    /// Every problem the file has by itself (without reading its scenarios); `maxima`
+    /// are the keys a target may name (summary.json's maxima).
+    pub fn validate(&self, maxima: &[String]) -> Vec<Finding> {
+        let mut v = V {
+            out: crate::scenario::schema::check_ranges(Self::schema(), self),
+        };
+        check_case_names(&self.cases, &mut v);
         let names = self.parameter_names();
         for (i, p) in self.parameters.iter().enumerate() {
             check_bounds(
@@ -491,93 +445,103 @@ impl FitSpec {
                 p.max,
                 Some(p.start),
                 p.scale,
-                &mut e,
+                &mut v,
             );
             for (j, c) in p.cases.iter().enumerate() {
                 if !self.cases.iter().any(|x| &x.name == c) {
-                    e.push(format!(
-                        "error: parameters[{i}].cases[{j}] = {c:?}: must name one of the cases ({})",
-                        case_list(&self.cases)
-                    ));
+                    v.err(
+                        &format!("parameters[{i}].cases[{j}]"),
+                        format!("{c:?}"),
+                        format!("must name one of the cases ({})", case_list(&self.cases)),
+                    );
                 }
             }
             if names[..i].contains(&names[i]) {
-                e.push(format!(
-                    "error: parameters[{i}].name = {:?}: names must be unique (give each parameter of the same key its own `name`)",
-                    names[i]
-                ));
+                v.err(
+                    &format!("parameters[{i}].name"),
+                    format!("{:?}", names[i]),
+                    "names must be unique (give each parameter of the same key its own `name`)",
+                );
             }
         }
         if self.targets.is_empty() && self.band_targets.is_empty() {
-            e.push("error: targets: the fit has no targets; give at least one `[[targets]]` or `[[band_targets]]`".into());
+            v.err(
+                "targets",
+                "",
+                "the fit has no targets; give at least one `[[targets]]` or `[[band_targets]]`",
+            );
         }
-        let keys = maxima_keys();
         for (i, t) in self.targets.iter().enumerate() {
             if !self.cases.iter().any(|x| x.name == t.case) {
-                e.push(format!(
-                    "error: targets[{i}].case = {:?}: must name one of the cases ({})",
-                    t.case,
-                    case_list(&self.cases)
-                ));
+                v.err(
+                    &format!("targets[{i}].case"),
+                    format!("{:?}", t.case),
+                    format!("must name one of the cases ({})", case_list(&self.cases)),
+                );
             }
-            if !keys.contains(&t.key) {
+            if !maxima.contains(&t.key) {
                 let hint = crate::scenario::diagnostic::nearest(
                     &t.key,
-                    &keys.iter().map(|s| s.as_str()).collect::<Vec<_>>(),
+                    &maxima.iter().map(|s| s.as_str()).collect::<Vec<_>>(),
                 )
                 .map(|n| format!("; did you mean `{n}`?"))
                 .unwrap_or_default();
-                e.push(format!(
-                    "error: targets[{i}].key = {:?}: not a maximum of summary.json (allowed: {}){hint}",
-                    t.key,
-                    keys.join(", ")
-                ));
+                v.err(
+                    &format!("targets[{i}].key"),
+                    format!("{:?}", t.key),
+                    format!(
+                        "not a maximum of summary.json (allowed: {}){hint}",
+                        maxima.join(", ")
+                    ),
+                );
                 continue;
             }
             if !t.measured.is_finite() || (!is_level(&t.key) && t.measured <= 0.0) {
-                e.push(format!(
-                    "error: targets[{i}].measured = {}: must be {}",
+                v.err(
+                    &format!("targets[{i}].measured"),
                     t.measured,
                     if is_level(&t.key) {
-                        "a finite level in dB"
+                        "must be a finite level in dB"
                     } else {
-                        "positive (the targets are compared by their log-ratio)"
-                    }
-                ));
+                        "must be positive (the targets are compared by their log-ratio)"
+                    },
+                );
             }
             match (is_level(&t.key), t.relative_uncertainty, t.uncertainty_db) {
-                (true, _, None) | (true, Some(_), _) => e.push(format!(
-                    "error: targets[{i}]: {} is a level in dB: give `uncertainty_db` (and no `relative_uncertainty`)",
-                    t.key
-                )),
-                (false, None, _) | (false, _, Some(_)) => e.push(format!(
-                    "error: targets[{i}]: {} is compared by its log-ratio: give `relative_uncertainty` (and no `uncertainty_db`)",
-                    t.key
-                )),
+                (true, _, None) | (true, Some(_), _) => v.err(
+                    &format!("targets[{i}]"),
+                    "",
+                    format!(
+                        "{} is a level in dB: give `uncertainty_db` (and no `relative_uncertainty`)",
+                        t.key
+                    ),
+                ),
+                (false, None, _) | (false, _, Some(_)) => v.err(
+                    &format!("targets[{i}]"),
+                    "",
+                    format!(
+                        "{} is compared by its log-ratio: give `relative_uncertainty` (and no `uncertainty_db`)",
+                        t.key
+                    ),
+                ),
                 _ => {}
             }
         }
         for (i, b) in self.band_targets.iter().enumerate() {
             if !self.cases.iter().any(|x| x.name == b.case) {
-                e.push(format!(
-                    "error: band_targets[{i}].case = {:?}: must name one of the cases ({})",
-                    b.case,
-                    case_list(&self.cases)
-                ));
+                v.err(
+                    &format!("band_targets[{i}].case"),
+                    format!("{:?}", b.case),
+                    format!("must name one of the cases ({})", case_list(&self.cases)),
+                );
             }
         }
         if let Some(dt) = self.optimiser.time_step_s {
             if !(dt.is_finite() && dt > 0.0) {
-                e.push(format!(
-                    "error: optimiser.time_step_s = {dt}: must be positive"
-                ));
+                v.err("optimiser.time_step_s", dt, "must be positive");
             }
         }
-        if e.is_empty() {
-            Ok(())
-        } else {
-            Err(FitError::Invalid(e.join("\n")))
-        }
+        v.out
     }
 }
 
@@ -595,7 +559,7 @@ impl DesignSpec {
             &DesignSpec::example(),
             "trackdyn design file: the paper's design rule (conclusion 3), the softest mat of \
              case 3 that keeps the mean rail displacement over three seeds within 2 mm. \
-             Generated from the declarations of src/fit/spec.rs (`trackdyn design --init`); \
+             Generated from the declarations of src/scenario/fit.rs (`trackdyn design --init`); \
              docs/fit.md explains every key.",
         )
     }
@@ -623,28 +587,26 @@ impl DesignSpec {
         }
     }
 
-    pub fn validate(&self) -> Result<(), FitError> {
-        let mut e: Vec<String> = crate::scenario::schema::check_ranges(Self::schema(), self)
-            .iter()
-            .map(|f| f.to_string())
-            .collect();
-        check_bounds("", self.min, self.max, None, self.scale, &mut e);
-        let keys = maxima_keys();
-        if !keys.contains(&self.quantity) {
-            e.push(format!(
-                "error: quantity = {:?}: not a maximum of summary.json (allowed: {})",
-                self.quantity,
-                keys.join(", ")
-            ));
+    /// Every problem the file has by itself; `maxima` are the keys `quantity` may name.
+    pub fn validate(&self, maxima: &[String]) -> Vec<Finding> {
+        let mut v = V {
+            out: crate::scenario::schema::check_ranges(Self::schema(), self),
+        };
+        check_bounds("", self.min, self.max, None, self.scale, &mut v);
+        if !maxima.contains(&self.quantity) {
+            v.err(
+                "quantity",
+                format!("{:?}", self.quantity),
+                format!(
+                    "not a maximum of summary.json (allowed: {})",
+                    maxima.join(", ")
+                ),
+            );
         }
         if !self.limit.is_finite() {
-            e.push(format!("error: limit = {}: must be finite", self.limit));
+            v.err("limit", self.limit, "must be finite");
         }
-        if e.is_empty() {
-            Ok(())
-        } else {
-            Err(FitError::Invalid(e.join("\n")))
-        }
+        v.out
     }
 }
 
@@ -656,33 +618,28 @@ fn case_list(cases: &[CaseSpec]) -> String {
         .join(", ")
 }
 
-fn check_case_names(cases: &[CaseSpec], e: &mut Vec<String>) {
+fn check_case_names(cases: &[CaseSpec], v: &mut V) {
     for (i, c) in cases.iter().enumerate() {
         if c.name.is_empty() || c.name.contains(['/', '\\']) || c.name.starts_with('.') {
-            e.push(format!(
-                "error: cases[{i}].name = {:?}: must be a non-empty name without path separators",
-                c.name
-            ));
+            v.err(
+                &format!("cases[{i}].name"),
+                format!("{:?}", c.name),
+                "must be a non-empty name without path separators",
+            );
         }
         if cases[..i].iter().any(|d| d.name == c.name) {
-            e.push(format!(
-                "error: cases[{i}].name = {:?}: names must be unique",
-                c.name
-            ));
+            v.err(
+                &format!("cases[{i}].name"),
+                format!("{:?}", c.name),
+                "names must be unique",
+            );
         }
     }
 }
 
 /// The bounds (and start) of a searched key: finite, min < max, start within them,
 /// positive on a log scale. `at` prefixes the key names (`parameters[0]`).
-fn check_bounds(
-    at: &str,
-    min: f64,
-    max: f64,
-    start: Option<f64>,
-    scale: Scale,
-    e: &mut Vec<String>,
-) {
+fn check_bounds(at: &str, min: f64, max: f64, start: Option<f64>, scale: Scale, v: &mut V) {
     let key = |k: &str| {
         if at.is_empty() {
             k.to_string()
@@ -694,33 +651,35 @@ fn check_bounds(
     if let Some(s) = start {
         values.push(("start", s));
     }
-    for (k, v) in &values {
-        if !v.is_finite() {
-            e.push(format!("error: {} = {v}: must be a finite number", key(k)));
+    for (k, x) in &values {
+        if !x.is_finite() {
+            v.err(&key(k), x, "must be a finite number");
             return;
         }
-        if scale == Scale::Log && *v <= 0.0 {
-            e.push(format!(
-                "error: {} = {v}: must be positive on a log scale (or give scale = \"linear\")",
-                key(k)
-            ));
+        if scale == Scale::Log && *x <= 0.0 {
+            v.err(
+                &key(k),
+                x,
+                "must be positive on a log scale (or give scale = \"linear\")",
+            );
             return;
         }
     }
     if min >= max {
-        e.push(format!(
-            "error: {} = {min} and {} = {max}: the bounds are reversed or equal; min must be below max",
-            key("min"),
-            key("max")
-        ));
+        v.err(
+            &key("min"),
+            format!("{min} and {} = {max}", key("max")),
+            "the bounds are reversed or equal; min must be below max",
+        );
         return;
     }
     if let Some(s) = start {
         if s < min || s > max {
-            e.push(format!(
-                "error: {} = {s}: outside the bounds [{min}, {max}]",
-                key("start")
-            ));
+            v.err(
+                &key("start"),
+                s,
+                format!("outside the bounds [{min}, {max}]"),
+            );
         }
     }
 }
