@@ -41,44 +41,7 @@ pub struct StudyArgs {
 pub enum StudyCmd {
     /// Write a study directory for a Slurm job array: plan.json (every run, its scenario
     /// and seed) and trackdyn-study.sbatch, one array task per K runs.
-    Plan {
-        /// Study file (TOML); default: the paper's cases 1-9 (`paper`).
-        study: Option<String>,
-        /// The study directory (on a filesystem every node sees).
-        #[arg(long)]
-        out: PathBuf,
-        /// Irregularity samples per random case (default: the study file's `seeds`, 1).
-        #[arg(long)]
-        seeds: Option<usize>,
-        /// Runs an array task does, one after the other (or side by side over its cpus).
-        #[arg(long, default_value_t = 1)]
-        per_task: usize,
-        /// Cores an array task asks for (`#SBATCH --cpus-per-task`).
-        #[arg(long, default_value_t = 1)]
-        cpus_per_task: usize,
-        /// At most this many array tasks at once (`--array=0-M%P`).
-        #[arg(long)]
-        throttle: Option<usize>,
-        /// The Slurm partition (`#SBATCH --partition`).
-        #[arg(long)]
-        partition: Option<String>,
-        /// A task's time limit in minutes, instead of the estimate.
-        #[arg(long)]
-        time_min: Option<u64>,
-        /// A task's memory in MB, instead of the estimate.
-        #[arg(long)]
-        mem_mb: Option<u64>,
-        /// The trackdyn the tasks start (default: this one). `TRACKDYN` in the job's
-        /// environment overrides it.
-        #[arg(long)]
-        binary: Option<PathBuf>,
-        /// Submit the array with sbatch once the plan is written.
-        #[arg(long)]
-        submit: bool,
-        /// Plan again over an existing study directory.
-        #[arg(long)]
-        force: bool,
-    },
+    Plan(PlanArgs),
     /// Run the runs of one array task of a planned study, skipping those complete.
     Task {
         /// The study directory `study plan` wrote.
@@ -102,6 +65,46 @@ pub enum StudyCmd {
     },
 }
 
+#[derive(clap::Args)]
+pub struct PlanArgs {
+    /// Study file (TOML); default: the paper's cases 1-9 (`paper`).
+    pub study: Option<String>,
+    /// The study directory (on a filesystem every node sees).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Irregularity samples per random case (default: the study file's `seeds`, 1).
+    #[arg(long)]
+    pub seeds: Option<usize>,
+    /// Runs an array task does, one after the other (or side by side over its cpus).
+    #[arg(long, default_value_t = 1)]
+    pub per_task: usize,
+    /// Cores an array task asks for (`#SBATCH --cpus-per-task`).
+    #[arg(long, default_value_t = 1)]
+    pub cpus_per_task: usize,
+    /// At most this many array tasks at once (`--array=0-M%P`).
+    #[arg(long)]
+    pub throttle: Option<usize>,
+    /// The Slurm partition (`#SBATCH --partition`).
+    #[arg(long)]
+    pub partition: Option<String>,
+    /// A task's time limit in minutes, instead of the estimate.
+    #[arg(long)]
+    pub time_min: Option<u64>,
+    /// A task's memory in MB, instead of the estimate.
+    #[arg(long)]
+    pub mem_mb: Option<u64>,
+    /// The trackdyn the tasks start (default: this one). `TRACKDYN` in the job's
+    /// environment overrides it.
+    #[arg(long)]
+    pub binary: Option<PathBuf>,
+    /// Submit the array with sbatch once the plan is written.
+    #[arg(long)]
+    pub submit: bool,
+    /// Plan again over an existing study directory.
+    #[arg(long)]
+    pub force: bool,
+}
+
 /// `trackdyn study [plan|task|collect]`.
 pub fn main(a: StudyArgs) -> ExitCode {
     match a.action {
@@ -119,166 +122,189 @@ pub fn main(a: StudyArgs) -> ExitCode {
 }
 
 fn cmd_study_cluster(a: StudyCmd) -> ExitCode {
-    use crate::study::cluster::{self, CollectError, PlanOptions};
-    use crate::study::{self, StudyError};
-    let failure = |e: StudyError| match e {
+    match a {
+        StudyCmd::Plan(p) => plan(p),
+        StudyCmd::Task { dir, index, jobs } => task(dir, index, jobs),
+        StudyCmd::Collect { dir, no_plots } => collect(dir, no_plots),
+    }
+}
+
+/// A study's error: 2 for invalid input, 1 for reading or writing.
+fn study_failure(e: crate::study::StudyError) -> ExitCode {
+    use crate::study::StudyError;
+    match e {
         StudyError::Invalid(m) => fail(2, &m),
         StudyError::Io(m) => fail(1, &m),
+    }
+}
+
+/// `trackdyn study plan`: the plan and the batch script written, and submitted if asked.
+fn plan(a: PlanArgs) -> ExitCode {
+    use crate::study;
+    use crate::study::cluster::{self, PlanOptions};
+    let failure = study_failure;
+    let PlanArgs {
+        study,
+        out,
+        seeds,
+        per_task,
+        cpus_per_task,
+        throttle,
+        partition,
+        time_min,
+        mem_mb,
+        binary,
+        submit,
+        force,
+    } = a;
+    let (spec, dir) = match study::load(study.as_deref(), &[]) {
+        Ok(x) => x,
+        Err(e) => return failure(e),
     };
-    match a {
-        StudyCmd::Plan {
-            study,
-            out,
-            seeds,
-            per_task,
-            cpus_per_task,
-            throttle,
-            partition,
-            time_min,
-            mem_mb,
-            binary,
-            submit,
-            force,
-        } => {
-            let (spec, dir) = match study::load(study.as_deref(), &[]) {
-                Ok(x) => x,
-                Err(e) => return failure(e),
-            };
-            let binary = match binary.map(Ok).unwrap_or_else(std::env::current_exe) {
-                Ok(b) => std::path::absolute(&b).unwrap_or(b),
-                Err(e) => return fail(1, &format!("error: cannot tell this binary's path: {e}")),
-            };
-            let opts = PlanOptions {
-                out: out.clone(),
-                seeds,
-                per_task,
-                cpus_per_task,
-                throttle,
-                partition,
-                time_limit_s: time_min.map(|m| m * 60),
-                memory_mb: mem_mb,
-                binary,
-                force,
-            };
-            if submit {
-                // Before anything is written: sbatch must be there.
-                if let Err(e) = cluster::sbatch_available() {
-                    return failure(e);
-                }
-            }
-            let p = match cluster::write_plan(&spec, &dir, &opts) {
-                Ok(p) => p,
-                Err(e) => return failure(e),
-            };
-            let m = &p.manifest;
-            println!(
-                "planned study {}: {} runs in {} array tasks (0-{}), {} cpu, {} min, {} MB a task",
-                m.study.name,
-                m.runs.len(),
-                m.tasks.len(),
-                m.tasks.len().saturating_sub(1),
-                m.resources.cpus_per_task,
-                m.resources.time_limit_s / 60,
-                m.resources.memory_mb
-            );
-            println!("plan: {}", p.dir.join(cluster::PLAN_FILE).display());
-            println!("batch script: {}", p.script.display());
-            if submit {
-                match cluster::submit(&p.script, None) {
-                    Ok(id) => {
-                        println!("submitted job array {id}");
-                        println!(
-                            "when it is done: trackdyn study collect {}",
-                            p.dir.display()
-                        );
-                    }
-                    Err(e) => {
-                        // Nothing half-written: the plan goes, as if never made.
-                        cluster::remove_plan(&p.dir);
-                        return failure(e);
-                    }
-                }
-            } else {
-                println!("submit: sbatch {}", p.script.display());
-            }
-            ExitCode::SUCCESS
+    let binary = match binary.map(Ok).unwrap_or_else(std::env::current_exe) {
+        Ok(b) => std::path::absolute(&b).unwrap_or(b),
+        Err(e) => return fail(1, &format!("error: cannot tell this binary's path: {e}")),
+    };
+    let opts = PlanOptions {
+        out: out.clone(),
+        seeds,
+        per_task,
+        cpus_per_task,
+        throttle,
+        partition,
+        time_limit_s: time_min.map(|m| m * 60),
+        memory_mb: mem_mb,
+        binary,
+        force,
+    };
+    if submit {
+        // Before anything is written: sbatch must be there.
+        if let Err(e) = cluster::sbatch_available() {
+            return failure(e);
         }
-        StudyCmd::Task { dir, index, jobs } => {
-            let index = match index.map(Ok).unwrap_or_else(|| {
-                env_usize("SLURM_ARRAY_TASK_ID")?.ok_or_else(|| {
-                    "error: no --index and no SLURM_ARRAY_TASK_ID: which task?".to_string()
-                })
-            }) {
-                Ok(i) => i,
-                Err(m) => return fail(2, &m),
-            };
-            let jobs = match jobs
-                .map(Ok)
-                .unwrap_or_else(|| env_usize("SLURM_CPUS_PER_TASK").map(|c| c.unwrap_or(1)))
-            {
-                Ok(j) => j,
-                Err(m) => return fail(2, &m),
-            };
-            let stop = stop_flag();
-            match cluster::task(&dir, index, jobs, &stop, &|l| eprintln!("{l}")) {
-                Ok(r) => {
-                    println!(
-                        "task {}: {} runs: {} done, {} complete earlier, {} failed, {} interrupted",
-                        r.index,
-                        r.runs,
-                        r.done,
-                        r.reused,
-                        r.failed.len(),
-                        r.interrupted
-                    );
-                    for f in &r.failed {
-                        eprintln!("error: {f}");
-                    }
-                    if r.interrupted > 0 {
-                        ExitCode::from(130)
-                    } else if !r.failed.is_empty() {
-                        ExitCode::from(1)
-                    } else {
-                        ExitCode::SUCCESS
-                    }
-                }
-                Err(e) => failure(e),
-            }
-        }
-        StudyCmd::Collect { dir, no_plots } => match cluster::collect(&dir, !no_plots) {
-            Ok(r) => {
+    }
+    let p = match cluster::write_plan(&spec, &dir, &opts) {
+        Ok(p) => p,
+        Err(e) => return failure(e),
+    };
+    let m = &p.manifest;
+    println!(
+        "planned study {}: {} runs in {} array tasks (0-{}), {} cpu, {} min, {} MB a task",
+        m.study.name,
+        m.runs.len(),
+        m.tasks.len(),
+        m.tasks.len().saturating_sub(1),
+        m.resources.cpus_per_task,
+        m.resources.time_limit_s / 60,
+        m.resources.memory_mb
+    );
+    println!("plan: {}", p.dir.join(cluster::PLAN_FILE).display());
+    println!("batch script: {}", p.script.display());
+    if submit {
+        match cluster::submit(&p.script, None) {
+            Ok(id) => {
+                println!("submitted job array {id}");
                 println!(
-                    "study {} ({} runs, {} seeds per random case)",
-                    r.spec.name,
-                    r.runs.len(),
-                    r.seeds
+                    "when it is done: trackdyn study collect {}",
+                    p.dir.display()
                 );
-                print!("{}", study::table::terminal_table(&r));
-                if let Some(d) = &r.design_rule {
-                    println!(
-                        "design rule: {}",
-                        study::table::design_rule_sentence(d, &r.spec.reference)
-                    );
-                }
-                println!("results in {}", dir.display());
+            }
+            Err(e) => {
+                // Nothing half-written: the plan goes, as if never made.
+                cluster::remove_plan(&p.dir);
+                return failure(e);
+            }
+        }
+    } else {
+        println!("submit: sbatch {}", p.script.display());
+    }
+    ExitCode::SUCCESS
+}
+
+/// `trackdyn study task`: one array task's runs.
+fn task(dir: PathBuf, index: Option<usize>, jobs: Option<usize>) -> ExitCode {
+    use crate::study::cluster;
+    let failure = study_failure;
+    let index = match index.map(Ok).unwrap_or_else(|| {
+        env_usize("SLURM_ARRAY_TASK_ID")?
+            .ok_or_else(|| "error: no --index and no SLURM_ARRAY_TASK_ID: which task?".to_string())
+    }) {
+        Ok(i) => i,
+        Err(m) => return fail(2, &m),
+    };
+    let jobs = match jobs
+        .map(Ok)
+        .unwrap_or_else(|| env_usize("SLURM_CPUS_PER_TASK").map(|c| c.unwrap_or(1)))
+    {
+        Ok(j) => j,
+        Err(m) => return fail(2, &m),
+    };
+    let stop = stop_flag();
+    match cluster::task(&dir, index, jobs, &stop, &|l| eprintln!("{l}")) {
+        Ok(r) => {
+            println!(
+                "task {}: {} runs: {} done, {} complete earlier, {} failed, {} interrupted",
+                r.index,
+                r.runs,
+                r.done,
+                r.reused,
+                r.failed.len(),
+                r.interrupted
+            );
+            for f in &r.failed {
+                eprintln!("error: {f}");
+            }
+            if r.interrupted > 0 {
+                ExitCode::from(130)
+            } else if !r.failed.is_empty() {
+                ExitCode::from(1)
+            } else {
                 ExitCode::SUCCESS
             }
-            Err(CollectError::Study(e)) => failure(e),
-            Err(CollectError::Missing { missing, rerun }) => {
-                eprintln!(
-                    "error: {} of the study's runs are not complete:",
-                    missing.len()
+        }
+        Err(e) => failure(e),
+    }
+}
+
+/// `trackdyn study collect`: Table 5 and the plots once every run is complete, else the
+/// missing runs and the line that reruns their tasks.
+fn collect(dir: PathBuf, no_plots: bool) -> ExitCode {
+    use crate::study;
+    use crate::study::cluster::{self, CollectError};
+    let failure = study_failure;
+    match cluster::collect(&dir, !no_plots) {
+        Ok(r) => {
+            println!(
+                "study {} ({} runs, {} seeds per random case)",
+                r.spec.name,
+                r.runs.len(),
+                r.seeds
+            );
+            print!("{}", study::table::terminal_table(&r));
+            if let Some(d) = &r.design_rule {
+                println!(
+                    "design rule: {}",
+                    study::table::design_rule_sentence(d, &r.spec.reference)
                 );
-                for m in &missing {
-                    eprintln!(
-                        "  run {} (task {}), {} {}: {}",
-                        m.run, m.task, m.case, m.dir, m.status
-                    );
-                }
-                eprintln!("rerun their tasks with:\n  {rerun}");
-                ExitCode::from(1)
             }
-        },
+            println!("results in {}", dir.display());
+            ExitCode::SUCCESS
+        }
+        Err(CollectError::Study(e)) => failure(e),
+        Err(CollectError::Missing { missing, rerun }) => {
+            eprintln!(
+                "error: {} of the study's runs are not complete:",
+                missing.len()
+            );
+            for m in &missing {
+                eprintln!(
+                    "  run {} (task {}), {} {}: {}",
+                    m.run, m.task, m.case, m.dir, m.status
+                );
+            }
+            eprintln!("rerun their tasks with:\n  {rerun}");
+            ExitCode::from(1)
+        }
     }
 }
 
