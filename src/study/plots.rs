@@ -14,7 +14,7 @@
 
 use std::path::{Path, PathBuf};
 
-use super::{Job, StudyError, StudyResult};
+use super::{CaseSpec, CaseStats, DesignRule, Job, StudyError, StudyResult};
 use crate::plot::{self, Chart, HLine, Line, Span};
 
 fn read_csv(path: &Path) -> Result<(Vec<String>, Vec<Vec<f64>>), StudyError> {
@@ -46,6 +46,8 @@ fn perr(e: plot::PlotError) -> StudyError {
     StudyError::Io(format!("error: {e}"))
 }
 
+/// Every plot of a study: per case its accelerations and (over zones) its envelopes, the
+/// irregularity, the band spectra and insertion loss, the design rule.
 pub fn draw_all(r: &StudyResult, jobs: &[Job], out: &Path) -> Result<Vec<PathBuf>, StudyError> {
     let dir = out.join("plots");
     std::fs::create_dir_all(&dir)
@@ -55,125 +57,160 @@ pub fn draw_all(r: &StudyResult, jobs: &[Job], out: &Path) -> Result<Vec<PathBuf
         let Some(job) = jobs.iter().find(|j| j.case == ci && j.sample == 0) else {
             continue;
         };
-        let ts = job.dir.join("timeseries.csv");
-        if ts.exists() {
-            let (head, cols) = read_csv(&ts)?;
-            let t = &cols[0];
-            let mut charts = Vec::new();
-            for (what, title) in [
-                ("rail_acceleration_m_s2@", "rail"),
-                ("slab_acceleration_m_s2@", "slab"),
-                ("tunnel_acceleration_m_s2@", "tunnel"),
-            ] {
-                if let Some((y, name)) = col(&head, &cols, what) {
-                    let at = name.split('@').nth(1).unwrap_or("");
-                    let pts: Vec<(f64, f64)> = t.iter().cloned().zip(y.iter().cloned()).collect();
-                    charts.push(Chart {
-                        title: format!("{}: {title} acceleration at x = {at} m", c.name),
-                        x_label: "time (s)".into(),
-                        y_label: "acceleration (m/s^2)".into(),
-                        lines: vec![Line {
-                            label: title.into(),
-                            points: plot::decimate_minmax(&pts, 6000),
-                            color: 0,
-                            markers: false,
-                        }],
-                        ..Default::default()
-                    });
-                }
-            }
-            if !charts.is_empty() {
-                files.extend(
-                    plot::save(
-                        &dir.join(format!("{}-accelerations", c.name)),
-                        &charts,
-                        1000,
-                        280,
-                    )
-                    .map_err(perr)?,
-                );
+        files.extend(acceleration_plots(c, job, &dir)?);
+        files.extend(envelope_plots(c, &r.cases[ci], job, &dir)?);
+    }
+    files.extend(irregularity_plot(r, jobs, &dir)?);
+    if let Some(l) = &r.insertion_loss {
+        files.extend(assessment_plots(r, jobs, l, &dir)?);
+    }
+    if let Some(d) = &r.design_rule {
+        files.extend(design_rule_plots(r, d, &dir)?);
+    }
+    Ok(files)
+}
+
+/// The rail's, the slab's and the tunnel's accelerations of a case's first run against
+/// time.
+fn acceleration_plots(c: &CaseSpec, job: &Job, dir: &Path) -> Result<Vec<PathBuf>, StudyError> {
+    let mut files = Vec::new();
+    let ts = job.dir.join("timeseries.csv");
+    if ts.exists() {
+        let (head, cols) = read_csv(&ts)?;
+        let t = &cols[0];
+        let mut charts = Vec::new();
+        for (what, title) in [
+            ("rail_acceleration_m_s2@", "rail"),
+            ("slab_acceleration_m_s2@", "slab"),
+            ("tunnel_acceleration_m_s2@", "tunnel"),
+        ] {
+            if let Some((y, name)) = col(&head, &cols, what) {
+                let at = name.split('@').nth(1).unwrap_or("");
+                let pts: Vec<(f64, f64)> = t.iter().cloned().zip(y.iter().cloned()).collect();
+                charts.push(Chart {
+                    title: format!("{}: {title} acceleration at x = {at} m", c.name),
+                    x_label: "time (s)".into(),
+                    y_label: "acceleration (m/s^2)".into(),
+                    lines: vec![Line {
+                        label: title.into(),
+                        points: plot::decimate_minmax(&pts, 6000),
+                        color: 0,
+                        markers: false,
+                    }],
+                    ..Default::default()
+                });
             }
         }
-        let cs = &r.cases[ci];
-        let env = job.dir.join("envelope.csv");
-        if cs.zones.len() > 1 && env.exists() {
-            let (head, cols) = read_csv(&env)?;
-            let x = &cols[0];
-            let spans: Vec<Span> = cs
-                .zones
-                .iter()
-                .map(|z| Span {
-                    x0: z.0,
-                    x1: z.1,
-                    label: format!("{}", z.2),
-                })
-                .collect();
-            let (w0, w1) = (
-                job.scenario.evaluation.window_start_m,
-                job.scenario.evaluation.window_end_m,
+        if !charts.is_empty() {
+            files.extend(
+                plot::save(
+                    &dir.join(format!("{}-accelerations", c.name)),
+                    &charts,
+                    1000,
+                    280,
+                )
+                .map_err(perr)?,
             );
-            let mut charts = Vec::new();
-            for (key, title, unit) in [
-                ("rail_displacement_mm", "rail displacement", "mm"),
-                (
-                    "slab_positive_moment_kn_m_per_m",
-                    "slab positive moment",
-                    "kN m/m",
-                ),
-                (
-                    "slab_negative_moment_kn_m_per_m",
-                    "slab negative moment",
-                    "kN m/m",
-                ),
-                ("fastener_compression_kn", "fastener compression", "kN"),
-                (
-                    "mat_compressive_stress_mpa",
-                    "mat compressive stress",
-                    "MPa",
-                ),
-                ("tunnel_acceleration_m_s2", "tunnel acceleration", "m/s^2"),
-            ] {
-                if let Some((y, _)) = col(&head, &cols, key) {
-                    let pts: Vec<(f64, f64)> = x
-                        .iter()
-                        .cloned()
-                        .zip(y.iter().cloned())
-                        .filter(|p| p.0 >= w0 && p.0 <= w1)
-                        // Fastener forces exist only at fastener nodes.
-                        .filter(|p| !key.starts_with("fastener") || p.1 != 0.0)
-                        .collect();
-                    charts.push(Chart {
-                        title: format!(
-                            "{}: maximum {title} along the track (zones: mat stiffness, N/mm^3)",
-                            c.name
-                        ),
-                        x_label: "x (m)".into(),
-                        y_label: format!("{title} ({unit})"),
-                        lines: vec![Line {
-                            label: title.into(),
-                            points: pts,
-                            color: 0,
-                            markers: false,
-                        }],
-                        spans: spans.clone(),
-                        ..Default::default()
-                    });
-                }
-            }
-            if !charts.is_empty() {
-                files.extend(
-                    plot::save(
-                        &dir.join(format!("{}-envelopes", c.name)),
-                        &charts,
-                        1100,
-                        260,
-                    )
-                    .map_err(perr)?,
-                );
-            }
         }
     }
-    // The irregularity of the first random case.
+    Ok(files)
+}
+
+/// The maxima along the track of a case of several zones, with the zones drawn.
+fn envelope_plots(
+    c: &CaseSpec,
+    cs: &CaseStats,
+    job: &Job,
+    dir: &Path,
+) -> Result<Vec<PathBuf>, StudyError> {
+    let mut files = Vec::new();
+    let env = job.dir.join("envelope.csv");
+    if cs.zones.len() > 1 && env.exists() {
+        let (head, cols) = read_csv(&env)?;
+        let x = &cols[0];
+        let spans: Vec<Span> = cs
+            .zones
+            .iter()
+            .map(|z| Span {
+                x0: z.0,
+                x1: z.1,
+                label: format!("{}", z.2),
+            })
+            .collect();
+        let (w0, w1) = (
+            job.scenario.evaluation.window_start_m,
+            job.scenario.evaluation.window_end_m,
+        );
+        let mut charts = Vec::new();
+        for (key, title, unit) in [
+            ("rail_displacement_mm", "rail displacement", "mm"),
+            (
+                "slab_positive_moment_kn_m_per_m",
+                "slab positive moment",
+                "kN m/m",
+            ),
+            (
+                "slab_negative_moment_kn_m_per_m",
+                "slab negative moment",
+                "kN m/m",
+            ),
+            ("fastener_compression_kn", "fastener compression", "kN"),
+            (
+                "mat_compressive_stress_mpa",
+                "mat compressive stress",
+                "MPa",
+            ),
+            ("tunnel_acceleration_m_s2", "tunnel acceleration", "m/s^2"),
+        ] {
+            if let Some((y, _)) = col(&head, &cols, key) {
+                let pts: Vec<(f64, f64)> = x
+                    .iter()
+                    .cloned()
+                    .zip(y.iter().cloned())
+                    .filter(|p| p.0 >= w0 && p.0 <= w1)
+                    // Fastener forces exist only at fastener nodes.
+                    .filter(|p| !key.starts_with("fastener") || p.1 != 0.0)
+                    .collect();
+                charts.push(Chart {
+                    title: format!(
+                        "{}: maximum {title} along the track (zones: mat stiffness, N/mm^3)",
+                        c.name
+                    ),
+                    x_label: "x (m)".into(),
+                    y_label: format!("{title} ({unit})"),
+                    lines: vec![Line {
+                        label: title.into(),
+                        points: pts,
+                        color: 0,
+                        markers: false,
+                    }],
+                    spans: spans.clone(),
+                    ..Default::default()
+                });
+            }
+        }
+        if !charts.is_empty() {
+            files.extend(
+                plot::save(
+                    &dir.join(format!("{}-envelopes", c.name)),
+                    &charts,
+                    1100,
+                    260,
+                )
+                .map_err(perr)?,
+            );
+        }
+    }
+    Ok(files)
+}
+
+/// The irregularity of the first random case.
+fn irregularity_plot(
+    r: &StudyResult,
+    jobs: &[Job],
+    dir: &Path,
+) -> Result<Vec<PathBuf>, StudyError> {
+    let mut files = Vec::new();
     if let Some(job) = jobs
         .iter()
         .find(|j| j.sample == 0 && super::is_random(&j.scenario))
@@ -190,88 +227,92 @@ pub fn draw_all(r: &StudyResult, jobs: &[Job], out: &Path) -> Result<Vec<PathBuf
             files.extend(plot::save(&dir.join("irregularity"), &charts, 1100, 280).map_err(perr)?);
         }
     }
-    if let Some(l) = &r.insertion_loss {
-        files.extend(assessment_plots(r, jobs, l, &dir)?);
-    }
-    if let Some(d) = &r.design_rule {
-        let disp: Vec<(f64, f64)> = d.points.iter().map(|p| (p.0, p.1)).collect();
-        let lev: Vec<(f64, f64)> = d.points.iter().map(|p| (p.0, p.2)).collect();
-        let range = |key: &str, lo: bool| -> Vec<(f64, f64)> {
-            r.spec
-                .design_rule
-                .as_ref()
-                .map(|dr| {
-                    dr.cases
-                        .iter()
-                        .filter_map(|n| {
-                            let c = r.cases.iter().find(|c| &c.name == n)?;
-                            let st = c.quantities.get(key)?;
-                            (st.n > 1).then_some((
-                                c.uniform_mat_stiffness_n_per_mm3?,
-                                if lo { st.min } else { st.max },
-                            ))
-                        })
-                        .collect()
-                })
-                .unwrap_or_default()
-        };
-        let mut l1 = vec![Line {
-            label: "mean over the seeds".into(),
-            points: disp,
-            color: 0,
-            markers: false,
-        }];
-        let mut l2 = vec![Line {
-            label: "mean over the seeds".into(),
-            points: lev,
-            color: 1,
-            markers: false,
-        }];
-        for (lines, key) in [
-            (&mut l1, "rail_displacement_mm"),
-            (&mut l2, "tunnel_vibration_level_db"),
-        ] {
-            let (lo, hi) = (range(key, true), range(key, false));
-            if !lo.is_empty() {
-                lines.push(Line {
-                    label: "min and max over the seeds".into(),
-                    points: lo,
-                    color: 7,
-                    markers: true,
-                });
-                lines.push(Line {
-                    label: String::new(),
-                    points: hi,
-                    color: 7,
-                    markers: true,
-                });
-            }
-        }
-        let charts = vec![
-            Chart {
-                title: "Rail displacement against mat stiffness".into(),
-                x_label: "mat stiffness (N/mm^3)".into(),
-                y_label: "max rail displacement (mm)".into(),
-                x_log: true,
-                lines: l1,
-                hlines: vec![HLine {
-                    y: d.rail_displacement_limit_mm,
-                    label: format!("limit {} mm", d.rail_displacement_limit_mm),
-                }],
-                ..Default::default()
-            },
-            Chart {
-                title: "Tunnel vibration level against mat stiffness".into(),
-                x_label: "mat stiffness (N/mm^3)".into(),
-                y_label: "tunnel vibration level (dB re 1e-6 m/s^2)".into(),
-                x_log: true,
-                lines: l2,
-                ..Default::default()
-            },
-        ];
-        files.extend(plot::save(&dir.join("stiffness"), &charts, 900, 380).map_err(perr)?);
-    }
     Ok(files)
+}
+
+/// The design rule's rail displacement and tunnel level against the mat stiffness,
+/// with the limit and the spread over seeds.
+fn design_rule_plots(
+    r: &StudyResult,
+    d: &DesignRule,
+    dir: &Path,
+) -> Result<Vec<PathBuf>, StudyError> {
+    let disp: Vec<(f64, f64)> = d.points.iter().map(|p| (p.0, p.1)).collect();
+    let lev: Vec<(f64, f64)> = d.points.iter().map(|p| (p.0, p.2)).collect();
+    let range = |key: &str, lo: bool| -> Vec<(f64, f64)> {
+        r.spec
+            .design_rule
+            .as_ref()
+            .map(|dr| {
+                dr.cases
+                    .iter()
+                    .filter_map(|n| {
+                        let c = r.cases.iter().find(|c| &c.name == n)?;
+                        let st = c.quantities.get(key)?;
+                        (st.n > 1).then_some((
+                            c.uniform_mat_stiffness_n_per_mm3?,
+                            if lo { st.min } else { st.max },
+                        ))
+                    })
+                    .collect()
+            })
+            .unwrap_or_default()
+    };
+    let mut l1 = vec![Line {
+        label: "mean over the seeds".into(),
+        points: disp,
+        color: 0,
+        markers: false,
+    }];
+    let mut l2 = vec![Line {
+        label: "mean over the seeds".into(),
+        points: lev,
+        color: 1,
+        markers: false,
+    }];
+    for (lines, key) in [
+        (&mut l1, "rail_displacement_mm"),
+        (&mut l2, "tunnel_vibration_level_db"),
+    ] {
+        let (lo, hi) = (range(key, true), range(key, false));
+        if !lo.is_empty() {
+            lines.push(Line {
+                label: "min and max over the seeds".into(),
+                points: lo,
+                color: 7,
+                markers: true,
+            });
+            lines.push(Line {
+                label: String::new(),
+                points: hi,
+                color: 7,
+                markers: true,
+            });
+        }
+    }
+    let charts = vec![
+        Chart {
+            title: "Rail displacement against mat stiffness".into(),
+            x_label: "mat stiffness (N/mm^3)".into(),
+            y_label: "max rail displacement (mm)".into(),
+            x_log: true,
+            lines: l1,
+            hlines: vec![HLine {
+                y: d.rail_displacement_limit_mm,
+                label: format!("limit {} mm", d.rail_displacement_limit_mm),
+            }],
+            ..Default::default()
+        },
+        Chart {
+            title: "Tunnel vibration level against mat stiffness".into(),
+            x_label: "mat stiffness (N/mm^3)".into(),
+            y_label: "tunnel vibration level (dB re 1e-6 m/s^2)".into(),
+            x_log: true,
+            lines: l2,
+            ..Default::default()
+        },
+    ];
+    plot::save(&dir.join("stiffness"), &charts, 900, 380).map_err(perr)
 }
 
 /// The band spectra of every case and the insertion loss of each against the reference.
