@@ -670,39 +670,6 @@ pub fn execute_threads(
         let wheels = consist.count * consist.vehicle.wheels.len();
         DefectRecorder::new(windows, wheels, sc.speed_m_s() * cfg.dt)
     });
-    struct Both<'a, 'b> {
-        m: &'a mut MaximaRecorder<'b>,
-        t: Option<&'a mut TimeseriesRecorder<'b>>,
-        a: Option<&'a mut AccelerationRecorder<'b>>,
-        d: Option<&'a mut DefectRecorder>,
-        g: Option<&'a mut TunnelForceRecorder<'b>>,
-    }
-    impl crate::analysis::Observer for Both<'_, '_> {
-        fn observe(&mut self, s: &crate::analysis::StepView<'_>) {
-            self.m.observe(s);
-            if let Some(t) = self.t.as_mut() {
-                t.observe(s);
-            }
-            if let Some(a) = self.a.as_mut() {
-                a.observe(s);
-            }
-            if let Some(d) = self.d.as_mut() {
-                d.observe(s);
-            }
-            if let Some(g) = self.g.as_mut() {
-                g.observe(s);
-            }
-        }
-        fn hand_over_nodes(
-            &mut self,
-            first: usize,
-        ) -> Option<Box<dyn crate::analysis::NodeObserver>> {
-            self.m.hand_over_nodes(first)
-        }
-        fn take_back_nodes(&mut self, part: Box<dyn crate::analysis::NodeObserver>) {
-            self.m.take_back_nodes(part)
-        }
-    }
     {
         let mut both = Both {
             m: &mut maxima,
@@ -720,40 +687,11 @@ pub fn execute_threads(
         _ => None,
     };
     let receivers = match (ground, source) {
-        (Some(g), Some(rec)) => {
-            let every = rec.every();
-            let node_along_m = rec.node_along_m();
-            let node_length_m = rec.node_length_m();
-            let record = crate::propagation::path::SourceRecord {
-                sampling_hz: 1.0 / (every as f64 * cfg.dt),
-                node_along_m,
-                node_length_m,
-                forces_n: rec.into_forces(),
-                averaging_s: if every > 1 {
-                    every as f64 * cfg.dt
-                } else {
-                    0.0
-                },
-            };
-            Some(
-                crate::propagation::predict::predict(sc, &g, &record, false)
-                    .map_err(ground_error)?,
-            )
-        }
+        (Some(g), Some(rec)) => Some(predict_receivers(sc, &g, rec, cfg.dt)?),
         _ => None,
     };
     let wall = t0.elapsed().as_secs_f64();
-    let solver = SolverSummary {
-        dof: track.ndof() + consist.count * consist.vehicle.ndof(),
-        steps,
-        time_step_s: cfg.dt,
-        contact_iterations_mean: sim.iterations_total as f64 / steps.max(1) as f64,
-        contact_iterations_max: sim.iterations_max,
-        wall_time_s: wall,
-        threads: if sim.two_thread_steps > 0 { 2 } else { 1 },
-        two_thread_step_fraction: sim.two_thread_steps as f64 / steps.max(1) as f64,
-        column_solves_per_step: sim.column_solves as f64 / steps.max(1) as f64,
-    };
+    let solver = solver_summary(track, consist, &sim, steps, cfg.dt, wall);
     let statics = StaticSummary {
         wheel_load_kn: st.wheel_load_n.iter().map(|p| p / 1e3).collect(),
         rail_displacement_mm: st.rail_displacement_m.iter().map(|w| w * 1e3).collect(),
@@ -779,6 +717,80 @@ pub fn execute_threads(
         foundation,
         warnings,
     })
+}
+
+/// The recorders a run attaches, observing every step together.
+struct Both<'a, 'b> {
+    m: &'a mut MaximaRecorder<'b>,
+    t: Option<&'a mut TimeseriesRecorder<'b>>,
+    a: Option<&'a mut AccelerationRecorder<'b>>,
+    d: Option<&'a mut DefectRecorder>,
+    g: Option<&'a mut TunnelForceRecorder<'b>>,
+}
+impl crate::analysis::Observer for Both<'_, '_> {
+    fn observe(&mut self, s: &crate::analysis::StepView<'_>) {
+        self.m.observe(s);
+        if let Some(t) = self.t.as_mut() {
+            t.observe(s);
+        }
+        if let Some(a) = self.a.as_mut() {
+            a.observe(s);
+        }
+        if let Some(d) = self.d.as_mut() {
+            d.observe(s);
+        }
+        if let Some(g) = self.g.as_mut() {
+            g.observe(s);
+        }
+    }
+    fn hand_over_nodes(&mut self, first: usize) -> Option<Box<dyn crate::analysis::NodeObserver>> {
+        self.m.hand_over_nodes(first)
+    }
+    fn take_back_nodes(&mut self, part: Box<dyn crate::analysis::NodeObserver>) {
+        self.m.take_back_nodes(part)
+    }
+}
+
+/// The receivers' prediction from the tunnel's node forces a run recorded.
+fn predict_receivers(
+    sc: &Scenario,
+    g: &crate::propagation::predict::Setup,
+    rec: TunnelForceRecorder<'_>,
+    dt: f64,
+) -> Result<crate::propagation::predict::ReceiversResult, RunError> {
+    let every = rec.every();
+    let node_along_m = rec.node_along_m();
+    let node_length_m = rec.node_length_m();
+    let record = crate::propagation::path::SourceRecord {
+        sampling_hz: 1.0 / (every as f64 * dt),
+        node_along_m,
+        node_length_m,
+        forces_n: rec.into_forces(),
+        averaging_s: if every > 1 { every as f64 * dt } else { 0.0 },
+    };
+    crate::propagation::predict::predict(sc, g, &record, false).map_err(ground_error)
+}
+
+/// What the time loop cost: its size, contact iterations, threads and wall time.
+fn solver_summary(
+    track: &TrackModel,
+    consist: &Consist,
+    sim: &Simulation<'_>,
+    steps: usize,
+    dt: f64,
+    wall: f64,
+) -> SolverSummary {
+    SolverSummary {
+        dof: track.ndof() + consist.count * consist.vehicle.ndof(),
+        steps,
+        time_step_s: dt,
+        contact_iterations_mean: sim.iterations_total as f64 / steps.max(1) as f64,
+        contact_iterations_max: sim.iterations_max,
+        wall_time_s: wall,
+        threads: if sim.two_thread_steps > 0 { 2 } else { 1 },
+        two_thread_step_fraction: sim.two_thread_steps as f64 / steps.max(1) as f64,
+        column_solves_per_step: sim.column_solves as f64 / steps.max(1) as f64,
+    }
 }
 
 fn ground_error(e: crate::propagation::GroundRunError) -> RunError {
