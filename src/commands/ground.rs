@@ -283,100 +283,12 @@ pub fn transfer(
         |i, budget| solve_frequency(file, freqs[i], dom, &offsets, budget),
     )?;
     let solved: Vec<(usize, Solved)> = solved.into_iter().enumerate().collect();
-    // transfer.csv and mobility.csv
-    let mut tcsv =
-        String::from("frequency_hz,receiver,x_m,y_m,z_m,ux_re,ux_im,uy_re,uy_im,uz_re,uz_im\n");
-    let mut mcsv =
-        String::from("band_hz,frequency_hz,receiver,point_mobility_db,line_source_mobility_db\n");
-    let mut lines_point: Vec<Vec<(f64, f64)>> = vec![vec![]; file.receivers.len()];
-    let mut lines_line: Vec<Vec<(f64, f64)>> = vec![vec![]; file.receivers.len()];
-    for (_, s) in &solved {
-        let f = s.report.frequency_hz;
-        for (ri, r) in file.receivers.iter().enumerate() {
-            let u = &s.response.u[ri];
-            let sign = if r.across_m < 0.0 { -1.0 } else { 1.0 };
-            let along_sign = if r.along_m < 0.0 { -1.0 } else { 1.0 };
-            // model components: 0 across, 1 vertical, 2 along
-            let (ux, uy, uz) = (u[0][2] * along_sign, u[0][0] * sign, u[0][1]);
-            tcsv += &format!(
-                "{f},{},{},{},{},{:e},{:e},{:e},{:e},{:e},{:e}\n",
-                r.name,
-                r.along_m,
-                r.across_m,
-                0.0 - r.depth_m,
-                ux.re,
-                ux.im,
-                uy.re,
-                uy.im,
-                uz.re,
-                uz.im
-            );
-            let (p, l) = mobilities(f, &u[0], &u[1..], &offsets);
-            let band = s.report.band_hz.map_or(String::new(), |b| b.to_string());
-            mcsv += &format!("{band},{f},{},{p:.3},{l:.3}\n", r.name);
-            lines_point[ri].push((f, p));
-            lines_line[ri].push((f, l));
-        }
-    }
+    let (tcsv, mcsv, lines_point, lines_line) = tables(file, &solved, &offsets);
     write_atomic(&opts.out, "transfer.csv", tcsv.as_bytes()).map_err(io)?;
-    for (_, s) in &solved {
-        if let (Some(mesh), Some(field)) = (&s.mesh, s.response.field.first()) {
-            let name = format!(
-                "ground-field-{}Hz.vtu",
-                format_hz(s.report.band_hz.unwrap_or(s.report.frequency_hz))
-            );
-            write_vtu(
-                mesh,
-                field,
-                s.report.frequency_hz,
-                file.output.vtk_along_m,
-                &opts.out.join(name),
-            )?;
-        }
-    }
+    write_fields(file, &solved, &opts.out)?;
     write_atomic(&opts.out, "mobility.csv", mcsv.as_bytes()).map_err(io)?;
     if opts.plots {
-        let chart = |title: &str, y: &str, data: &[Vec<(f64, f64)>]| plot::Chart {
-            title: title.into(),
-            x_label: "frequency (Hz)".into(),
-            y_label: y.into(),
-            x_log: freqs.len() > 1,
-            lines: file
-                .receivers
-                .iter()
-                .zip(data)
-                .enumerate()
-                .map(|(i, (r, d))| plot::Line {
-                    label: r.name.clone(),
-                    points: d.clone(),
-                    color: i,
-                    markers: true,
-                })
-                .collect(),
-            legend_lower_left: true,
-            ..Default::default()
-        };
-        plot::save(
-            &opts.out.join("mobility"),
-            &[
-                chart(
-                    "Point transfer mobility, vertical (unit force at the source)",
-                    "dB re 1 (m/s)/N",
-                    &lines_point,
-                ),
-                chart(
-                    &format!(
-                        "Line-source transfer mobility ({} m line of incoherent point forces)",
-                        file.output.line_source_length_m
-                    ),
-                    "dB re 1 (m/s)/(N/m^0.5)",
-                    &lines_line,
-                ),
-            ],
-            1000,
-            900,
-        )
-        .map_err(io)?;
+        mobility_plots(file, freqs.len() > 1, &lines_point, &lines_line, &opts.out)?;
     }
     let sp = solved[0].1.source;
     let report = TransferReport {
@@ -406,6 +318,128 @@ pub fn transfer(
     let json = serde_json::to_string_pretty(&report).map_err(io)?;
     write_atomic(&opts.out, "transfer.json", json.as_bytes()).map_err(io)?;
     Ok(report)
+}
+
+/// Points of the two mobility plots: one line a receiver.
+type Lines = Vec<Vec<(f64, f64)>>;
+
+/// transfer.csv and mobility.csv, and the points of the mobility plots.
+fn tables(
+    file: &GroundFile,
+    solved: &[(usize, Solved)],
+    offsets: &[f64],
+) -> (String, String, Lines, Lines) {
+    let mut tcsv =
+        String::from("frequency_hz,receiver,x_m,y_m,z_m,ux_re,ux_im,uy_re,uy_im,uz_re,uz_im\n");
+    let mut mcsv =
+        String::from("band_hz,frequency_hz,receiver,point_mobility_db,line_source_mobility_db\n");
+    let mut lines_point: Vec<Vec<(f64, f64)>> = vec![vec![]; file.receivers.len()];
+    let mut lines_line: Vec<Vec<(f64, f64)>> = vec![vec![]; file.receivers.len()];
+    for (_, s) in solved {
+        let f = s.report.frequency_hz;
+        for (ri, r) in file.receivers.iter().enumerate() {
+            let u = &s.response.u[ri];
+            let sign = if r.across_m < 0.0 { -1.0 } else { 1.0 };
+            let along_sign = if r.along_m < 0.0 { -1.0 } else { 1.0 };
+            // model components: 0 across, 1 vertical, 2 along
+            let (ux, uy, uz) = (u[0][2] * along_sign, u[0][0] * sign, u[0][1]);
+            tcsv += &format!(
+                "{f},{},{},{},{},{:e},{:e},{:e},{:e},{:e},{:e}\n",
+                r.name,
+                r.along_m,
+                r.across_m,
+                0.0 - r.depth_m,
+                ux.re,
+                ux.im,
+                uy.re,
+                uy.im,
+                uz.re,
+                uz.im
+            );
+            let (p, l) = mobilities(f, &u[0], &u[1..], offsets);
+            let band = s.report.band_hz.map_or(String::new(), |b| b.to_string());
+            mcsv += &format!("{band},{f},{},{p:.3},{l:.3}\n", r.name);
+            lines_point[ri].push((f, p));
+            lines_line[ri].push((f, l));
+        }
+    }
+    (tcsv, mcsv, lines_point, lines_line)
+}
+
+/// The field at the frequencies asked for, as VTK.
+fn write_fields(
+    file: &GroundFile,
+    solved: &[(usize, Solved)],
+    out: &std::path::Path,
+) -> Result<(), CommandError> {
+    for (_, s) in solved {
+        if let (Some(mesh), Some(field)) = (&s.mesh, s.response.field.first()) {
+            let name = format!(
+                "ground-field-{}Hz.vtu",
+                format_hz(s.report.band_hz.unwrap_or(s.report.frequency_hz))
+            );
+            write_vtu(
+                mesh,
+                field,
+                s.report.frequency_hz,
+                file.output.vtk_along_m,
+                &out.join(name),
+            )?;
+        }
+    }
+    Ok(())
+}
+
+/// The point and line-source mobilities against frequency, one line a receiver.
+fn mobility_plots(
+    file: &GroundFile,
+    x_log: bool,
+    lines_point: &[Vec<(f64, f64)>],
+    lines_line: &[Vec<(f64, f64)>],
+    out: &std::path::Path,
+) -> Result<(), CommandError> {
+    let chart = |title: &str, y: &str, data: &[Vec<(f64, f64)>]| plot::Chart {
+        title: title.into(),
+        x_label: "frequency (Hz)".into(),
+        y_label: y.into(),
+        x_log,
+        lines: file
+            .receivers
+            .iter()
+            .zip(data)
+            .enumerate()
+            .map(|(i, (r, d))| plot::Line {
+                label: r.name.clone(),
+                points: d.clone(),
+                color: i,
+                markers: true,
+            })
+            .collect(),
+        legend_lower_left: true,
+        ..Default::default()
+    };
+    plot::save(
+        &out.join("mobility"),
+        &[
+            chart(
+                "Point transfer mobility, vertical (unit force at the source)",
+                "dB re 1 (m/s)/N",
+                lines_point,
+            ),
+            chart(
+                &format!(
+                    "Line-source transfer mobility ({} m line of incoherent point forces)",
+                    file.output.line_source_length_m
+                ),
+                "dB re 1 (m/s)/(N/m^0.5)",
+                lines_line,
+            ),
+        ],
+        1000,
+        900,
+    )
+    .map_err(io)?;
+    Ok(())
 }
 
 /// The terminal's summary: each frequency's cost and each receiver's point mobility.
