@@ -12,7 +12,7 @@
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
-use super::study::CaseSpec;
+use super::study::{check_case_names, CaseSpec};
 use super::validate::{Finding, V};
 
 /// How a parameter is searched: on its value or on its logarithm.
@@ -616,25 +616,6 @@ fn case_list(cases: &[CaseSpec]) -> String {
         .map(|c| c.name.as_str())
         .collect::<Vec<_>>()
         .join(", ")
-}
-
-fn check_case_names(cases: &[CaseSpec], v: &mut V) {
-    for (i, c) in cases.iter().enumerate() {
-        if c.name.is_empty() || c.name.contains(['/', '\\']) || c.name.starts_with('.') {
-            v.err(
-                &format!("cases[{i}].name"),
-                format!("{:?}", c.name),
-                "must be a non-empty name without path separators",
-            );
-        }
-        if cases[..i].iter().any(|d| d.name == c.name) {
-            v.err(
-                &format!("cases[{i}].name"),
-                format!("{:?}", c.name),
-                "names must be unique",
-            );
-        }
-    }
 }
 
 /// The bounds (and start) of a searched key: finite, min < max, start within them,

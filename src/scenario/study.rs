@@ -80,22 +80,7 @@ impl StudySpec {
         let mut v = V {
             out: crate::scenario::schema::check_ranges(Self::schema(), self),
         };
-        for (i, c) in self.cases.iter().enumerate() {
-            if c.name.is_empty() || c.name.contains(['/', '\\']) || c.name.starts_with('.') {
-                v.err(
-                    &format!("cases[{i}].name"),
-                    format!("{:?}", c.name),
-                    "must be a non-empty name without path separators",
-                );
-            }
-            if self.cases[..i].iter().any(|d| d.name == c.name) {
-                v.err(
-                    &format!("cases[{i}].name"),
-                    format!("{:?}", c.name),
-                    "names must be unique",
-                );
-            }
-        }
+        check_case_names(&self.cases, &mut v);
         if !self.cases.iter().any(|c| c.name == self.reference) {
             v.err(
                 "reference",
@@ -118,5 +103,26 @@ impl StudySpec {
             }
         }
         v.out
+    }
+}
+
+/// The cases' names (of a study, a fit): non-empty, no path separators (each names a
+/// directory), unique.
+pub(crate) fn check_case_names(cases: &[CaseSpec], v: &mut V) {
+    for (i, c) in cases.iter().enumerate() {
+        if c.name.is_empty() || c.name.contains(['/', '\\']) || c.name.starts_with('.') {
+            v.err(
+                &format!("cases[{i}].name"),
+                format!("{:?}", c.name),
+                "must be a non-empty name without path separators",
+            );
+        }
+        if cases[..i].iter().any(|d| d.name == c.name) {
+            v.err(
+                &format!("cases[{i}].name"),
+                format!("{:?}", c.name),
+                "names must be unique",
+            );
+        }
     }
 }
