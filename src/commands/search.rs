@@ -93,6 +93,8 @@ fn fit_failure(
             None => fail(2, &FitError::Findings(f).to_string()),
         },
         FitError::Io(m) | FitError::Failed(m) => fail(1, &m),
+        // a search ends on its budget; this would be a defect
+        e @ FitError::BudgetSpent => fail(1, &e.to_string()),
         FitError::Interrupted(m) => {
             eprintln!("error: {m}");
             eprintln!(

@@ -124,8 +124,6 @@ struct Search<'a, 'b> {
     progress: &'a (dyn Fn(&str) + Sync),
 }
 
-const BUDGET: &str = "the budget of evaluations is spent";
-
 impl Search<'_, '_> {
     fn point(&self, e: &Evaluation) -> Point {
         let seeds: Vec<f64> = e.maxima[0]
@@ -161,7 +159,7 @@ impl Search<'_, '_> {
             if !known {
                 let n = self.points.borrow().len() + fresh.len();
                 if n >= self.spec.max_evaluations {
-                    return Err(FitError::Invalid(BUDGET.into()));
+                    return Err(FitError::BudgetSpent);
                 }
                 fresh.push((format!("{:04}", n + 1), vec![v], self.spec.time_step_s));
             }
@@ -326,7 +324,7 @@ fn solve(s: &Search, spec: &DesignSpec) -> Result<DesignResult, FitError> {
         .configure(|st| st.max_iters(spec.max_evaluations as u64))
         .run();
     match (res, s.error.borrow_mut().take()) {
-        (_, Some(FitError::Invalid(m))) if m == BUDGET => {}
+        (_, Some(FitError::BudgetSpent)) => {}
         (_, Some(e)) => return Err(e),
         (Err(e), None) => return Err(FitError::Failed(format!("error: Brent's method: {e}"))),
         (Ok(_), None) => {}

@@ -42,6 +42,10 @@ pub enum FitError {
     /// that read the file points each at its value there (`FitSource::render`).
     #[error("{}", .0.iter().map(|f| f.to_string()).collect::<Vec<_>>().join("\n"))]
     Findings(Vec<Finding>),
+    /// The search spent its budget of evaluations (`optimiser.max_evaluations`,
+    /// `max_evaluations`): how a search stops, not a failure; it never leaves the search.
+    #[error("{}", BUDGET_SPENT)]
+    BudgetSpent,
     /// Ctrl-C: the directory is resumable (exit code 130).
     #[error("{0}")]
     Interrupted(String),
@@ -54,6 +58,10 @@ pub fn maxima_keys() -> Vec<String> {
         _ => Vec::new(),
     }
 }
+
+/// Why a search stopped when its budget ran out (fit.json's and design.json's
+/// `stopped_by`).
+pub const BUDGET_SPENT: &str = "the budget of evaluations is spent";
 
 /// A fit or design file as read: its text, its name in messages and the overrides
 /// given with it, to point a problem at its value.

@@ -302,8 +302,6 @@ struct Search<'a, 'b> {
     progress: &'a (dyn Fn(&str) + Sync),
 }
 
-const BUDGET: &str = "the budget of evaluations is spent";
-
 impl Search<'_, '_> {
     fn values(&self, u: &[f64]) -> Vec<f64> {
         self.params
@@ -325,7 +323,7 @@ impl Search<'_, '_> {
             if !known {
                 let n = self.history.borrow().len() + fresh.len();
                 if n >= self.budget {
-                    return Err(FitError::Invalid(BUDGET.into()));
+                    return Err(FitError::BudgetSpent);
                 }
                 fresh.push((format!("{:04}", n + 1), v, self.time_step_s));
             }
@@ -594,9 +592,9 @@ fn nelder_mead(s: &Search, spec: &FitSpec) -> Result<String, FitError> {
     }
     // Evaluated together, so their runs share the cores; the search then finds them.
     match s.evaluate(&simplex[..simplex.len().min(s.budget)]) {
-        Err(FitError::Invalid(m)) if m == BUDGET => return Ok(BUDGET.to_string()),
+        Err(FitError::BudgetSpent) => return Ok(super::BUDGET_SPENT.to_string()),
         Err(e) => return Err(e),
-        Ok(_) if s.budget <= n => return Ok(BUDGET.to_string()),
+        Ok(_) if s.budget <= n => return Ok(super::BUDGET_SPENT.to_string()),
         Ok(_) => {}
     }
     let solver = argmin::solver::neldermead::NelderMead::new(simplex)
@@ -606,7 +604,7 @@ fn nelder_mead(s: &Search, spec: &FitSpec) -> Result<String, FitError> {
         .configure(|st| st.max_iters(100 * spec.optimiser.max_evaluations as u64))
         .run();
     match (res, s.error.borrow_mut().take()) {
-        (_, Some(FitError::Invalid(m))) if m == BUDGET => Ok(BUDGET.to_string()),
+        (_, Some(FitError::BudgetSpent)) => Ok(super::BUDGET_SPENT.to_string()),
         (_, Some(e)) => Err(e),
         (Err(e), None) => Err(FitError::Failed(format!("error: the search: {e}"))),
         (Ok(r), None) => {
