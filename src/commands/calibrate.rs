@@ -156,50 +156,8 @@ pub fn analyse(
 ) -> Result<Analysis, CommandError> {
     let t0 = Instant::now();
     let spec: Model3dSpec = file.model_spec(sc);
-    let mb = indicatif::ProgressBar::new_spinner();
-    if !progress {
-        mb.set_draw_target(indicatif::ProgressDrawTarget::hidden());
-    }
-    mb.set_message("3D model: meshing, assembling, ordering");
-    mb.tick();
-    let limit = match file.output.max_memory_gib {
-        Some(g) => Some((g * 1024.0 * 1024.0 * 1024.0) as usize),
-        None => available_bytes().map(|b| b / 10 * 8),
-    };
-    let prepared = Prepared3d::new_within(&spec, limit)
-        .map_err(|e| invalid(format!("{config_origin}: {e}")))?;
-    mb.finish_and_clear();
+    let (prepared, limit, need, mesh) = prepare(&spec, file, config_origin, progress)?;
     let mesh_s = t0.elapsed().as_secs_f64();
-    let threads = rayon::current_num_threads();
-    let need = prepared.memory_bytes(threads);
-    if let Some(lim) = limit {
-        if need > lim {
-            let gib = |b: usize| b as f64 / 1024f64.powi(3);
-            return Err(invalid(format!(
-                "{config_origin}: the 3D model needs about {:.2} GiB ({} harmonics of {} unknowns, \
-                 {} factor entries each, on {threads} threads), more than the {:.2} GiB allowed \
-                 (output.max_memory_gib, or 80 % of the memory available); lower mesh.refinement, \
-                 raise mesh.shortest_wavelength_m or shorten model.length_m",
-                gib(need),
-                prepared.harmonics(),
-                prepared.system.n,
-                prepared.system.factor_len(),
-                gib(lim)
-            )));
-        }
-    }
-    let mesh = MeshReport {
-        section_nodes: prepared.mesh.mesh.nodes.len(),
-        section_elements: prepared.mesh.mesh.elements.len(),
-        dof_per_harmonic: prepared.system.n,
-        harmonics: prepared.harmonics(),
-        dof_3d: prepared.system.n * prepared.harmonics(),
-        factor_entries_per_harmonic: prepared.system.factor_len(),
-        supernodal: prepared.system.is_supernodal(),
-        length_m: spec.length_m,
-        shortest_wavelength_m: spec.shortest_wavelength_m,
-        fasteners: prepared.n_fasteners,
-    };
     let t1 = Instant::now();
     let b = bar(
         progress,
@@ -239,84 +197,26 @@ pub fn analyse(
             2.0 * reach
         )));
     }
-    // the maximum is under the train: search the lining every half bay over the train
-    // and 30 m beyond each end (the settlement falls steadily away from the train)
-    let zs: Vec<f64> = {
-        let n = (spec.length_m / (0.5 * s)).round() as usize;
-        (0..=n)
-            .map(|i| i as f64 * 0.5 * s)
-            .filter(|z| (z - zf).abs() <= reach + 30.0)
-            .collect()
-    };
-    let section_mean = match file.model.tunnel_measure {
-        TunnelMeasureKey::SectionMean => {
-            Some(TunnelMeasure::SectionMean(solved.section_mean_weights()))
-        }
-        TunnelMeasureKey::LiningMaximum => None,
-    };
-    let tb = bar(progress, np as u64, "3D model: train positions");
-    let mut best: Option<(f64, usize, f64, usize, Static3d)> = None;
-    for (i, d) in deltas.iter().enumerate() {
-        let loads: Vec<(f64, f64)> = offs.iter().map(|o| (zf + d + o, p)).collect();
-        let st = solved
-            .static_loads(&loads)
-            .map_err(|e| CommandError::Io(format!("error: {e}")))?;
-        let (w, node, z) = match &section_mean {
-            None => solved.lining_max(&st, &zs),
-            Some(m) => {
-                let v = solved.tunnel_settlement_along(&st, m, &zs);
-                let (i, w) = v
-                    .iter()
-                    .enumerate()
-                    .fold(
-                        (0, f64::NEG_INFINITY),
-                        |b, (i, &w)| if w > b.1 { (i, w) } else { b },
-                    );
-                (w, usize::MAX, zs[i])
-            }
-        };
-        if best.as_ref().is_none_or(|b| w > b.0) {
-            best = Some((w, node, z, i, st));
-        }
-        tb.inc(1);
-    }
-    tb.finish_and_clear();
-    let (w3, max_node, z3, ibest, st) = best.expect("at least one position");
-    let measure = section_mean.unwrap_or(TunnelMeasure::Node(max_node));
+    let worst = worst_position(
+        &solved,
+        file,
+        &spec,
+        (&offs, p),
+        &deltas,
+        (zf, reach),
+        progress,
+    )?;
+    let (w3, z3, ibest, st, measure) = (
+        worst.settlement_m,
+        worst.z_m,
+        worst.index,
+        worst.static3d,
+        worst.measure,
+    );
     let train_s = t2.elapsed().as_secs_f64();
 
-    // The 2D model: the same train at the same offsets past the fastener nearest its middle.
     let t3 = Instant::now();
-    let spec2 = sc.track_spec();
-    let f0 = spec2.fastener.first_m;
-    let j = ((0.5 * spec2.length_m - f0) / s).round();
-    let xf = f0 + j * s;
-    let sets: Vec<Vec<(f64, f64)>> = deltas
-        .iter()
-        .map(|d| offs.iter().map(|o| (xf + d + o, p)).collect())
-        .collect();
-    let rb = indicatif::ProgressBar::new_spinner();
-    if !progress {
-        rb.set_draw_target(indicatif::ProgressDrawTarget::hidden());
-    }
-    let cal: Calibration = calibrate_winkler(&spec2, &sets, w3, |k, r| {
-        rb.set_message(format!(
-            "2D model: root finding, k = {k:.6e} N/m^2, mismatch {r:+.2e}"
-        ));
-        rb.tick();
-    })
-    .map_err(|e| CommandError::Io(format!("error: {e}")))?;
-    rb.finish_and_clear();
-    let mut spec_cal = spec2.clone();
-    spec_cal.foundation.stiffness_n_per_m2 = cal.stiffness_n_per_m2;
-    let track_2d = crate::track::TrackModel::build(&spec_cal)
-        .map_err(|e| CommandError::Io(format!("error: {e}")))?;
-    let u_2d = crate::analysis::moving_load::static_track_sets(
-        &track_2d,
-        &sets[cal.load_set_2d..=cal.load_set_2d],
-    )
-    .map_err(|e| CommandError::Io(format!("error: {e}")))?
-    .remove(0);
+    let (cal, xf, track_2d, u_2d) = calibrate_2d(sc, s, &deltas, (&offs, p), w3, progress)?;
     let calibration_s = t3.elapsed().as_secs_f64();
     let rail_2d = (0..track_2d.n_nodes)
         .map(|i| u_2d[track_2d.dof(i, crate::track::RAIL)])
@@ -392,6 +292,181 @@ pub fn analyse(
         u_2d,
         measure,
     })
+}
+
+/// The 3D model meshed, assembled and ordered, refused if its factors would not fit in
+/// the memory allowed; with that limit, the memory it needs and its size.
+fn prepare(
+    spec: &Model3dSpec,
+    file: &Foundation3dFile,
+    config_origin: &str,
+    progress: bool,
+) -> Result<(Prepared3d, Option<usize>, usize, MeshReport), CommandError> {
+    let mb = indicatif::ProgressBar::new_spinner();
+    if !progress {
+        mb.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+    }
+    mb.set_message("3D model: meshing, assembling, ordering");
+    mb.tick();
+    let limit = match file.output.max_memory_gib {
+        Some(g) => Some((g * 1024.0 * 1024.0 * 1024.0) as usize),
+        None => available_bytes().map(|b| b / 10 * 8),
+    };
+    let prepared = Prepared3d::new_within(spec, limit)
+        .map_err(|e| invalid(format!("{config_origin}: {e}")))?;
+    mb.finish_and_clear();
+    let threads = rayon::current_num_threads();
+    let need = prepared.memory_bytes(threads);
+    if let Some(lim) = limit {
+        if need > lim {
+            let gib = |b: usize| b as f64 / 1024f64.powi(3);
+            return Err(invalid(format!(
+                "{config_origin}: the 3D model needs about {:.2} GiB ({} harmonics of {} unknowns, \
+                 {} factor entries each, on {threads} threads), more than the {:.2} GiB allowed \
+                 (output.max_memory_gib, or 80 % of the memory available); lower mesh.refinement, \
+                 raise mesh.shortest_wavelength_m or shorten model.length_m",
+                gib(need),
+                prepared.harmonics(),
+                prepared.system.n,
+                prepared.system.factor_len(),
+                gib(lim)
+            )));
+        }
+    }
+    let mesh = MeshReport {
+        section_nodes: prepared.mesh.mesh.nodes.len(),
+        section_elements: prepared.mesh.mesh.elements.len(),
+        dof_per_harmonic: prepared.system.n,
+        harmonics: prepared.harmonics(),
+        dof_3d: prepared.system.n * prepared.harmonics(),
+        factor_entries_per_harmonic: prepared.system.factor_len(),
+        supernodal: prepared.system.is_supernodal(),
+        length_m: spec.length_m,
+        shortest_wavelength_m: spec.shortest_wavelength_m,
+        fasteners: prepared.n_fasteners,
+    };
+    Ok((prepared, limit, need, mesh))
+}
+
+/// The train position of the largest tunnel settlement in the 3D model.
+struct Worst {
+    settlement_m: f64,
+    /// Where along the track (the lining's maximum, or the section mean's).
+    z_m: f64,
+    /// Which of the positions `deltas`.
+    index: usize,
+    static3d: Static3d,
+    measure: TunnelMeasure,
+}
+
+/// The train (wheel offsets from its centre and the wheel load) at each offset of
+/// `deltas` past the fastener `zf`, the lining searched within `reach` + 30 m of it.
+fn worst_position(
+    solved: &Solved3d,
+    file: &Foundation3dFile,
+    spec: &Model3dSpec,
+    (offs, p): (&[f64], f64),
+    deltas: &[f64],
+    (zf, reach): (f64, f64),
+    progress: bool,
+) -> Result<Worst, CommandError> {
+    let s = spec.fastener_spacing_m;
+    let np = deltas.len();
+    // the maximum is under the train: search the lining every half bay over the train
+    // and 30 m beyond each end (the settlement falls steadily away from the train)
+    let zs: Vec<f64> = {
+        let n = (spec.length_m / (0.5 * s)).round() as usize;
+        (0..=n)
+            .map(|i| i as f64 * 0.5 * s)
+            .filter(|z| (z - zf).abs() <= reach + 30.0)
+            .collect()
+    };
+    let section_mean = match file.model.tunnel_measure {
+        TunnelMeasureKey::SectionMean => {
+            Some(TunnelMeasure::SectionMean(solved.section_mean_weights()))
+        }
+        TunnelMeasureKey::LiningMaximum => None,
+    };
+    let tb = bar(progress, np as u64, "3D model: train positions");
+    let mut best: Option<(f64, usize, f64, usize, Static3d)> = None;
+    for (i, d) in deltas.iter().enumerate() {
+        let loads: Vec<(f64, f64)> = offs.iter().map(|o| (zf + d + o, p)).collect();
+        let st = solved
+            .static_loads(&loads)
+            .map_err(|e| CommandError::Io(format!("error: {e}")))?;
+        let (w, node, z) = match &section_mean {
+            None => solved.lining_max(&st, &zs),
+            Some(m) => {
+                let v = solved.tunnel_settlement_along(&st, m, &zs);
+                let (i, w) = v
+                    .iter()
+                    .enumerate()
+                    .fold(
+                        (0, f64::NEG_INFINITY),
+                        |b, (i, &w)| if w > b.1 { (i, w) } else { b },
+                    );
+                (w, usize::MAX, zs[i])
+            }
+        };
+        if best.as_ref().is_none_or(|b| w > b.0) {
+            best = Some((w, node, z, i, st));
+        }
+        tb.inc(1);
+    }
+    tb.finish_and_clear();
+    let (settlement_m, max_node, z_m, index, static3d) = best.expect("at least one position");
+    Ok(Worst {
+        settlement_m,
+        z_m,
+        index,
+        static3d,
+        measure: section_mean.unwrap_or(TunnelMeasure::Node(max_node)),
+    })
+}
+
+/// The 2D model's foundation stiffness at which its tunnel settles as much as the 3D
+/// model's (`w3`) under the same train at the same offsets past the fastener nearest
+/// its middle; that fastener's position, the 2D track at that stiffness and its
+/// displacements under the train.
+fn calibrate_2d(
+    sc: &Scenario,
+    s: f64,
+    deltas: &[f64],
+    (offs, p): (&[f64], f64),
+    w3: f64,
+    progress: bool,
+) -> Result<(Calibration, f64, crate::track::TrackModel, Vec<f64>), CommandError> {
+    let spec2 = sc.track_spec();
+    let f0 = spec2.fastener.first_m;
+    let j = ((0.5 * spec2.length_m - f0) / s).round();
+    let xf = f0 + j * s;
+    let sets: Vec<Vec<(f64, f64)>> = deltas
+        .iter()
+        .map(|d| offs.iter().map(|o| (xf + d + o, p)).collect())
+        .collect();
+    let rb = indicatif::ProgressBar::new_spinner();
+    if !progress {
+        rb.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+    }
+    let cal: Calibration = calibrate_winkler(&spec2, &sets, w3, |k, r| {
+        rb.set_message(format!(
+            "2D model: root finding, k = {k:.6e} N/m^2, mismatch {r:+.2e}"
+        ));
+        rb.tick();
+    })
+    .map_err(|e| CommandError::Io(format!("error: {e}")))?;
+    rb.finish_and_clear();
+    let mut spec_cal = spec2.clone();
+    spec_cal.foundation.stiffness_n_per_m2 = cal.stiffness_n_per_m2;
+    let track_2d = crate::track::TrackModel::build(&spec_cal)
+        .map_err(|e| CommandError::Io(format!("error: {e}")))?;
+    let u_2d = crate::analysis::moving_load::static_track_sets(
+        &track_2d,
+        &sets[cal.load_set_2d..=cal.load_set_2d],
+    )
+    .map_err(|e| CommandError::Io(format!("error: {e}")))?
+    .remove(0);
+    Ok((cal, xf, track_2d, u_2d))
 }
 
 /// Points (z from the train's centre in m, settlement in mm).
