@@ -202,6 +202,210 @@ fn whole(a: f64, b: f64) -> Option<usize> {
     }
 }
 
+/// The nodes of the discrete fasteners: every `spacing_m` from `first_m` (none for a
+/// smeared layer).
+fn fastener_nodes(spec: &TrackSpec, n_nodes: usize) -> Result<Vec<usize>, TrackError> {
+    let h = spec.element_size_m;
+    let per_bay = whole(spec.fastener.spacing_m, h)
+        .filter(|&n| n >= 2 || spec.fastener.model == FastenerModel::Smeared)
+        .ok_or(TrackError::Spacing {
+            s: spec.fastener.spacing_m,
+            h,
+        })?;
+    let first = (spec.fastener.first_m / h).round() as usize;
+    let mut fastener_nodes = Vec::new();
+    if spec.fastener.model == FastenerModel::Discrete {
+        let mut i = first;
+        while i < n_nodes {
+            fastener_nodes.push(i);
+            i += per_bay;
+        }
+    }
+    Ok(fastener_nodes)
+}
+
+/// The mat zone of each element, by its centre.
+fn element_zones(spec: &TrackSpec, ne: usize) -> Result<Vec<usize>, TrackError> {
+    let h = spec.element_size_m;
+    let mut element_zone = Vec::with_capacity(ne);
+    for e in 0..ne {
+        let xm = (e as f64 + 0.5) * h;
+        let z = spec
+            .mat_zones
+            .iter()
+            .position(|z| xm >= z.start_m - 1e-9 && xm <= z.end_m + 1e-9)
+            .ok_or(TrackError::ZoneGap { x: xm })?;
+        element_zone.push(z);
+    }
+    Ok(element_zone)
+}
+
+/// The global DOFs of element `e` of the beam at offset `off`: w and θ at both nodes.
+fn beam_dofs(e: usize, off: usize) -> [usize; 4] {
+    let i = e * DOF_PER_NODE + off;
+    [i, i + 1, i + DOF_PER_NODE, i + DOF_PER_NODE + 1]
+}
+
+/// A 4x4 element's stiffness, mass and damping at `dofs`.
+fn add4(
+    entries: &mut Vec<Entry>,
+    dofs: [usize; 4],
+    k: &[[f64; 4]; 4],
+    m: &[[f64; 4]; 4],
+    c: &[[f64; 4]; 4],
+) {
+    for a in 0..4 {
+        for b in 0..4 {
+            entries.push(Entry {
+                row: dofs[a],
+                col: dofs[b],
+                k: k[a][b],
+                m: m[a][b],
+                c: c[a][b],
+            });
+        }
+    }
+}
+
+/// A continuous layer of stiffness `k` and damping `c` a metre under element `e`,
+/// between beam `top` and beam `bot` (bot = None: to the ground).
+fn layer(
+    entries: &mut Vec<Entry>,
+    h: f64,
+    e: usize,
+    top: usize,
+    bot: Option<usize>,
+    k: f64,
+    c: f64,
+) {
+    let kk = beam::consistent(k, h);
+    let cc = beam::consistent(c, h);
+    let dt = beam_dofs(e, top);
+    for a in 0..4 {
+        for b in 0..4 {
+            entries.push(Entry {
+                row: dt[a],
+                col: dt[b],
+                k: kk[a][b],
+                m: 0.0,
+                c: cc[a][b],
+            });
+        }
+    }
+    if let Some(bot) = bot {
+        let db = beam_dofs(e, bot);
+        for a in 0..4 {
+            for b in 0..4 {
+                entries.push(Entry {
+                    row: db[a],
+                    col: db[b],
+                    k: kk[a][b],
+                    m: 0.0,
+                    c: cc[a][b],
+                });
+                entries.push(Entry {
+                    row: dt[a],
+                    col: db[b],
+                    k: -kk[a][b],
+                    m: 0.0,
+                    c: -cc[a][b],
+                });
+                entries.push(Entry {
+                    row: db[a],
+                    col: dt[b],
+                    k: -kk[a][b],
+                    m: 0.0,
+                    c: -cc[a][b],
+                });
+            }
+        }
+    }
+}
+
+/// Every element's entries, element by element: the three beams, the smeared
+/// fastener layer if asked, the mat (by the element's zone) and the foundation.
+fn element_entries(spec: &TrackSpec, element_zone: &[usize]) -> Vec<Entry> {
+    let h = spec.element_size_m;
+    let ne = element_zone.len();
+    let mut entries: Vec<Entry> = Vec::with_capacity(ne * 200);
+    let zero = [[0.0; 4]; 4];
+    for e in 0..ne {
+        for (off, sec) in [(RAIL, spec.rail), (SLAB, spec.slab), (TUNNEL, spec.tunnel)] {
+            let k = sec.stiffness(h);
+            let m = sec.mass(h);
+            add4(&mut entries, beam_dofs(e, off), &k, &m, &zero);
+        }
+        if spec.fastener.model == FastenerModel::Smeared {
+            let s = spec.fastener.spacing_m;
+            layer(
+                &mut entries,
+                h,
+                e,
+                RAIL,
+                Some(SLAB),
+                spec.fastener.stiffness_n_per_m / s,
+                spec.fastener.damping_n_s_per_m / s,
+            );
+        }
+        let z = &spec.mat_zones[element_zone[e]];
+        let w = spec.slab_width_m;
+        layer(
+            &mut entries,
+            h,
+            e,
+            SLAB,
+            Some(TUNNEL),
+            z.stiffness_n_per_m3 * w,
+            z.damping_n_s_per_m3 * w,
+        );
+        layer(
+            &mut entries,
+            h,
+            e,
+            TUNNEL,
+            None,
+            spec.foundation.stiffness_n_per_m2,
+            spec.foundation_damping_at((e as f64 + 0.5) * h),
+        );
+    }
+    entries
+}
+
+/// The constrained DOFs (the spec's, and the slab and tunnel on a rigid base): their
+/// entries replaced by a unit diagonal.
+fn constrain(spec: &TrackSpec, n_nodes: usize, entries: &mut Vec<Entry>) -> Vec<usize> {
+    let n = n_nodes * DOF_PER_NODE;
+    let mut constrained: Vec<usize> = spec
+        .constraints
+        .iter()
+        .map(|&(i, d)| i * DOF_PER_NODE + d)
+        .collect();
+    if spec.rigid_base {
+        for i in 0..n_nodes {
+            for d in [SLAB, SLAB + 1, TUNNEL, TUNNEL + 1] {
+                constrained.push(i * DOF_PER_NODE + d);
+            }
+        }
+    }
+    constrained.sort_unstable();
+    constrained.dedup();
+    let mut is_fixed = vec![false; n];
+    for &d in &constrained {
+        is_fixed[d] = true;
+    }
+    entries.retain(|e| !(is_fixed[e.row] || is_fixed[e.col]));
+    for &d in &constrained {
+        entries.push(Entry {
+            row: d,
+            col: d,
+            k: 1.0,
+            m: 0.0,
+            c: 0.0,
+        });
+    }
+    constrained
+}
+
 impl TrackModel {
     pub fn build(spec: &TrackSpec) -> Result<TrackModel, TrackError> {
         let h = spec.element_size_m;
@@ -212,170 +416,15 @@ impl TrackModel {
         check_beams(spec)?;
         let n_nodes = ne + 1;
         let node_x: Vec<f64> = (0..n_nodes).map(|i| i as f64 * h).collect();
-        let per_bay = whole(spec.fastener.spacing_m, h)
-            .filter(|&n| n >= 2 || spec.fastener.model == FastenerModel::Smeared)
-            .ok_or(TrackError::Spacing {
-                s: spec.fastener.spacing_m,
-                h,
-            })?;
-        let first = (spec.fastener.first_m / h).round() as usize;
-        let mut fastener_nodes = Vec::new();
-        if spec.fastener.model == FastenerModel::Discrete {
-            let mut i = first;
-            while i < n_nodes {
-                fastener_nodes.push(i);
-                i += per_bay;
-            }
-        }
-        let mut element_zone = Vec::with_capacity(ne);
-        for e in 0..ne {
-            let xm = (e as f64 + 0.5) * h;
-            let z = spec
-                .mat_zones
-                .iter()
-                .position(|z| xm >= z.start_m - 1e-9 && xm <= z.end_m + 1e-9)
-                .ok_or(TrackError::ZoneGap { x: xm })?;
-            element_zone.push(z);
-        }
-
+        let fastener_nodes = fastener_nodes(spec, n_nodes)?;
+        let element_zone = element_zones(spec, ne)?;
         let n = n_nodes * DOF_PER_NODE;
-        let mut entries: Vec<Entry> = Vec::with_capacity(ne * 200);
-        let add4 = |entries: &mut Vec<Entry>,
-                    dofs: [usize; 4],
-                    k: &[[f64; 4]; 4],
-                    m: &[[f64; 4]; 4],
-                    c: &[[f64; 4]; 4]| {
-            for a in 0..4 {
-                for b in 0..4 {
-                    entries.push(Entry {
-                        row: dofs[a],
-                        col: dofs[b],
-                        k: k[a][b],
-                        m: m[a][b],
-                        c: c[a][b],
-                    });
-                }
-            }
-        };
-        let zero = [[0.0; 4]; 4];
-        let beam_dofs = |e: usize, off: usize| -> [usize; 4] {
-            let i = e * DOF_PER_NODE + off;
-            [i, i + 1, i + DOF_PER_NODE, i + DOF_PER_NODE + 1]
-        };
-        // Continuous layer between beam `top` and beam `bot` (bot = None: to ground).
-        let layer =
-            |entries: &mut Vec<Entry>, e: usize, top: usize, bot: Option<usize>, k: f64, c: f64| {
-                let kk = beam::consistent(k, h);
-                let cc = beam::consistent(c, h);
-                let dt = beam_dofs(e, top);
-                for a in 0..4 {
-                    for b in 0..4 {
-                        entries.push(Entry {
-                            row: dt[a],
-                            col: dt[b],
-                            k: kk[a][b],
-                            m: 0.0,
-                            c: cc[a][b],
-                        });
-                    }
-                }
-                if let Some(bot) = bot {
-                    let db = beam_dofs(e, bot);
-                    for a in 0..4 {
-                        for b in 0..4 {
-                            entries.push(Entry {
-                                row: db[a],
-                                col: db[b],
-                                k: kk[a][b],
-                                m: 0.0,
-                                c: cc[a][b],
-                            });
-                            entries.push(Entry {
-                                row: dt[a],
-                                col: db[b],
-                                k: -kk[a][b],
-                                m: 0.0,
-                                c: -cc[a][b],
-                            });
-                            entries.push(Entry {
-                                row: db[a],
-                                col: dt[b],
-                                k: -kk[a][b],
-                                m: 0.0,
-                                c: -cc[a][b],
-                            });
-                        }
-                    }
-                }
-            };
-        for e in 0..ne {
-            for (off, sec) in [(RAIL, spec.rail), (SLAB, spec.slab), (TUNNEL, spec.tunnel)] {
-                let k = sec.stiffness(h);
-                let m = sec.mass(h);
-                add4(&mut entries, beam_dofs(e, off), &k, &m, &zero);
-            }
-            if spec.fastener.model == FastenerModel::Smeared {
-                let s = spec.fastener.spacing_m;
-                layer(
-                    &mut entries,
-                    e,
-                    RAIL,
-                    Some(SLAB),
-                    spec.fastener.stiffness_n_per_m / s,
-                    spec.fastener.damping_n_s_per_m / s,
-                );
-            }
-            let z = &spec.mat_zones[element_zone[e]];
-            let w = spec.slab_width_m;
-            layer(
-                &mut entries,
-                e,
-                SLAB,
-                Some(TUNNEL),
-                z.stiffness_n_per_m3 * w,
-                z.damping_n_s_per_m3 * w,
-            );
-            layer(
-                &mut entries,
-                e,
-                TUNNEL,
-                None,
-                spec.foundation.stiffness_n_per_m2,
-                spec.foundation_damping_at((e as f64 + 0.5) * h),
-            );
-        }
+        let mut entries = element_entries(spec, &element_zone);
         if spec.tunnel_ends == TunnelEnds::SemiInfinite {
             semi_infinite_ends(spec, n_nodes, &mut entries);
         }
         fastener_springs(spec, &fastener_nodes, &mut entries);
-        let mut constrained: Vec<usize> = spec
-            .constraints
-            .iter()
-            .map(|&(i, d)| i * DOF_PER_NODE + d)
-            .collect();
-        if spec.rigid_base {
-            for i in 0..n_nodes {
-                for d in [SLAB, SLAB + 1, TUNNEL, TUNNEL + 1] {
-                    constrained.push(i * DOF_PER_NODE + d);
-                }
-            }
-        }
-        constrained.sort_unstable();
-        constrained.dedup();
-        let mut is_fixed = vec![false; n];
-        for &d in &constrained {
-            is_fixed[d] = true;
-        }
-        entries.retain(|e| !(is_fixed[e.row] || is_fixed[e.col]));
-        for &d in &constrained {
-            entries.push(Entry {
-                row: d,
-                col: d,
-                k: 1.0,
-                m: 0.0,
-                c: 0.0,
-            });
-        }
+        let constrained = constrain(spec, n_nodes, &mut entries);
         let matrices = SymPattern::from_entries(n, &entries);
         let element_mat_damping = element_zone
             .iter()
