@@ -232,75 +232,19 @@ pub fn check(s: &TunnelSection) -> Result<(), MeshError> {
 /// the ground surface is free.
 pub fn generate(s: &TunnelSection) -> Result<TunnelMesh, MeshError> {
     check(s)?;
-    let r = s.mesh.refinement;
     let ro = s.lining_outer_radius_m;
-    let ri = ro - s.lining_thickness_m;
     let ground = ro + s.cover_m;
     let base = -(ro + s.depth_below_invert_m);
     let w = s.block_half_width_m;
-    let pi = std::f64::consts::PI;
-
-    // Fill: its top is a chord of the inner circle at phi_f.
-    let phi_f = ((ri - s.fill_thickness_m) / ri).acos();
-    // Corners of the block seen from the centre, as angles from the downward vertical.
-    let phi_c1 = w.atan2(-base);
-    let phi_c2 = pi - w.atan2(ground);
-    let n_ang = s.mesh.angular * r;
-    let per = |span: f64| ((span / pi * n_ang as f64).round() as usize).max(r);
-    let b_fill = s.mesh.fill_layers * r;
-    let a_slab = s.mesh.slab_across * r;
-    let a_fill = per(phi_f).saturating_sub(b_fill).max(a_slab + r);
-    // Break points of the angular grid: the fill's edge and the two corner rays, in
-    // whatever order the geometry puts them. The fill's arc [0, phi_f] gets its
-    // a_fill + b_fill elements shared among the pieces a corner ray may cut it into.
-    let mut breaks = vec![0.0, phi_f, phi_c1, phi_c2, pi];
-    breaks.sort_by(f64::total_cmp);
-    breaks.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
-    let n_fill = a_fill + b_fill;
-    let mut phi = vec![];
-    let mut given = 0;
-    for w2 in breaks.windows(2) {
-        let (a, b) = (w2[0], w2[1]);
-        let n = if b <= phi_f + 1e-9 {
-            let last = (b - phi_f).abs() < 1e-9;
-            let n = if last {
-                n_fill - given
-            } else {
-                (((b - a) / phi_f * n_fill as f64).round() as usize).clamp(1, n_fill - given - 1)
-            };
-            given += n;
-            n
-        } else {
-            per(b - a)
-        };
-        angles(a, b, n, &mut phi);
-    }
-    let index_of = |x: f64| {
-        phi.iter()
-            .position(|&p| (p - x).abs() < 1e-9)
-            .expect("a break point")
-    };
-    let (k_f, k_c1, k_c2) = (index_of(phi_f), index_of(phi_c1), index_of(phi_c2));
-    let nk = phi.len();
-    // (sin, cos) with the ends exact, so the centreline is x = 0 to the bit
-    let sc: Vec<(f64, f64)> = phi
-        .iter()
-        .enumerate()
-        .map(|(k, &p)| {
-            if k == 0 {
-                (0.0, 1.0)
-            } else if k == nk - 1 {
-                (0.0, -1.0)
-            } else {
-                (p.sin(), p.cos())
-            }
-        })
-        .collect();
+    let g = AngularGrid::new(s);
+    let (nk, sc) = (g.phi.len(), &g.sc);
     let on_circle = |rad: f64, k: usize| [rad * sc[k].0, -rad * sc[k].1];
 
     let mut mb = MeshBuilder::default();
 
     // Lining: grid[k][j], j radial from the inner surface.
+    let r = s.mesh.refinement;
+    let ri = ro - s.lining_thickness_m;
     let nl = s.mesh.lining * r;
     let radii: Vec<f64> = (0..=2 * nl)
         .map(|j| {
@@ -316,9 +260,166 @@ pub fn generate(s: &TunnelSection) -> Result<TunnelMesh, MeshError> {
         .collect();
     mb.add_grid(&ring, Region::Lining, s.lining);
 
-    // Soil: along each ray from the outer circle to the block's edge.
+    let soil = soil_rays(s, &g, &ring, nl);
+    mb.add_grid(&soil, Region::Soil, s.soil);
+
+    let (fill, chord_x, y_fill) = fill_patch(s, &g, &ring);
+    mb.add_grid(&fill, Region::Fill, s.fill);
+
+    // Mat and slab on the chord from x = 0 to the slab's edge.
+    let nm = s.mesh.mat_layers * r;
+    let ns = s.mesh.slab_layers * r;
+    let y_mat_top = y_fill + s.mat_thickness_m;
+    let y_slab_top = y_mat_top + s.slab_thickness_m;
+    let level = |a: f64, b: f64, n: usize, j: usize| {
+        if j == 0 {
+            a
+        } else if j == 2 * n {
+            b
+        } else {
+            a + (b - a) * j as f64 / (2 * n) as f64
+        }
+    };
+    let layer = |ya: f64, yb: f64, n: usize| -> Vec<Vec<[f64; 2]>> {
+        chord_x[..=2 * g.a_slab]
+            .iter()
+            .map(|&x| (0..=2 * n).map(|j| [x, level(ya, yb, n, j)]).collect())
+            .collect()
+    };
+    mb.add_grid(&layer(y_fill, y_mat_top, nm), Region::Mat, s.mat);
+    let slab_elems = mb.add_grid(&layer(y_mat_top, y_slab_top, ns), Region::Slab, s.slab);
+    let slab_top = slab_elems[slab_elems.len() - g.a_slab..].to_vec();
+
+    let mut mesh = mb.finish();
+    mesh.fix_where(&[Component::X], |x, _| x == 0.0 || x == w);
+    mesh.fix_where(&[Component::X, Component::Y, Component::Z], |_, y| {
+        y == base
+    });
+    let lining_nodes = mesh.region_nodes(Region::Lining);
+    Ok(TunnelMesh {
+        mesh,
+        slab_top,
+        lining_nodes,
+        slab_top_y_m: y_slab_top,
+        fill_top_y_m: y_fill,
+        ground_y_m: ground,
+        base_y_m: base,
+    })
+}
+
+/// The angles of the section's rays from the downward vertical: the fill's edge and
+/// the block's two corners on rays of their own, with the element counts across the
+/// fill and the slab.
+struct AngularGrid {
+    phi: Vec<f64>,
+    /// (sin, cos) of each angle, the ends exact (the centreline is x = 0 to the bit).
+    sc: Vec<(f64, f64)>,
+    /// The rays of the fill's edge and of the block's lower and upper corners.
+    k_f: usize,
+    k_c1: usize,
+    k_c2: usize,
+    /// Elements across the fill (along the chord) and up its side; across the slab.
+    a_fill: usize,
+    b_fill: usize,
+    a_slab: usize,
+}
+
+impl AngularGrid {
+    fn new(s: &TunnelSection) -> AngularGrid {
+        let r = s.mesh.refinement;
+        let ro = s.lining_outer_radius_m;
+        let ri = ro - s.lining_thickness_m;
+        let ground = ro + s.cover_m;
+        let base = -(ro + s.depth_below_invert_m);
+        let w = s.block_half_width_m;
+        let pi = std::f64::consts::PI;
+
+        // Fill: its top is a chord of the inner circle at phi_f.
+        let phi_f = ((ri - s.fill_thickness_m) / ri).acos();
+        // Corners of the block seen from the centre, as angles from the downward vertical.
+        let phi_c1 = w.atan2(-base);
+        let phi_c2 = pi - w.atan2(ground);
+        let n_ang = s.mesh.angular * r;
+        let per = |span: f64| ((span / pi * n_ang as f64).round() as usize).max(r);
+        let b_fill = s.mesh.fill_layers * r;
+        let a_slab = s.mesh.slab_across * r;
+        let a_fill = per(phi_f).saturating_sub(b_fill).max(a_slab + r);
+        // Break points of the angular grid: the fill's edge and the two corner rays, in
+        // whatever order the geometry puts them. The fill's arc [0, phi_f] gets its
+        // a_fill + b_fill elements shared among the pieces a corner ray may cut it into.
+        let mut breaks = vec![0.0, phi_f, phi_c1, phi_c2, pi];
+        breaks.sort_by(f64::total_cmp);
+        breaks.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
+        let n_fill = a_fill + b_fill;
+        let mut phi = vec![];
+        let mut given = 0;
+        for w2 in breaks.windows(2) {
+            let (a, b) = (w2[0], w2[1]);
+            let n = if b <= phi_f + 1e-9 {
+                let last = (b - phi_f).abs() < 1e-9;
+                let n = if last {
+                    n_fill - given
+                } else {
+                    (((b - a) / phi_f * n_fill as f64).round() as usize)
+                        .clamp(1, n_fill - given - 1)
+                };
+                given += n;
+                n
+            } else {
+                per(b - a)
+            };
+            angles(a, b, n, &mut phi);
+        }
+        let index_of = |x: f64| {
+            phi.iter()
+                .position(|&p| (p - x).abs() < 1e-9)
+                .expect("a break point")
+        };
+        let (k_f, k_c1, k_c2) = (index_of(phi_f), index_of(phi_c1), index_of(phi_c2));
+        let nk = phi.len();
+        // (sin, cos) with the ends exact, so the centreline is x = 0 to the bit
+        let sc: Vec<(f64, f64)> = phi
+            .iter()
+            .enumerate()
+            .map(|(k, &p)| {
+                if k == 0 {
+                    (0.0, 1.0)
+                } else if k == nk - 1 {
+                    (0.0, -1.0)
+                } else {
+                    (p.sin(), p.cos())
+                }
+            })
+            .collect();
+        AngularGrid {
+            phi,
+            sc,
+            k_f,
+            k_c1,
+            k_c2,
+            a_fill,
+            b_fill,
+            a_slab,
+        }
+    }
+}
+
+/// The soil's grid: along each ray from the lining's outer circle (`ring`, `nl` its
+/// radial elements) to the block's edge, graded outwards.
+fn soil_rays(
+    s: &TunnelSection,
+    g: &AngularGrid,
+    ring: &[Vec<[f64; 2]>],
+    nl: usize,
+) -> Vec<Vec<[f64; 2]>> {
+    let r = s.mesh.refinement;
+    let ro = s.lining_outer_radius_m;
+    let ground = ro + s.cover_m;
+    let base = -(ro + s.depth_below_invert_m);
+    let w = s.block_half_width_m;
+    let (nk, sc, k_c1, k_c2) = (g.phi.len(), &g.sc, g.k_c1, g.k_c2);
     let t = graded(s.mesh.soil_radial * r, s.mesh.soil_growth);
-    let soil: Vec<Vec<[f64; 2]>> = (0..nk)
+    (0..nk)
         .map(|k| {
             let c = ring[k][2 * nl];
             let (sn, cs) = sc[k];
@@ -347,9 +448,17 @@ pub fn generate(s: &TunnelSection) -> Result<TunnelMesh, MeshError> {
                 })
                 .collect()
         })
-        .collect();
-    mb.add_grid(&soil, Region::Soil, s.soil);
+        .collect()
+}
 
+/// The fill's grid, a Coons patch inside the lining's inner arc (`ring[k][0]`) below the
+/// chord; with the chord's x and its level.
+fn fill_patch(
+    s: &TunnelSection,
+    g: &AngularGrid,
+    ring: &[Vec<[f64; 2]>],
+) -> (Vec<Vec<[f64; 2]>>, Vec<f64>, f64) {
+    let (k_f, a_fill, b_fill, a_slab) = (g.k_f, g.a_fill, g.b_fill, g.a_slab);
     // Fill: Coons patch. bottom = inner arc 0..=2a, right = inner arc 2a..=2a+2b,
     // top = chord, left = centreline.
     let inner: Vec<[f64; 2]> = (0..=k_f).map(|k| ring[k][0]).collect();
@@ -424,47 +533,7 @@ pub fn generate(s: &TunnelSection) -> Result<TunnelMesh, MeshError> {
                 .collect()
         })
         .collect();
-    mb.add_grid(&fill, Region::Fill, s.fill);
-
-    // Mat and slab on the chord from x = 0 to the slab's edge.
-    let nm = s.mesh.mat_layers * r;
-    let ns = s.mesh.slab_layers * r;
-    let y_mat_top = y_fill + s.mat_thickness_m;
-    let y_slab_top = y_mat_top + s.slab_thickness_m;
-    let level = |a: f64, b: f64, n: usize, j: usize| {
-        if j == 0 {
-            a
-        } else if j == 2 * n {
-            b
-        } else {
-            a + (b - a) * j as f64 / (2 * n) as f64
-        }
-    };
-    let layer = |ya: f64, yb: f64, n: usize| -> Vec<Vec<[f64; 2]>> {
-        chord_x[..=2 * a_slab]
-            .iter()
-            .map(|&x| (0..=2 * n).map(|j| [x, level(ya, yb, n, j)]).collect())
-            .collect()
-    };
-    mb.add_grid(&layer(y_fill, y_mat_top, nm), Region::Mat, s.mat);
-    let slab_elems = mb.add_grid(&layer(y_mat_top, y_slab_top, ns), Region::Slab, s.slab);
-    let slab_top = slab_elems[slab_elems.len() - a_slab..].to_vec();
-
-    let mut mesh = mb.finish();
-    mesh.fix_where(&[Component::X], |x, _| x == 0.0 || x == w);
-    mesh.fix_where(&[Component::X, Component::Y, Component::Z], |_, y| {
-        y == base
-    });
-    let lining_nodes = mesh.region_nodes(Region::Lining);
-    Ok(TunnelMesh {
-        mesh,
-        slab_top,
-        lining_nodes,
-        slab_top_y_m: y_slab_top,
-        fill_top_y_m: y_fill,
-        ground_y_m: ground,
-        base_y_m: base,
-    })
+    (fill, chord_x, y_fill)
 }
 
 #[cfg(test)]
