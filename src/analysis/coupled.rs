@@ -207,98 +207,22 @@ impl<'a> CoupledModel<'a> {
     pub fn static_state(&self, tol: f64) -> Result<StaticState, AnalysisError> {
         let tr = self.track;
         let n = tr.ndof();
-        let veh = &self.consist.vehicle;
-        let nvd = veh.ndof();
-        let nv = self.consist.count;
-        let ntot = n + nv * nvd;
+        let ntot = n + self.consist.count * self.consist.vehicle.ndof();
         let wheels = wheels_of(self.consist);
         let pref = mean_wheel_load(self.consist);
-        let dref = self.hertz.compression(pref);
-        let kref = self.hertz.linear_stiffness(pref);
-        let rail = tr.spec.rail;
         let mut fixed = vec![false; n];
         for &d in &tr.constrained {
             fixed[d] = true;
         }
-        // Contact geometry (fixed at t = 0).
-        let geo: Vec<([usize; 4], [f64; 4], f64, f64)> = wheels
-            .iter()
-            .enumerate()
-            .map(|(j, w)| {
-                let x = self.wheel_x(w, 0.0);
-                let (e, xi) = tr.locate(x);
-                let mut nn = rail.shape(xi, tr.h);
-                let dofs = tr.rail_dofs(e);
-                for a in 0..4 {
-                    if fixed[dofs[a]] {
-                        nn[a] = 0.0;
-                    }
-                }
-                (
-                    dofs,
-                    nn,
-                    rail.point_flexibility(tr.h, xi * tr.h),
-                    self.irregularity_m(j, x),
-                )
-            })
-            .collect();
-        // Base stiffness triplets (upper).
-        let mut base: Vec<Triplet<usize, usize, f64>> = Vec::new();
-        let m = &tr.matrices;
-        for i in 0..n {
-            for p in m.row_ptr[i]..m.row_ptr[i + 1] {
-                let j = m.col[p] as usize;
-                if i <= j {
-                    base.push(Triplet::new(i, j, m.k[p]));
-                }
-            }
-        }
-        for v in 0..nv {
-            for i in 0..nvd {
-                for j in i..nvd {
-                    let kij = veh.stiffness[(i, j)];
-                    if kij != 0.0 || i == j {
-                        base.push(Triplet::new(n + v * nvd + i, n + v * nvd + j, kij));
-                    }
-                }
-            }
-        }
+        let geo = self.contact_geometry(&wheels, &fixed);
+        let base = self.base_triplets();
         let mut x = vec![0.0; ntot];
         let mut p: Vec<f64> = vec![0.0; wheels.len()];
         let mut iterations = 0;
         let mut last_change = f64::INFINITY;
         for it in 0..60 {
             iterations = it + 1;
-            // Contact force and tangent for the current state. First pass: linearised
-            // about the reference load (gives a good start from x = 0).
-            let mut kt = vec![0.0; wheels.len()];
-            let mut pc = vec![0.0; wheels.len()];
-            for (j, w) in wheels.iter().enumerate() {
-                let (dofs, nn, floc, z0) = &geo[j];
-                let zr: f64 = (0..4).map(|a| nn[a] * x[dofs[a]]).sum();
-                let big = x[n + w.dof] - zr - z0;
-                if it == 0 {
-                    pc[j] = pref + kref * (big - dref - floc * pref);
-                    kt[j] = kref / (1.0 + kref * floc);
-                } else {
-                    // P = h(big - floc P): scalar Newton, monotone.
-                    let mut pj = p[j].max(0.0);
-                    for _ in 0..100 {
-                        let d = big - floc * pj;
-                        let f = pj - self.hertz.force(d);
-                        let df = 1.0 + self.hertz.tangent(d) * floc;
-                        let dp = f / df;
-                        pj = (pj - dp).max(0.0);
-                        if dp.abs() <= 1e-14 * pref {
-                            break;
-                        }
-                    }
-                    pc[j] = pj;
-                    let ht = self.hertz.tangent(big - floc * pj);
-                    // Keep the tangent positive so the vehicle is never a free body.
-                    kt[j] = (ht / (1.0 + ht * floc)).max(1e-6 * kref);
-                }
-            }
+            let (pc, kt) = self.static_contact(it, &x, &p, &geo, &wheels);
             if it > 0 {
                 last_change = pc
                     .iter()
@@ -308,61 +232,11 @@ impl<'a> CoupledModel<'a> {
                     / pref;
             }
             p.copy_from_slice(&pc);
-            // Residual r = F - K x - contact terms; Newton: K_T dx = r.
-            let mut r = vec![0.0; ntot];
-            let mut kx = vec![0.0; n];
-            m.mul(crate::track::pattern::Which::K, &x[..n], &mut kx);
-            for i in 0..n {
-                r[i] = if fixed[i] { 0.0 } else { -kx[i] };
-            }
-            for v in 0..nv {
-                for i in 0..nvd {
-                    let mut s = veh.gravity[i];
-                    for jj in 0..nvd {
-                        s -= veh.stiffness[(i, jj)] * x[n + v * nvd + jj];
-                    }
-                    r[n + v * nvd + i] = s;
-                }
-            }
-            for (j, w) in wheels.iter().enumerate() {
-                let (dofs, nn, _, _) = &geo[j];
-                r[n + w.dof] -= pc[j];
-                for a in 0..4 {
-                    r[dofs[a]] += nn[a] * pc[j];
-                }
-            }
+            let r = self.static_residual(&x, &fixed, &geo, &wheels, &pc);
             if it > 1 && last_change < tol {
                 break;
             }
-            let mut trip = base.clone();
-            for (j, w) in wheels.iter().enumerate() {
-                let (dofs, nn, _, _) = &geo[j];
-                // kt (e_w - N)(e_w - N)^T, upper part.
-                let mut idx: Vec<(usize, f64)> = vec![(n + w.dof, 1.0)];
-                for a in 0..4 {
-                    idx.push((dofs[a], -nn[a]));
-                }
-                for &(i1, c1) in &idx {
-                    for &(i2, c2) in &idx {
-                        if i1 <= i2 {
-                            trip.push(Triplet::new(i1, i2, kt[j] * c1 * c2));
-                        }
-                    }
-                }
-            }
-            let kmat = SparseColMat::<usize, f64>::try_new_from_triplets(ntot, ntot, &trip)
-                .map_err(|e| FactorError {
-                    what: "static",
-                    detail: format!("{e:?}"),
-                })?;
-            let llt = kmat
-                .sp_cholesky(faer::Side::Upper)
-                .map_err(|e| FactorError {
-                    what: "static tangent",
-                    detail: format!("{e:?}"),
-                })?;
-            let rhs = faer::Col::<f64>::from_fn(ntot, |i| r[i]);
-            let dx = llt.solve(&rhs);
+            let dx = tangent_solve(&base, &geo, &wheels, &kt, &r, n, ntot)?;
             for i in 0..ntot {
                 x[i] += dx[i];
             }
@@ -396,6 +270,201 @@ impl<'a> CoupledModel<'a> {
             iterations,
         })
     }
+
+    /// Where each wheel meets the rail at t = 0: the rail element's DOFs, their shape
+    /// function values (zero on a constrained DOF), the rail's local flexibility there,
+    /// and the irregularity under the wheel.
+    fn contact_geometry(&self, wheels: &[WheelInfo], fixed: &[bool]) -> Vec<StaticContact> {
+        let tr = self.track;
+        let rail = tr.spec.rail;
+        wheels
+            .iter()
+            .enumerate()
+            .map(|(j, w)| {
+                let x = self.wheel_x(w, 0.0);
+                let (e, xi) = tr.locate(x);
+                let mut nn = rail.shape(xi, tr.h);
+                let dofs = tr.rail_dofs(e);
+                for a in 0..4 {
+                    if fixed[dofs[a]] {
+                        nn[a] = 0.0;
+                    }
+                }
+                (
+                    dofs,
+                    nn,
+                    rail.point_flexibility(tr.h, xi * tr.h),
+                    self.irregularity_m(j, x),
+                )
+            })
+            .collect()
+    }
+
+    /// The track's and the vehicles' stiffness as upper triplets (the static tangent
+    /// without contact).
+    fn base_triplets(&self) -> Vec<Triplet<usize, usize, f64>> {
+        let tr = self.track;
+        let n = tr.ndof();
+        let veh = &self.consist.vehicle;
+        let (nvd, nv) = (veh.ndof(), self.consist.count);
+        let mut base: Vec<Triplet<usize, usize, f64>> = Vec::new();
+        let m = &tr.matrices;
+        for i in 0..n {
+            for p in m.row_ptr[i]..m.row_ptr[i + 1] {
+                let j = m.col[p] as usize;
+                if i <= j {
+                    base.push(Triplet::new(i, j, m.k[p]));
+                }
+            }
+        }
+        for v in 0..nv {
+            for i in 0..nvd {
+                for j in i..nvd {
+                    let kij = veh.stiffness[(i, j)];
+                    if kij != 0.0 || i == j {
+                        base.push(Triplet::new(n + v * nvd + i, n + v * nvd + j, kij));
+                    }
+                }
+            }
+        }
+        base
+    }
+
+    /// Each wheel's contact force and tangent stiffness at the state `x`; `p` the forces
+    /// of the last iteration.
+    fn static_contact(
+        &self,
+        it: usize,
+        x: &[f64],
+        p: &[f64],
+        geo: &[StaticContact],
+        wheels: &[WheelInfo],
+    ) -> (Vec<f64>, Vec<f64>) {
+        let n = self.track.ndof();
+        let pref = mean_wheel_load(self.consist);
+        let dref = self.hertz.compression(pref);
+        let kref = self.hertz.linear_stiffness(pref);
+        // Contact force and tangent for the current state. First pass: linearised
+        // about the reference load (gives a good start from x = 0).
+        let mut kt = vec![0.0; wheels.len()];
+        let mut pc = vec![0.0; wheels.len()];
+        for (j, w) in wheels.iter().enumerate() {
+            let (dofs, nn, floc, z0) = &geo[j];
+            let zr: f64 = (0..4).map(|a| nn[a] * x[dofs[a]]).sum();
+            let big = x[n + w.dof] - zr - z0;
+            if it == 0 {
+                pc[j] = pref + kref * (big - dref - floc * pref);
+                kt[j] = kref / (1.0 + kref * floc);
+            } else {
+                // P = h(big - floc P): scalar Newton, monotone.
+                let mut pj = p[j].max(0.0);
+                for _ in 0..100 {
+                    let d = big - floc * pj;
+                    let f = pj - self.hertz.force(d);
+                    let df = 1.0 + self.hertz.tangent(d) * floc;
+                    let dp = f / df;
+                    pj = (pj - dp).max(0.0);
+                    if dp.abs() <= 1e-14 * pref {
+                        break;
+                    }
+                }
+                pc[j] = pj;
+                let ht = self.hertz.tangent(big - floc * pj);
+                // Keep the tangent positive so the vehicle is never a free body.
+                kt[j] = (ht / (1.0 + ht * floc)).max(1e-6 * kref);
+            }
+        }
+        (pc, kt)
+    }
+
+    /// The residual F - K x - the contact terms at the state `x` (zero on the
+    /// constrained DOFs).
+    fn static_residual(
+        &self,
+        x: &[f64],
+        fixed: &[bool],
+        geo: &[StaticContact],
+        wheels: &[WheelInfo],
+        pc: &[f64],
+    ) -> Vec<f64> {
+        let n = self.track.ndof();
+        let m = &self.track.matrices;
+        let veh = &self.consist.vehicle;
+        let (nvd, nv) = (veh.ndof(), self.consist.count);
+        let ntot = n + nv * nvd;
+        let mut r = vec![0.0; ntot];
+        let mut kx = vec![0.0; n];
+        m.mul(crate::track::pattern::Which::K, &x[..n], &mut kx);
+        for i in 0..n {
+            r[i] = if fixed[i] { 0.0 } else { -kx[i] };
+        }
+        for v in 0..nv {
+            for i in 0..nvd {
+                let mut s = veh.gravity[i];
+                for jj in 0..nvd {
+                    s -= veh.stiffness[(i, jj)] * x[n + v * nvd + jj];
+                }
+                r[n + v * nvd + i] = s;
+            }
+        }
+        for (j, w) in wheels.iter().enumerate() {
+            let (dofs, nn, _, _) = &geo[j];
+            r[n + w.dof] -= pc[j];
+            for a in 0..4 {
+                r[dofs[a]] += nn[a] * pc[j];
+            }
+        }
+        r
+    }
+}
+
+/// A wheel's contact at the static state: the rail element's DOFs, their shape function
+/// values, the rail's local flexibility and the irregularity under the wheel.
+type StaticContact = ([usize; 4], [f64; 4], f64, f64);
+
+/// Newton's step of the static state: K_T dx = r, K_T the base stiffness with each
+/// wheel's contact tangent kt (e_w - N)(e_w - N)^T added, by faer's sparse Cholesky.
+fn tangent_solve(
+    base: &[Triplet<usize, usize, f64>],
+    geo: &[StaticContact],
+    wheels: &[WheelInfo],
+    kt: &[f64],
+    r: &[f64],
+    n: usize,
+    ntot: usize,
+) -> Result<faer::Col<f64>, AnalysisError> {
+    let mut trip = base.to_vec();
+    for (j, w) in wheels.iter().enumerate() {
+        let (dofs, nn, _, _) = &geo[j];
+        // kt (e_w - N)(e_w - N)^T, upper part.
+        let mut idx: Vec<(usize, f64)> = vec![(n + w.dof, 1.0)];
+        for a in 0..4 {
+            idx.push((dofs[a], -nn[a]));
+        }
+        for &(i1, c1) in &idx {
+            for &(i2, c2) in &idx {
+                if i1 <= i2 {
+                    trip.push(Triplet::new(i1, i2, kt[j] * c1 * c2));
+                }
+            }
+        }
+    }
+    let kmat =
+        SparseColMat::<usize, f64>::try_new_from_triplets(ntot, ntot, &trip).map_err(|e| {
+            FactorError {
+                what: "static",
+                detail: format!("{e:?}"),
+            }
+        })?;
+    let llt = kmat
+        .sp_cholesky(faer::Side::Upper)
+        .map_err(|e| FactorError {
+            what: "static tangent",
+            detail: format!("{e:?}"),
+        })?;
+    let rhs = faer::Col::<f64>::from_fn(ntot, |i| r[i]);
+    let dx = llt.solve(&rhs);
+    Ok(dx)
 }
 
 /// A vector whose data starts at a chosen address modulo 4096 bytes. The step streams
