@@ -1017,15 +1017,45 @@ impl<'a> Simulation<'a> {
     }
 
     /// Advance one step, the split solve's bottom part on the helper of `ex` if given.
+    /// One time step: the numbered stages below, each a method of its own, in this
+    /// order (the same arithmetic in the same order as one function would do).
     pub fn step_with(&mut self, ex: Option<&Exchange>) -> Result<usize, AnalysisError> {
-        let model = self.model;
-        let tr = model.track;
-        let n = self.ndof();
-        let nm = self.nm;
-        let nw = self.wheels.len();
         let t = (self.step + 1) as f64 * self.cfg.dt;
         let step = self.step + 1;
         // 1. Contact geometry at t_{n+1}.
+        self.locate_wheels(step, t)?;
+        // 2. Track: u0 = K_eff^-1 (M x1 + C x2).
+        // Constrained DOFs stay exactly zero in u, x1 and x2.
+        // The right-hand side is formed node by node, then swept.
+        // The Newmark update of x1 and x2 for u0 is done in the backward sweeps; step 5
+        // adds the part of the contact forces.
+        if ex.is_some() && self.split.is_some() {
+            self.two_thread_steps += 1;
+        }
+        let ok_t = self.solve_track(ex);
+        // 3. Vehicles: q0 = Kv_eff^-1 (F_g + M x1 + C x2).
+        self.predict_vehicles();
+        // 4. Contact: d0 and the flexibility matrix A; Newton on g(P) = P - h(d0 - A P).
+        self.contact_flexibility();
+        let iters = self.contact_forces(step, t)?;
+        // 5. Superpose: u_new = u0 + sum P_k w_k (into r), q = q0 - Kv^-1 P.
+        self.superpose(ex, step, t);
+        // 6. The track's Newmark update is complete (steps 2 and 5): u_new in r, swap.
+        self.finish_step(ok_t, step)?;
+        self.step = step;
+        if ex.is_some() && self.split.is_some() {
+            self.helper_step = step;
+        }
+        Ok(iters)
+    }
+
+    /// Stage 1: each wheel's element, shape functions, local flexibility and
+    /// irregularity at time `t`; the columns of the track's flexibility it needs.
+    #[inline]
+    fn locate_wheels(&mut self, step: usize, t: f64) -> Result<(), AnalysisError> {
+        let model = self.model;
+        let tr = model.track;
+        let nw = self.wheels.len();
         for j in 0..nw {
             let x = model.lead_start_m + self.wheels[j].offset_m + model.speed_m_s * t;
             if x < 0.0 || x > tr.spec.length_m {
@@ -1052,17 +1082,15 @@ impl<'a> Simulation<'a> {
             ws.floc[j] = tr.spec.rail.point_flexibility(tr.h, xi * tr.h);
             ws.z0[j] = model.irregularity_m(j, x);
         }
-        // 2. Track: u0 = K_eff^-1 (M x1 + C x2).
-        // Constrained DOFs stay exactly zero in u, x1 and x2.
-        // The right-hand side is formed node by node, then swept.
-        // The Newmark update of x1 and x2 for u0 is done in the backward sweeps; step 5
-        // adds the part of the contact forces.
-        if ex.is_some() && self.split.is_some() {
-            self.two_thread_steps += 1;
-        }
-        let ok_t = self.solve_track(ex);
+        Ok(())
+    }
+
+    /// Stage 3: the vehicles' displacements without contact forces.
+    #[inline]
+    fn predict_vehicles(&mut self) {
+        let model = self.model;
+        let nm = self.nm;
         let ws = &mut self.ws;
-        // 3. Vehicles: q0 = Kv_eff^-1 (F_g + M x1 + C x2).
         let veh = &model.consist.vehicle;
         let nvd = veh.ndof();
         for vi in 0..model.consist.count {
@@ -1085,7 +1113,18 @@ impl<'a> Simulation<'a> {
                 ws.q0[o + i] = s;
             }
         }
-        // 4. Contact: d0 and the flexibility matrix A.
+    }
+
+    /// Stage 4: each wheel's contact compression without contact forces, and the
+    /// flexibility matrix A of rail, vehicles and contact between the wheels.
+    #[inline]
+    fn contact_flexibility(&mut self) {
+        let model = self.model;
+        let tr = model.track;
+        let n = self.ndof();
+        let nw = self.wheels.len();
+        let nvd = model.consist.vehicle.ndof();
+        let ws = &mut self.ws;
         for j in 0..nw {
             let dj = tr.rail_dofs(ws.welem[j]);
             let nj = ws.nshape[j];
@@ -1114,7 +1153,15 @@ impl<'a> Simulation<'a> {
                 ws.amat[j * nw + k] = f + h + if j == k { ws.floc[j] } else { 0.0 };
             }
         }
-        // Newton on g(P) = P - h(d0 - A P).
+    }
+
+    /// Stage 4, Newton on g(P) = P - h(d0 - A P): the contact forces, to the tolerance,
+    /// and the iterations it took.
+    #[inline]
+    fn contact_forces(&mut self, step: usize, t: f64) -> Result<usize, AnalysisError> {
+        let model = self.model;
+        let nw = self.wheels.len();
+        let ws = &mut self.ws;
         let hz = model.hertz;
         let mut iters = 0;
         let mut change = f64::INFINITY;
@@ -1166,8 +1213,21 @@ impl<'a> Simulation<'a> {
         }
         self.iterations_total += iters as u64;
         self.iterations_max = self.iterations_max.max(iters);
-        // 5. Superpose: u_new = u0 + sum P_k w_k (into r), q = q0 - Kv^-1 P. With a
-        // helper, it takes the rows of the bottom part (its own), this thread the rest.
+        Ok(iters)
+    }
+
+    /// Stage 5: the track's and the vehicles' displacements with the contact forces
+    /// (with a helper thread, it takes the rows of the bottom part, this thread the
+    /// rest), and the rail under each wheel.
+    #[inline]
+    fn superpose(&mut self, ex: Option<&Exchange>, step: usize, t: f64) {
+        let model = self.model;
+        let tr = model.track;
+        let n = self.ndof();
+        let nm = self.nm;
+        let nw = self.wheels.len();
+        let nvd = model.consist.vehicle.ndof();
+        let ws = &mut self.ws;
         let sup = Superposition {
             n,
             cols: &ws.cols,
@@ -1204,7 +1264,15 @@ impl<'a> Simulation<'a> {
                 ws.q[o + i] -= self.veh_inv[(i, col)] * ws.p[j];
             }
         }
-        // 6. The track's Newmark update is complete (steps 2 and 5): u_new in r, swap.
+    }
+
+    /// Stage 6: u_new into u, the vehicles' Newmark update; a non-finite state is an
+    /// error naming the DOF.
+    #[inline]
+    fn finish_step(&mut self, ok_t: bool, step: usize) -> Result<(), AnalysisError> {
+        let t = step as f64 * self.cfg.dt;
+        let nm = self.nm;
+        let ws = &mut self.ws;
         std::mem::swap(&mut ws.u, &mut ws.r);
         let ok_v = nm.update(&ws.q, &ws.qold, &mut ws.qd, &mut ws.qdd);
         if !ok_t {
@@ -1223,11 +1291,7 @@ impl<'a> Simulation<'a> {
                 what: format!("vehicle DOF {}", i),
             });
         }
-        self.step = step;
-        if ex.is_some() && self.split.is_some() {
-            self.helper_step = step;
-        }
-        Ok(iters)
+        Ok(())
     }
 
     pub fn view(&self, iters: usize) -> StepView<'_> {
