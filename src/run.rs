@@ -602,7 +602,8 @@ pub fn execute_threads(
     progress: &mut dyn FnMut(usize, usize),
     threads: Threads,
 ) -> Result<RunResult, RunError> {
-    let warnings = check(sc)?;
+    let mut warnings = check(sc)?;
+    warnings.extend(crate::propagation::tunnel::warnings(sc, base));
     let t0 = Instant::now();
     // The tunnel's foundation from the ground model (cached; solved here if not yet).
     let resolved;

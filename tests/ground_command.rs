@@ -403,3 +403,34 @@ fn a_scenario_stands_on_the_ground_models_fitted_foundation() {
     assert_eq!(a2["maxima"], a["maxima"]);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The 2D model's tunnel beam and the ground file's lining are one tunnel: the paper's
+/// scenario on the paper's ground file gives no warning; a beam of another area is
+/// warned of before the run, naming both keys, and `run --check` counts it.
+#[test]
+fn a_tunnel_beam_unlike_the_ground_files_lining_is_warned_of() {
+    let ground = format!(
+        "track.foundation.ground_config=\"{}/scenarios/ground/paper-tunnel.toml\"",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let check = |extra: &[&str]| {
+        Command::new(BIN)
+            .args(["run", "paper-case3", "--check", "--set", &ground])
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+    let same = check(&[]);
+    assert!(same.status.success());
+    assert!(String::from_utf8_lossy(&same.stdout).contains("valid (0 warnings)"));
+    let other = check(&["--set", "track.tunnel.area_m2=10"]);
+    let err = String::from_utf8_lossy(&other.stderr);
+    assert!(other.status.success(), "{err}");
+    assert!(
+        err.contains(
+            "warning: track.tunnel.area_m2 = 10: the ground file of track.foundation.ground_config"
+        ) && err.contains("tunnel.lining_outer_radius_m = 6.37"),
+        "{err}"
+    );
+    assert!(String::from_utf8_lossy(&other.stdout).contains("valid (1 warnings)"));
+}

@@ -96,8 +96,17 @@ fn cmd_run(
     if !warnings.is_empty() {
         eprintln!("{}", render_all(&warnings));
     }
+    // the 2D model's tunnel against the ground files' (a warning each, both keys named)
+    let tunnel = crate::propagation::tunnel::warnings(&sc, &base);
+    for w in &tunnel {
+        eprintln!("{w}");
+    }
     if check_only {
-        println!("{}: valid ({} warnings)", sc.name, warnings.len());
+        println!(
+            "{}: valid ({} warnings)",
+            sc.name,
+            warnings.len() + tunnel.len()
+        );
         return ExitCode::SUCCESS;
     }
     if let Err(e) = output::prepare_dir(out, force) {

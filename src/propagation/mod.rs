@@ -11,6 +11,7 @@
 //! - `impedance`: the tunnel's impedance and the spring and dashpot fitted to it.
 //! - `foundation`: a scenario's tunnel foundation from that fit.
 //! - `transfer`: the receivers' transfer functions, solved once and cached.
+//! - `tunnel`: the 2D model's tunnel beam against a ground file's lining.
 
 pub mod building;
 pub mod cache;
@@ -20,6 +21,7 @@ pub mod path;
 pub mod predict;
 pub mod solve;
 pub mod transfer;
+pub mod tunnel;
 
 /// Why the ground model or the prediction cannot go on.
 #[derive(Debug, thiserror::Error)]
