@@ -872,7 +872,6 @@ fn cmd_calibrate(
             println!("results in {}", out.display());
             std::process::ExitCode::SUCCESS
         }
-        Err(CommandError::Invalid(e)) => fail(2, &e),
-        Err(CommandError::Io(e)) => fail(1, &e),
+        Err(e) => super::command_failure(e),
     }
 }

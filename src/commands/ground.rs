@@ -734,7 +734,6 @@ fn cmd_ground(
             println!("wrote {}", out.display());
             std::process::ExitCode::SUCCESS
         }
-        Err(CommandError::Invalid(m)) => fail(2, &m),
-        Err(CommandError::Io(m)) => fail(1, &m),
+        Err(e) => super::command_failure(e),
     }
 }

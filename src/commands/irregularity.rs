@@ -527,7 +527,7 @@ fn cmd_irregularity(
     out: std::path::PathBuf,
     force: bool,
 ) -> std::process::ExitCode {
-    use super::{fail, refuse_existing};
+    use super::refuse_existing;
     use crate::commands::irregularity as ic;
     use crate::format;
     if let Err(code) = refuse_existing(&out, "summary.json", force) {
@@ -586,7 +586,6 @@ fn cmd_irregularity(
             println!("wrote {}", out.display());
             std::process::ExitCode::SUCCESS
         }
-        Err(ic::CommandError::Invalid(m)) => fail(2, &m),
-        Err(ic::CommandError::Io(m)) => fail(1, &m),
+        Err(e) => super::command_failure(e),
     }
 }

@@ -118,6 +118,15 @@ pub(crate) fn stop_flag() -> Arc<AtomicBool> {
     stop
 }
 
+/// A command's error printed, with its exit code: 2 for invalid input, 1 for reading
+/// or writing.
+pub(crate) fn command_failure(e: irregularity::CommandError) -> ExitCode {
+    match e {
+        irregularity::CommandError::Invalid(m) => fail(2, &m),
+        irregularity::CommandError::Io(m) => fail(1, &m),
+    }
+}
+
 /// The exit code of a ground model's failure: 2 for invalid input, 1 for reading or
 /// writing.
 pub(crate) fn ground_exit(e: &crate::propagation::GroundRunError) -> u8 {

@@ -280,43 +280,29 @@ fn layer(
 ) {
     let kk = beam::consistent(k, h);
     let cc = beam::consistent(c, h);
+    // the (a, b) entry of the layer's matrices at (row, col), times `sign`
+    let mut push = |row: usize, col: usize, a: usize, b: usize, sign: f64| {
+        entries.push(Entry {
+            row,
+            col,
+            k: sign * kk[a][b],
+            m: 0.0,
+            c: sign * cc[a][b],
+        })
+    };
     let dt = beam_dofs(e, top);
     for a in 0..4 {
         for b in 0..4 {
-            entries.push(Entry {
-                row: dt[a],
-                col: dt[b],
-                k: kk[a][b],
-                m: 0.0,
-                c: cc[a][b],
-            });
+            push(dt[a], dt[b], a, b, 1.0);
         }
     }
     if let Some(bot) = bot {
         let db = beam_dofs(e, bot);
         for a in 0..4 {
             for b in 0..4 {
-                entries.push(Entry {
-                    row: db[a],
-                    col: db[b],
-                    k: kk[a][b],
-                    m: 0.0,
-                    c: cc[a][b],
-                });
-                entries.push(Entry {
-                    row: dt[a],
-                    col: db[b],
-                    k: -kk[a][b],
-                    m: 0.0,
-                    c: -cc[a][b],
-                });
-                entries.push(Entry {
-                    row: db[a],
-                    col: dt[b],
-                    k: -kk[a][b],
-                    m: 0.0,
-                    c: -cc[a][b],
-                });
+                push(db[a], db[b], a, b, 1.0);
+                push(dt[a], db[b], a, b, -1.0);
+                push(db[a], dt[b], a, b, -1.0);
             }
         }
     }
